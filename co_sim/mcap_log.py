@@ -1,0 +1,368 @@
+"""MCAP run logs: schemas, the per-step record, the writer and a reader."""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from mcap.writer import CompressionType, Writer
+
+from .errors import LogError
+
+__all__ = [
+    "LOG_FORMAT_VERSION",
+    "STEP_TOPIC",
+    "TF_TOPIC",
+    "FDI_TOPIC",
+    "STEP_SCHEMA_NAME",
+    "STEP_SCHEMA",
+    "STEP_FIELDS",
+    "StepRecord",
+    "RunLogWriter",
+    "encode_step",
+    "decode_step",
+    "read_run_log",
+    "RunLog",
+]
+
+LOG_FORMAT_VERSION = 1
+"""Version of the log layout; replay refuses logs of another version."""
+
+STEP_TOPIC = "/odin/step"
+TF_TOPIC = "/tf"
+FDI_TOPIC = "/odin/fdi"
+STEP_SCHEMA_NAME = "odin_msgs/msg/Step"
+
+# The step message is a ROS 2 message (schema encoding ``ros2msg``, message
+# encoding ``cdr``): Foxglove decodes and plots it natively, the bytes are a
+# fixed layout that ``struct`` packs in one call (a JSON step would cost more
+# than the rest of the co-simulation step), and any ROS 2 CDR reader can decode it.
+# (field name, ROS type, count) -- all float64 first, so no CDR padding occurs.
+STEP_FIELDS: tuple[tuple[str, str, int], ...] = (
+    ("step", "uint64", 1),
+    ("t", "float64", 1),
+    ("eta_true", "float64", 6),
+    ("nu_true", "float64", 6),
+    ("eta_meas", "float64", 6),
+    ("nu_meas", "float64", 6),
+    ("x_d", "float64", 6),
+    ("x_d_dot", "float64", 6),
+    ("x_d_ddot", "float64", 6),
+    ("thrust_cmd", "float64", 8),
+    ("thrust", "float64", 8),
+    ("current", "float64", 8),
+    ("current_meas", "float64", 8),
+    ("psi", "float64", 8),
+    ("unallocated", "float64", 6),
+    ("fault", "uint8", 8),
+    ("held_dofs", "uint8", 6),
+    ("saturated", "bool", 1),
+)
+
+STEP_SCHEMA = "\n".join(
+    f"{ros_type}{'' if count == 1 else f'[{count}]'} {name}"
+    for name, ros_type, count in STEP_FIELDS
+).encode()
+"""ROS 2 message definition of ``odin_msgs/msg/Step``."""
+
+_CDR_LE_HEADER = b"\x00\x01\x00\x00"
+_FORMAT_CODES = {"uint64": "Q", "float64": "d", "uint8": "B", "bool": "?"}
+_STEP_STRUCT = struct.Struct(
+    "<4s" + "".join(f"{count}{_FORMAT_CODES[t]}" for _, t, count in STEP_FIELDS)
+)
+_FLOAT_FIELDS = [(n, c) for n, t, c in STEP_FIELDS if t == "float64"]
+
+
+@dataclass
+class StepRecord:
+    """One control step as logged (arrays as numpy; see :data:`STEP_FIELDS`).
+
+    ``eta_true``/``nu_true`` are the true state at ``t``; ``thrust_cmd`` is computed
+    at ``t`` and applied over ``[t, t+h)``; ``thrust`` and ``current`` are what the
+    plant delivered and drew over that interval; ``current_meas`` is the noisy
+    current the controller saw at ``t`` (drawn over ``[t-h, t)``).
+    """
+
+    step: int
+    t: float
+    eta_true: np.ndarray
+    nu_true: np.ndarray
+    eta_meas: np.ndarray
+    nu_meas: np.ndarray
+    x_d: np.ndarray
+    x_d_dot: np.ndarray
+    x_d_ddot: np.ndarray
+    thrust_cmd: np.ndarray
+    thrust: np.ndarray
+    current: np.ndarray
+    current_meas: np.ndarray
+    psi: np.ndarray
+    unallocated: np.ndarray
+    fault: np.ndarray
+    held_dofs: np.ndarray
+    saturated: bool
+
+
+def encode_step(*values: Any) -> bytes:
+    """Pack one step (values in :data:`STEP_FIELDS` order, arrays flattened) as CDR."""
+    return _STEP_STRUCT.pack(_CDR_LE_HEADER, *values)
+
+
+def decode_step(data: bytes) -> StepRecord:
+    """Unpack one CDR ``odin_msgs/msg/Step`` message.
+
+    Raises
+    ------
+    LogError
+        If the message does not have the layout of this log format.
+    """
+    if len(data) != _STEP_STRUCT.size or data[:4] != _CDR_LE_HEADER:
+        msg = f"step message of {len(data)} bytes does not match odin_msgs/msg/Step"
+        raise LogError(msg)
+    values = _STEP_STRUCT.unpack(data)[1:]
+    fields: dict[str, Any] = {}
+    i = 0
+    for name, ros_type, count in STEP_FIELDS:
+        chunk = values[i : i + count]
+        i += count
+        if count == 1:
+            fields[name] = chunk[0]
+        elif ros_type == "float64":
+            fields[name] = np.array(chunk, dtype=float)
+        else:
+            fields[name] = np.array(chunk, dtype=np.int64)
+    return StepRecord(**fields)
+
+
+# --- Foxglove schemas (JSON Schema encoding), written from Foxglove's documented
+# message fields. ---------------------------------------------------------------
+_TIME = {
+    "type": "object",
+    "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}},
+}
+_VEC3 = {
+    "type": "object",
+    "properties": {k: {"type": "number"} for k in ("x", "y", "z")},
+}
+_QUAT = {
+    "type": "object",
+    "properties": {k: {"type": "number"} for k in ("x", "y", "z", "w")},
+}
+FRAME_TRANSFORM_SCHEMA = {
+    "title": "foxglove.FrameTransform",
+    "type": "object",
+    "properties": {
+        "timestamp": _TIME,
+        "parent_frame_id": {"type": "string"},
+        "child_frame_id": {"type": "string"},
+        "translation": _VEC3,
+        "rotation": _QUAT,
+    },
+}
+FDI_SCHEMA = {
+    "title": "odin.FdiEvent",
+    "type": "object",
+    "properties": {
+        "t": {"type": "number"},
+        "thruster": {"type": "integer"},
+        "mode": {"type": "integer"},
+        "kind": {"type": "string"},
+    },
+}
+
+
+def _quaternion_zyx(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of roll-pitch-yaw (ZYX) Euler angles (rad)."""
+    cr, sr = math.cos(phi / 2), math.sin(phi / 2)
+    cp, sp = math.cos(theta / 2), math.sin(theta / 2)
+    cy, sy = math.cos(psi / 2), math.sin(psi / 2)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
+
+
+def _stamp(t_ns: int) -> dict[str, int]:
+    return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
+
+
+class RunLogWriter:
+    """Writes one run's ``log.mcap``.
+
+    Schemas and channels are registered once in :meth:`open`; every message's
+    ``log_time`` is simulation time in integer nanoseconds (``k * period_ns``), so
+    two runs with one seed give byte-identical files. The writer flushes a chunk
+    about once per simulated second (a killed run loses at most that) and must be
+    closed with :meth:`close` (call it in a ``finally``).
+
+    Parameters
+    ----------
+    path : Path
+        File to create; it must not exist.
+    run_record : dict
+        The ``run`` metadata (values are JSON-encoded into MCAP's string map).
+    period_ns : int
+        Control period (ns).
+    tf_period_ns : int, optional
+        Period of the ``/tf`` pose messages (ns), 50 ms by default (a rate for the
+        3D view; every step's pose is in ``/odin/step``).
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        run_record: dict[str, Any],
+        period_ns: int,
+        tf_period_ns: int = 50_000_000,
+    ):
+        self.path = Path(path)
+        self.period_ns = int(period_ns)
+        self.flush_every = max(1, round(1_000_000_000 / self.period_ns))
+        self.tf_every = max(1, round(tf_period_ns / self.period_ns))
+        self._file: IO[bytes] | None = None
+        self._writer: Writer | None = None
+        self._run_record = run_record
+        self.steps_written = 0
+
+    def open(self) -> RunLogWriter:
+        """Create the file, write the header, schemas, channels and ``run`` record."""
+        self._file = open(self.path, "xb")  # noqa: SIM115 - closed in close()
+        w = Writer(self._file, chunk_size=64 * 1024 * 1024, compression=CompressionType.ZSTD)
+        self._writer = w
+        w.start(profile="", library="odin-ftc-cosim")
+        step_schema = w.register_schema(STEP_SCHEMA_NAME, "ros2msg", STEP_SCHEMA)
+        tf_schema = w.register_schema(
+            "foxglove.FrameTransform", "jsonschema", json.dumps(FRAME_TRANSFORM_SCHEMA).encode()
+        )
+        fdi_schema = w.register_schema("odin.FdiEvent", "jsonschema", json.dumps(FDI_SCHEMA).encode())
+        self._step_channel = w.register_channel(STEP_TOPIC, "cdr", step_schema)
+        self._tf_channel = w.register_channel(TF_TOPIC, "json", tf_schema)
+        self._fdi_channel = w.register_channel(FDI_TOPIC, "json", fdi_schema)
+        w.add_metadata("run", {k: json.dumps(v, sort_keys=True) for k, v in self._run_record.items()})
+        # a fixed transform turning NED (z down) into Foxglove's z-up world view
+        self._add_tf(0, "world", "ned", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+        return self
+
+    def _add_tf(self, t_ns, parent, child, translation, rotation) -> None:
+        msg = {
+            "timestamp": _stamp(t_ns),
+            "parent_frame_id": parent,
+            "child_frame_id": child,
+            "translation": dict(zip("xyz", translation)),
+            "rotation": dict(zip("xyzw", rotation)),
+        }
+        data = json.dumps(msg, separators=(",", ":")).encode()
+        self._writer.add_message(self._tf_channel, t_ns, data, t_ns)
+
+    def write_step(self, k: int, payload: bytes, eta_true: np.ndarray) -> None:
+        """Add step ``k`` (an :func:`encode_step` payload) and, at the tf rate, ``/tf``."""
+        t_ns = k * self.period_ns
+        w = self._writer
+        w.add_message(self._step_channel, t_ns, payload, t_ns, k)
+        if k % self.tf_every == 0:
+            e = eta_true
+            self._add_tf(t_ns, "ned", "odin", (e[0], e[1], e[2]), _quaternion_zyx(e[3], e[4], e[5]))
+        self.steps_written += 1
+        if self.steps_written % self.flush_every == 0:
+            w.flush()
+
+    def write_fdi_event(self, k: int, thruster: int, mode: int, kind: str) -> None:
+        """Log a fault-detection event (declared fault, or observability change)."""
+        t_ns = k * self.period_ns
+        msg = {"t": t_ns / 1e9, "thruster": int(thruster), "mode": int(mode), "kind": kind}
+        data = json.dumps(msg, separators=(",", ":"), sort_keys=True).encode()
+        self._writer.add_message(self._fdi_channel, t_ns, data, t_ns)
+
+    def close(self, result: dict[str, Any] | None = None) -> None:
+        """Write the ``result`` metadata, the summary and index, and close the file."""
+        if self._writer is not None:
+            try:
+                if result is not None:
+                    self._writer.add_metadata(
+                        "result", {k: json.dumps(v, sort_keys=True) for k, v in result.items()}
+                    )
+                self._writer.finish()
+            finally:
+                self._writer = None
+                if self._file is not None:
+                    self._file.close()
+                    self._file = None
+
+
+@dataclass
+class RunLog:
+    """A run log read back: the ``run`` and ``result`` records and the steps as arrays."""
+
+    run: dict[str, Any]
+    result: dict[str, Any] | None
+    steps: dict[str, np.ndarray]
+    topics: dict[str, int]
+
+    @property
+    def n_steps(self) -> int:
+        """Number of step records."""
+        return len(self.steps["step"])
+
+
+def _decode_metadata(record) -> dict[str, Any]:
+    return {k: json.loads(v) for k, v in record.metadata.items()}
+
+
+def read_run_log(path: Path) -> RunLog:
+    """Read a finished ``log.mcap`` through ``mcap``'s indexed reader.
+
+    Raises
+    ------
+    LogError
+        If the file is missing, is not MCAP, has no ``run`` record, or is of
+        another log format version.
+    """
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    path = Path(path)
+    if not path.is_file():
+        msg = f"log file {str(path)!r} does not exist"
+        raise LogError(msg)
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            run = result = None
+            for record in reader.iter_metadata():
+                if record.name == "run":
+                    run = _decode_metadata(record)
+                elif record.name == "result":
+                    result = _decode_metadata(record)
+            if run is None:
+                msg = f"{str(path)!r} has no 'run' metadata record: not an ODIN run log"
+                raise LogError(msg)
+            version = run.get("log_format_version")
+            if version != LOG_FORMAT_VERSION:
+                msg = (
+                    f"{str(path)!r} is log format version {version!r}; this package reads "
+                    f"version {LOG_FORMAT_VERSION}"
+                )
+                raise LogError(msg)
+            topics: dict[str, int] = {}
+            records = []
+            for _schema, channel, message in reader.iter_messages():
+                topics[channel.topic] = topics.get(channel.topic, 0) + 1
+                if channel.topic == STEP_TOPIC:
+                    records.append(decode_step(message.data))
+    except (McapError, struct.error, ValueError, EOFError) as exc:
+        if isinstance(exc, LogError):
+            raise
+        msg = f"{str(path)!r} is not a readable MCAP file ({exc}); try 'ftc-cosim log recover'"
+        raise LogError(msg) from None
+    steps = {
+        name: np.array([getattr(r, name) for r in records])
+        for name, _, _ in STEP_FIELDS
+    }
+    return RunLog(run=run, result=result, steps=steps, topics=topics)

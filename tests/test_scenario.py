@@ -1,0 +1,110 @@
+"""Scenario validation: built-ins, TOML files, overrides and clear rejections."""
+
+import textwrap
+
+import pytest
+
+from co_sim.errors import ScenarioError
+from co_sim.scenario import builtin_scenario, load_scenario, scenario_from_dict
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "scenario.toml"
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_builtin_case2_matches_spec():
+    s = builtin_scenario("case2")
+    assert s.duration_s == 30.0
+    assert s.control_period_s == 0.01
+    assert s.steps == 3000
+    assert s.period_ns == 10_000_000
+    assert [(f.thruster, f.time_s, f.mode) for f in s.faults] == [
+        (1, 12.0, "lost_propeller"),
+        (8, 12.0, "lost_propeller"),
+    ]
+    assert s.controller.hydro_scale == 1.25
+    assert s.fault_step(s.faults[0]) == 1200
+
+
+def test_builtin_case1_has_no_fault_and_exact_model():
+    s = builtin_scenario("case1")
+    assert s.faults == []
+    assert s.controller.hydro_scale == 1.0
+
+
+def test_round_trip_through_dict():
+    s = builtin_scenario("case2")
+    assert scenario_from_dict(s.to_dict()) == s
+
+
+def test_toml_file_loads_with_name_from_stem(tmp_path):
+    path = _write(
+        tmp_path,
+        """
+        duration_s = 5.0
+        control_period_s = 0.005
+        seed = 7
+        [[faults]]
+        thruster = 3
+        time_s = 1.0
+        mode = "jammed"
+        [controller]
+        allocator = "box_qp"
+        degrade = true
+        """,
+    )
+    s = load_scenario(path)
+    assert s.name == "scenario"
+    assert s.steps == 1000
+    assert s.faults[0].mode == "jammed"
+    assert s.controller.allocator == "box_qp"
+
+
+@pytest.mark.parametrize(
+    ("body", "match"),
+    [
+        ("durration_s = 3.0\n", r"durration_s: unknown key"),
+        ("duration_s = 'long'\n", r"duration_s: Input should be a valid number"),
+        ("control_period_s = 0.0\n", r"control_period_s: Input should be greater than 0"),
+        ("control_period_s = -0.01\n", r"control_period_s: Input should be greater than 0"),
+        ("[[faults]]\nthruster = 9\ntime_s = 1.0\n", r"faults\.0\.thruster: .*less than or equal to 8"),
+        ("[[faults]]\nthruster = 0\ntime_s = 1.0\n", r"faults\.0\.thruster: .*greater than or equal to 1"),
+        ("[[faults]]\nthruster = 2\ntime_s = 1.0\nmode = 'broken'\n", r"faults\.0\.mode"),
+        ("[controller]\nallocator = 'magic'\n", r"controller\.allocator"),
+        ("[noise]\nposition_std_m = -1.0\n", r"noise\.position_std_m"),
+        ("duration_s = 1.0\ncontrol_period_s = 0.3\n", r"not a whole number of control periods"),
+        ("[plant]\nparameters = { mass = 3.0 }\n", r"unknown plant parameter"),
+        ("seed = 1.5\n", r"seed: Input should be a valid integer"),
+        ("[trajectory]\nattitude_deg = [0.0, 90.0, 0.0]\n", r"Euler singularity"),
+    ],
+)
+def test_bad_file_is_rejected_naming_the_key(tmp_path, body, match):
+    path = _write(tmp_path, body)
+    with pytest.raises(ScenarioError, match=match):
+        load_scenario(path)
+
+
+def test_more_faults_than_thrusters(tmp_path):
+    body = "".join(f"[[faults]]\nthruster = {1 + i % 8}\ntime_s = {float(i)}\n" for i in range(9))
+    with pytest.raises(ScenarioError, match=r"9 faults listed but ODIN has only 8 thrusters"):
+        load_scenario(_write(tmp_path, body))
+
+
+def test_not_toml(tmp_path):
+    path = _write(tmp_path, "this is = = not toml")
+    with pytest.raises(ScenarioError, match=r"not valid TOML"):
+        load_scenario(path)
+
+
+def test_unknown_builtin_or_missing_file():
+    with pytest.raises(ScenarioError, match=r"neither a built-in .* nor an existing file"):
+        load_scenario("case7")
+
+
+def test_with_overrides_validates():
+    s = builtin_scenario("case1")
+    assert s.with_overrides(seed=5).seed == 5
+    with pytest.raises(ScenarioError, match=r"control_period_s"):
+        s.with_overrides(control_period_s=-1.0)
