@@ -1,0 +1,505 @@
+"""Thruster fault detection and isolation from the motor currents (paper Sec. 2.3, SPEC sec. 2).
+
+The detector compares each measured motor current with the current a healthy
+thruster draws for the effort it was commanded, ``I_idle + k_I |sat(u)|``, and
+runs, per thruster, two one-sided CUSUM tests on the normalised residual
+``r = (I_meas - I_expected) / sigma``: one for a lost propeller (mode 1, the
+current falls to ``I_idle``: ``r`` shifts by ``-k_I |u| / sigma``) and one for a
+jam (mode 2, the current rises to ``I_stall``: ``r`` shifts by
+``(I_stall - I_idle - k_I |u|) / sigma``). Both shifts are known at every sample
+from the command, so each test accumulates the exact Gaussian log-likelihood
+ratio of its fault against health; the test that crosses the threshold first
+isolates the mode, and the declaration latches (``psi = 0``) until ``reset``.
+
+Decision rule and false-alarm reasoning
+---------------------------------------
+For a shift ``delta_k`` (in sigmas) the per-sample log-likelihood ratio of a
+residual ``r_k`` is ``l_k = delta_k r_k - delta_k**2 / 2`` (nats). Each test keeps
+``S_k = max(0, S_{k-1} + min(l_k, c))`` and declares the fault when
+``S_k >= h``, with ``h = threshold`` (25 nats by default) and the per-sample cap
+``c = h / window`` (``window = 3``): no fault is declared on fewer than
+``window`` consecutive samples of evidence, so one or two gross outliers cannot
+latch a thruster off, whatever their size.
+
+Under health ``exp(sum l_k)`` over any stretch of samples is a non-negative
+martingale of mean 1 (the shift is fixed by the command before the noise of the
+sample is drawn), so by Ville's inequality a stretch that starts at a given
+sample ever reaches ``h`` with probability at most ``exp(-h)``. The CUSUM alarms
+only if one of the ``n`` stretches starting before sample ``n`` does, and the cap
+only lowers ``S``, hence ``P(false alarm within n samples) <= n exp(-h)`` per
+test, for any command history. The nominal target run (1000 s at 10 ms, 8
+thrusters, two tests each: ``n = 1.6e6`` test-samples) gives
+``1.6e6 * exp(-25) = 2.2e-5``. The bound is loose: the jam test's shift is at
+least 76 sigma at default parameters, so its ``l_k`` under health is about
+``-2900`` nats per sample and it never drifts up; and Siegmund's approximation of
+the lost-propeller test's in-control run length, ``ARL0 ~ 2 exp(h + 1.166 d) / d**2``
+at a constant shift ``d``, is shortest near ``d = 1.7`` where it is about
+``3.6e11`` samples, i.e. ``8e5 / 3.6e11 = 2e-6`` for the whole run.
+
+Detection latency follows from Wald's identity: at a constant command the
+expected number of post-onset samples to the declaration is about
+``max(window, h / E[min(l, c)])`` with ``l ~ N(delta**2/2, delta**2)``, see
+:func:`expected_detection_latency`. A lost propeller at 3 N (``delta = 6``) or
+any jam takes ``window = 3`` samples (30 ms at 10 ms); at 1 N (``delta = 2``)
+about 13 samples.
+
+Observability: a lost propeller changes the current by ``k_I |u|`` only, so at
+a near-zero command it is invisible. ``FdiOutput.observable`` is False for a
+sample in which either fault mode would shift the residual by less than
+``min_snr`` sigmas (default 3, i.e. ``|u| < 1.5 N`` at sigma = 0.05 A); such a
+thruster is "not seen faulty", not "seen healthy". The tests still use whatever
+evidence a weak sample carries (its log-likelihood ratio is small, not wrong).
+A partial loss (``efficiency < 1``) leaves the current unchanged and is not
+detectable here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import ConfigurationError
+from .parameters import FAULT_JAMMED, FAULT_LOST_PROPELLER, N_THRUSTERS, OdinParameters
+
+__all__ = [
+    "DEFAULT_THRESHOLD",
+    "DEFAULT_WINDOW",
+    "DEFAULT_MIN_SNR",
+    "FdiOutput",
+    "CurrentFaultDetector",
+    "false_alarm_bound",
+    "in_control_run_length",
+    "expected_detection_latency",
+]
+
+DEFAULT_THRESHOLD = 25.0
+"""CUSUM threshold ``h`` (nats): ``P(false alarm in n test-samples) <= n exp(-h)``."""
+
+DEFAULT_WINDOW = 3
+"""Fewest consecutive samples of evidence before a fault is declared."""
+
+DEFAULT_MIN_SNR = 3.0
+"""Smallest fault signature (in noise sigmas) for which a sample counts as observable."""
+
+
+class FdiOutput(NamedTuple):
+    """The detector's belief after one update; immutable.
+
+    Attributes
+    ----------
+    t : float
+        Time of the measurement (s).
+    psi : ndarray, shape (8,), read-only
+        Diagonal of the thruster fault matrix ``Psi`` (Eq. 15): 0.0 for a
+        declared (latched) fault, 1.0 otherwise.
+    mode : ndarray, shape (8,), int, read-only
+        Isolated fault mode: 0 none, 1 lost propeller, 2 jammed.
+    detected_at : tuple of (float or None)
+        Time (s) of the update that declared each fault, None if none.
+    observable : tuple of 8 bool
+        False where, at this sample, a fault would shift the residual by less
+        than ``min_snr`` sigmas (a lost propeller at a near-zero command).
+    residual : tuple of 8 float
+        ``(I_meas - I_idle - k_I |u|) / sigma`` (dimensionless, noise sigmas).
+    evidence : tuple of 8 float
+        Larger of the two CUSUM statistics divided by the threshold: a fault is
+        declared when it reaches 1 (frozen once a fault is declared).
+    changed : bool
+        True if this update declared at least one new fault (the allocation's
+        pseudoinverse must be recomputed).
+
+    Notes
+    -----
+    ``psi``, ``mode`` and ``detected_at`` change only when a fault is declared:
+    successive outputs share the same read-only objects until then. The
+    per-sample fields are tuples, which are cheaper to build than arrays;
+    ``numpy.asarray`` turns any of them into an (8,) array.
+    """
+
+    t: float
+    psi: np.ndarray
+    mode: np.ndarray
+    detected_at: tuple
+    observable: tuple
+    residual: tuple
+    evidence: tuple
+    changed: bool
+
+    def as_dict(self) -> dict:
+        """JSON-ready copy: plain lists, ``None`` for undetected faults, no NaN."""
+        return {
+            "t": self.t,
+            "psi": self.psi.tolist(),
+            "mode": self.mode.tolist(),
+            "detected_at": list(self.detected_at),
+            "observable": list(self.observable),
+            "residual": list(self.residual),
+            "evidence": list(self.evidence),
+            "changed": self.changed,
+        }
+
+
+def _frozen(values: list, dtype: type) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    array.flags.writeable = False
+    return array
+
+
+def _check_positive(name: str, value: float) -> float:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+        msg = f"{name} must be a finite number > 0, got {value!r}"
+        raise ConfigurationError(msg)
+    return float(value)
+
+
+def _check_window(window: int) -> int:
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1:
+        msg = f"window must be an integer >= 1 (samples), got {window!r}"
+        raise ConfigurationError(msg)
+    return int(window)
+
+
+def _signature(effort: float, mode: int, params: OdinParameters, sigma: float) -> float:
+    """Shift of the normalised residual (sigmas) that ``mode`` causes at ``|effort|`` (N)."""
+    effort = min(abs(effort), params.thrust_max)
+    if mode == FAULT_LOST_PROPELLER:
+        return -params.k_I * effort / sigma
+    if mode == FAULT_JAMMED:
+        if effort == 0.0:
+            return 0.0
+        return (params.I_stall - params.I_idle - params.k_I * effort) / sigma
+    msg = (
+        f"mode must be {FAULT_LOST_PROPELLER} (lost propeller) or {FAULT_JAMMED} (jammed), "
+        f"got {mode!r}"
+    )
+    raise ConfigurationError(msg)
+
+
+def false_alarm_bound(n_samples: float, threshold: float = DEFAULT_THRESHOLD) -> float:
+    """Upper bound on the probability of any false alarm in ``n_samples`` test-samples.
+
+    ``min(1, n exp(-h))`` (Ville's inequality applied to each CUSUM restart,
+    see the module docstring). Count one test-sample per thruster, per test
+    (lost, jammed) and per update: a 1000 s run at 10 ms with 8 thrusters is
+    ``n_samples = 1.6e6``.
+    """
+    n = float(n_samples)
+    if not (math.isfinite(n) and n >= 0.0):
+        msg = f"n_samples must be a finite number >= 0, got {n_samples!r}"
+        raise ConfigurationError(msg)
+    _check_positive("threshold", threshold)
+    return min(1.0, n * math.exp(-threshold))
+
+
+def in_control_run_length(shift: float, threshold: float = DEFAULT_THRESHOLD) -> float:
+    """Siegmund's approximation of a test's mean run length to a false alarm (samples).
+
+    For a CUSUM of the log-likelihood ratio of a residual shift ``d`` (sigmas)
+    against health, i.e. a CUSUM of ``r`` with reference ``d / 2`` and threshold
+    ``h / d``, Siegmund's formula gives
+    ``ARL0 = (exp(x) - x - 1) / (d**2 / 2)`` with ``x = h + 1.166 d``. It ignores
+    the per-sample cap (``window = 1``); the cap can only lengthen the run.
+    Returns ``math.inf`` where ``exp(x)`` overflows or ``d = 0`` (no evidence).
+    At ``h = 25`` the shortest value, near ``d = 1.7``, is about ``3.6e11``.
+    """
+    d = abs(float(shift))
+    h = _check_positive("threshold", threshold)
+    if not math.isfinite(d):
+        msg = f"shift must be a finite number of sigmas, got {shift!r}"
+        raise ConfigurationError(msg)
+    x = h + 1.166 * d
+    if d == 0.0 or x > 700.0:
+        return math.inf
+    return (math.exp(x) - x - 1.0) / (0.5 * d * d)
+
+
+def expected_detection_latency(
+    thrust: float,
+    mode: int = FAULT_LOST_PROPELLER,
+    *,
+    params: OdinParameters | None = None,
+    current_noise_sigma: float = 0.05,
+    period: float = 0.01,
+    threshold: float = DEFAULT_THRESHOLD,
+    window: int = DEFAULT_WINDOW,
+) -> float:
+    """Expected time (s) from a fault's onset to its declaration at a constant command.
+
+    The count starts with the first measurement taken after the onset (one
+    ``period`` after it when the fault starts at a sample instant). With the
+    shift ``delta`` of the residual that the fault causes at effort
+    ``min(|thrust|, thrust_max)`` (N), each sample adds
+    ``min(l, h / window)`` with ``l ~ N(delta**2 / 2, delta**2)`` nats, and by
+    Wald's identity the expected number of samples is
+    ``max(window, h / E[min(l, h / window)])`` (overshoot and the rare
+    reflection at zero neglected; simulation agrees within about half a sample
+    for ``delta >= 2``). Returns ``math.inf`` when the fault leaves the current
+    unchanged (zero command).
+
+    Parameters
+    ----------
+    thrust : float
+        Commanded force (N) held during the fault.
+    mode : int
+        1 lost propeller or 2 jammed.
+    params, current_noise_sigma, period, threshold, window
+        As for :class:`CurrentFaultDetector`.
+
+    Returns
+    -------
+    float
+        Expected latency (s); ``window * period`` at best.
+    """
+    params = OdinParameters() if params is None else params
+    sigma = _check_positive("current_noise_sigma", current_noise_sigma)
+    period = _check_positive("period", period)
+    h = _check_positive("threshold", threshold)
+    window = _check_window(window)
+    thrust = float(thrust)
+    if not math.isfinite(thrust):
+        msg = f"thrust must be a finite force (N), got {thrust!r}"
+        raise ConfigurationError(msg)
+    delta = abs(_signature(thrust, mode, params, sigma))
+    if delta == 0.0:
+        return math.inf
+    cap = h / window
+    mean = 0.5 * delta * delta
+    z = (mean - cap) / delta
+    normal_cdf = 0.5 * math.erfc(-z / math.sqrt(2.0))
+    normal_pdf = math.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi)
+    # E[min(l, c)] = E[l] - E[(l - c)^+] for a Gaussian l.
+    mean_increment = mean - (mean - cap) * normal_cdf - delta * normal_pdf
+    if mean_increment <= 0.0:
+        return math.inf
+    return max(float(window), h / mean_increment) * period
+
+
+class CurrentFaultDetector:
+    """Per-thruster CUSUM fault detection and isolation from motor currents.
+
+    Parameters
+    ----------
+    params : OdinParameters, optional
+        Thruster and current model: ``thrust_max`` (N), ``thrust_tau`` (s),
+        ``I_idle`` (A), ``k_I`` (A/N), ``I_stall`` (A). When ``thrust_tau > 0``
+        the detector tracks the lagged effort with the exact discretisation of
+        the first-order lag over one ``period`` (from zero effort at reset).
+    current_noise_sigma : float
+        Standard deviation of the current measurement noise (A), 0.05 A.
+    period : float
+        Time between updates (s), the control period, 10 ms.
+    window : int
+        Fewest consecutive samples of evidence before a declaration (3): the
+        per-sample log-likelihood increment is capped at ``threshold / window``.
+    threshold : float
+        CUSUM threshold ``h`` (nats), 25: see :func:`false_alarm_bound`.
+    min_snr : float
+        Fault signature (sigmas) below which a sample is reported unobservable, 3.
+
+    Notes
+    -----
+    Timing: ``update(t, thrust_cmd, current)`` takes the current measured at
+    ``t`` and the command the plant held while that current was produced, i.e.
+    the command applied over ``[t - period, t)``, which is the previous control
+    step's command; the master passes it. (With an ideal thruster the current is
+    a direct function of the held command; a master that reads the current
+    after setting a new command on a direct-feedthrough plant must pass that new
+    command instead.) ``t`` must increase from update to update.
+
+    The update is scalar Python over the 8 thrusters with the state kept in
+    preallocated lists: cheaper than NumPy on 8-element arrays. See the module
+    docstring for the decision rule and its false-alarm bound.
+    """
+
+    def __init__(
+        self,
+        params: OdinParameters | None = None,
+        *,
+        current_noise_sigma: float = 0.05,
+        period: float = 0.01,
+        window: int = DEFAULT_WINDOW,
+        threshold: float = DEFAULT_THRESHOLD,
+        min_snr: float = DEFAULT_MIN_SNR,
+    ):
+        self.params = OdinParameters() if params is None else params
+        if not isinstance(self.params, OdinParameters):
+            msg = f"params must be OdinParameters, got {type(self.params).__name__}"
+            raise ConfigurationError(msg)
+        self.current_noise_sigma = _check_positive("current_noise_sigma", current_noise_sigma)
+        self.period = _check_positive("period", period)
+        self.window = _check_window(window)
+        self.threshold = _check_positive("threshold", threshold)
+        if not (isinstance(min_snr, (int, float)) and math.isfinite(min_snr) and min_snr >= 0.0):
+            msg = f"min_snr must be a finite number >= 0 (sigmas), got {min_snr!r}"
+            raise ConfigurationError(msg)
+        self.min_snr = float(min_snr)
+        p = self.params
+        inv_sigma = 1.0 / self.current_noise_sigma
+        # Constants of the per-thruster loop, in residual units (sigmas).
+        self._inv_sigma = inv_sigma
+        self._lost_gain = p.k_I * inv_sigma
+        self._jam_offset = (p.I_stall - p.I_idle) * inv_sigma
+        self._cap = self.threshold / self.window
+        self._lag = math.exp(-self.period / p.thrust_tau) if p.thrust_tau > 0.0 else None
+        self._effort = [0.0] * N_THRUSTERS
+        self._s_lost = [0.0] * N_THRUSTERS
+        self._s_jam = [0.0] * N_THRUSTERS
+        self._mode = [0] * N_THRUSTERS
+        self._detected: list[float | None] = [None] * N_THRUSTERS
+        self._residual = [0.0] * N_THRUSTERS
+        self._observable = [False] * N_THRUSTERS
+        self._evidence = [0.0] * N_THRUSTERS
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every declared fault and all accumulated evidence; zero the lag state."""
+        for i in range(N_THRUSTERS):
+            self._effort[i] = 0.0
+            self._s_lost[i] = 0.0
+            self._s_jam[i] = 0.0
+            self._mode[i] = 0
+            self._detected[i] = None
+            self._evidence[i] = 0.0
+        self._t_last = -math.inf
+        self._publish_latched()
+
+    def _publish_latched(self) -> None:
+        """Rebuild the shared read-only snapshots of what only changes on a declaration."""
+        self._psi_out = _frozen([0.0 if m else 1.0 for m in self._mode], float)
+        self._mode_out = _frozen(self._mode, np.int64)
+        self._detected_out = tuple(self._detected)
+
+    @staticmethod
+    def _as_list(name: str, values, unit: str) -> list[float]:
+        if isinstance(values, np.ndarray):
+            if values.shape != (N_THRUSTERS,) or values.dtype.kind not in "fiu":
+                msg = (
+                    f"{name} must be a real array of shape ({N_THRUSTERS},) ({unit}), "
+                    f"got shape {values.shape} dtype {values.dtype}"
+                )
+                raise ConfigurationError(msg)
+            out = values.tolist()
+        else:
+            try:
+                out = [float(v) for v in values]
+            except (TypeError, ValueError) as exc:
+                msg = f"{name} must be {N_THRUSTERS} numbers ({unit}), got {values!r}"
+                raise ConfigurationError(msg) from exc
+            if len(out) != N_THRUSTERS:
+                msg = f"{name} must hold {N_THRUSTERS} values, got {len(out)}"
+                raise ConfigurationError(msg)
+        if not math.isfinite(sum(out)):
+            bad = [i + 1 for i, v in enumerate(out) if not math.isfinite(v)]
+            msg = f"{name} must be finite ({unit}); thruster(s) {bad or 'all'} are not: {out}"
+            raise ConfigurationError(msg)
+        return out
+
+    def update(self, t: float, thrust_cmd, current) -> FdiOutput:
+        """Take one current measurement and return the updated fault belief.
+
+        Parameters
+        ----------
+        t : float
+            Time of the current measurement (s); strictly increasing.
+        thrust_cmd : array_like, shape (8,)
+            Command (N) the plant held while ``current`` was produced (the
+            previous control step's command); saturated at ``thrust_max`` here.
+        current : array_like, shape (8,)
+            Measured motor currents (A).
+
+        Returns
+        -------
+        FdiOutput
+
+        Raises
+        ------
+        ConfigurationError
+            On a wrong shape, a non-finite value or a time that does not increase;
+            the detector's state is then unchanged.
+        """
+        try:
+            t = float(t)
+        except (TypeError, ValueError) as exc:
+            msg = f"t must be a time in seconds, got {t!r}"
+            raise ConfigurationError(msg) from exc
+        if not (math.isfinite(t) and t > self._t_last):
+            msg = f"t must be a finite time (s) after the previous update {self._t_last}, got {t!r}"
+            raise ConfigurationError(msg)
+        cmd = self._as_list("thrust_cmd", thrust_cmd, "N")
+        cur = self._as_list("current", current, "A")
+        self._t_last = t
+
+        p = self.params
+        u_max = p.thrust_max
+        idle = p.I_idle
+        k_i = p.k_I
+        inv_sigma = self._inv_sigma
+        lost_gain = self._lost_gain
+        jam_offset = self._jam_offset
+        cap = self._cap
+        h = self.threshold
+        min_snr = self.min_snr
+        lag = self._lag
+        effort = self._effort
+        s_lost = self._s_lost
+        s_jam = self._s_jam
+        mode = self._mode
+        residual = self._residual
+        observable = self._observable
+        evidence = self._evidence
+        changed = False
+        for i in range(N_THRUSTERS):
+            u = cmd[i]
+            if u > u_max:
+                u = u_max
+            elif u < -u_max:
+                u = -u_max
+            if lag is not None:
+                u = u + (effort[i] - u) * lag
+                effort[i] = u
+            a = u if u >= 0.0 else -u
+            r = (cur[i] - idle - k_i * a) * inv_sigma
+            residual[i] = r
+            d_lost = lost_gain * a  # lost propeller shifts r by -d_lost
+            d_jam = jam_offset - d_lost if a != 0.0 else 0.0  # a jam shifts r by +d_jam
+            observable[i] = d_lost >= min_snr and abs(d_jam) >= min_snr
+            if mode[i]:
+                continue
+            inc = -d_lost * (r + 0.5 * d_lost)
+            s = s_lost[i] + (inc if inc < cap else cap)
+            s_lost[i] = s if s > 0.0 else 0.0
+            inc = d_jam * (r - 0.5 * d_jam)
+            s = s_jam[i] + (inc if inc < cap else cap)
+            s_jam[i] = s if s > 0.0 else 0.0
+            s = s_lost[i] if s_lost[i] > s_jam[i] else s_jam[i]
+            evidence[i] = s / h
+            if s >= h:
+                mode[i] = FAULT_JAMMED if s_jam[i] >= s_lost[i] else FAULT_LOST_PROPELLER
+                self._detected[i] = self._t_last
+                changed = True
+        if changed:
+            self._publish_latched()
+        return FdiOutput(
+            self._t_last,
+            self._psi_out,
+            self._mode_out,
+            self._detected_out,
+            tuple(observable),
+            tuple(residual),
+            tuple(evidence),
+            changed,
+        )
+
+    def expected_latency(self, thrust: float, mode: int = FAULT_LOST_PROPELLER) -> float:
+        """:func:`expected_detection_latency` (s) with this detector's settings."""
+        return expected_detection_latency(
+            thrust,
+            mode,
+            params=self.params,
+            current_noise_sigma=self.current_noise_sigma,
+            period=self.period,
+            threshold=self.threshold,
+            window=self.window,
+        )
