@@ -8,12 +8,15 @@ from .errors import (
     InfeasibleTaskError,
     KinematicSingularityError,
 )
+from .fault_detection import CurrentFaultDetector, FdiOutput
 from .parameters import N_DOF, N_THRUSTERS, OdinParameters
 from .reference_plant import ReferencePlant
 
 __all__ = [
     "AllocationError",
     "ConfigurationError",
+    "CurrentFaultDetector",
+    "FdiOutput",
     "FtcError",
     "InfeasibleTaskError",
     "KinematicSingularityError",
