@@ -18,8 +18,8 @@ residual ``r_k`` is ``l_k = delta_k r_k - delta_k**2 / 2`` (nats). Each test kee
 ``S_k = max(0, S_{k-1} + min(l_k, c))`` and declares the fault when
 ``S_k >= h``, with ``h = threshold`` (25 nats by default) and the per-sample cap
 ``c = h / window`` (``window = 3``): no fault is declared on fewer than
-``window`` consecutive samples of evidence, so one or two gross outliers cannot
-latch a thruster off, whatever their size.
+``window`` samples of evidence, so fewer than ``window`` gross outliers (one or
+two spikes) cannot latch a thruster off, whatever their size.
 
 Under health ``exp(sum l_k)`` over any stretch of samples is a non-negative
 martingale of mean 1 (the shift is fixed by the command before the noise of the
@@ -30,8 +30,8 @@ only lowers ``S``, hence ``P(false alarm within n samples) <= n exp(-h)`` per
 test, for any command history. The nominal target run (1000 s at 10 ms, 8
 thrusters, two tests each: ``n = 1.6e6`` test-samples) gives
 ``1.6e6 * exp(-25) = 2.2e-5``. The bound is loose: the jam test's shift is at
-least 76 sigma at default parameters, so its ``l_k`` under health is about
-``-2900`` nats per sample and it never drifts up; and Siegmund's approximation of
+least 76 sigma at default parameters, so its ``l_k`` under health is below
+``-2800`` nats per sample and it never drifts up; and Siegmund's approximation of
 the lost-propeller test's in-control run length, ``ARL0 ~ 2 exp(h + 1.166 d) / d**2``
 at a constant shift ``d``, is shortest near ``d = 1.7`` where it is about
 ``3.6e11`` samples, i.e. ``8e5 / 3.6e11 = 2e-6`` for the whole run.
@@ -39,9 +39,9 @@ at a constant shift ``d``, is shortest near ``d = 1.7`` where it is about
 Detection latency follows from Wald's identity: at a constant command the
 expected number of post-onset samples to the declaration is about
 ``max(window, h / E[min(l, c)])`` with ``l ~ N(delta**2/2, delta**2)``, see
-:func:`expected_detection_latency`. A lost propeller at 3 N (``delta = 6``) or
-any jam takes ``window = 3`` samples (30 ms at 10 ms); at 1 N (``delta = 2``)
-about 13 samples.
+:func:`expected_detection_latency`. Any jam takes exactly ``window = 3`` samples
+(30 ms at 10 ms), a lost propeller at 3 N (``delta = 6``) 3.05 expected (3.1
+measured), at 1 N (``delta = 2``) about 13.
 
 Observability: a lost propeller changes the current by ``k_I |u|`` only, so at
 a near-zero command it is invisible. ``FdiOutput.observable`` is False for a
@@ -78,7 +78,7 @@ DEFAULT_THRESHOLD = 25.0
 """CUSUM threshold ``h`` (nats): ``P(false alarm in n test-samples) <= n exp(-h)``."""
 
 DEFAULT_WINDOW = 3
-"""Fewest consecutive samples of evidence before a fault is declared."""
+"""Fewest samples of evidence before a fault is declared (caps the per-sample increment)."""
 
 DEFAULT_MIN_SNR = 3.0
 """Smallest fault signature (in noise sigmas) for which a sample counts as observable."""
@@ -233,10 +233,11 @@ def expected_detection_latency(
     ``min(|thrust|, thrust_max)`` (N), each sample adds
     ``min(l, h / window)`` with ``l ~ N(delta**2 / 2, delta**2)`` nats, and by
     Wald's identity the expected number of samples is
-    ``max(window, h / E[min(l, h / window)])`` (overshoot and the rare
-    reflection at zero neglected; simulation agrees within about half a sample
-    for ``delta >= 2``). Returns ``math.inf`` when the fault leaves the current
-    unchanged (zero command).
+    ``max(window, h / E[min(l, h / window)])``. Neglecting the overshoot of
+    ``h`` and the reflections at zero makes this a slight underestimate: in
+    simulation (``tests/bench_fault_detection.py``) the mean is at most about
+    0.7 sample longer for ``delta >= 2`` (1 N at the defaults). Returns
+    ``math.inf`` when the fault leaves the current unchanged (zero command).
 
     Parameters
     ----------
@@ -291,8 +292,8 @@ class CurrentFaultDetector:
     period : float
         Time between updates (s), the control period, 10 ms.
     window : int
-        Fewest consecutive samples of evidence before a declaration (3): the
-        per-sample log-likelihood increment is capped at ``threshold / window``.
+        Fewest samples of evidence before a declaration (3): the per-sample
+        log-likelihood increment is capped at ``threshold / window``.
     threshold : float
         CUSUM threshold ``h`` (nats), 25: see :func:`false_alarm_bound`.
     min_snr : float
