@@ -427,6 +427,10 @@ def _axis_margins(kp: float, kv: float, period: float | None, delay_steps: int) 
             if gm_nyquist < gm:
                 gm, wpc = gm_nyquist, math.pi / loop.dt
         sm = min(float(sm), abs(1.0 + at_nyquist))
+    else:
+        # |1 + L| tends to |1 + D| at infinite frequency; when that limit is
+        # the infimum stability_margins finds no minimum and returns inf.
+        sm = min(float(sm), abs(1.0 + float(np.asarray(loop.D)[0, 0])))
     pm = float(pm)
     wgc = float(wgc)
     delay_margin = math.radians(pm) / wgc if wgc > 0.0 and math.isfinite(pm) else math.nan

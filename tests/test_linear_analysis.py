@@ -181,6 +181,16 @@ def test_continuous_phase_margin_matches_closed_form(kp, kv):
     assert m["gain_margin"] == math.inf
 
 
+@pytest.mark.parametrize("zeta", [0.3, 0.6, 1.0, 2.0])
+def test_continuous_stability_margin_matches_closed_form(zeta):
+    # |1 + L(jw)|^2 = 1 + (Kv^2 - 2 Kp) / w^2 + Kp^2 / w^4: its least value is
+    # 2 zeta sqrt(1 - zeta^2) below zeta = 1/sqrt(2), else the limit 1 at w -> inf.
+    wn = 3.0
+    expected = 2.0 * zeta * math.sqrt(1.0 - zeta**2) if zeta < math.sqrt(0.5) else 1.0
+    m = la.loop_margins(wn**2, 2.0 * zeta * wn)[0]
+    assert_allclose(m["stability_margin"], expected, rtol=1e-6)
+
+
 @pytest.mark.parametrize("period", [1e-4, 1e-3, 1e-2])
 def test_discrete_phase_margin_tends_to_continuous_minus_hold_lag(period):
     # The zero-order hold adds a lag of w h / 2 at the crossover (to first
