@@ -43,7 +43,7 @@ _COMMON_SOURCES = ("model.c", "variables.c", "fmu.c")
 # binary computes what the source says on every machine. Only the FMI entry
 # points are visible: the FMI headers mark them with visibility("default").
 _CMAKE_OPTIONS = {
-    "CMAKE_C_FLAGS:STRING": "-Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off",
+    "CMAKE_C_FLAGS:STRING": "-Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off -fno-math-errno",
     "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
     "CMAKE_C_STANDARD": "99",
 }

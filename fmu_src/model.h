@@ -16,7 +16,7 @@
 #define ODIN_OK 0
 #define ODIN_PITCH_LIMIT 1     /* cos(theta) <= cos(ODIN_PITCH_LIMIT_RAD), or theta not finite */
 #define ODIN_NONFINITE 2       /* a derivative or a new state is inf/NaN */
-#define ODIN_SINGULAR_MASS 3   /* the mass matrix is not invertible */
+#define ODIN_SINGULAR_MASS 3   /* the mass matrix is not symmetric positive definite */
 
 /* The physical parameters, the fields of ftc_component.parameters.OdinParameters (SI). */
 typedef struct {
@@ -37,7 +37,7 @@ typedef struct {
     double mass[36];       /* M = M_RB + M_A */
     double mass_inv[36];   /* M^-1 */
     double E[48];          /* thruster configuration matrix, 6x8 */
-    int valid;             /* 1 when mass_inv holds M^-1 */
+    int valid;             /* 1 when M is positive definite and mass_inv holds M^-1 */
 } OdinDerived;
 
 /* The inputs held over a step. */
@@ -49,7 +49,7 @@ typedef struct {
 
 void odin_default_params(OdinParams *p);
 
-/* Derived quantities; returns ODIN_SINGULAR_MASS if M cannot be inverted. */
+/* Derived quantities; returns ODIN_SINGULAR_MASS unless M is positive definite. */
 int odin_derive(const OdinParams *p, OdinDerived *d);
 
 /* Matrices and forces of Eq. 1 */
@@ -71,6 +71,12 @@ int odin_euler_rate_matrix(const double eta[6], double J2[9]);
 /* Thruster model (SPEC sec. 2) */
 double odin_saturate(double cmd, double thrust_max);
 int odin_state_count(const OdinParams *p);  /* 20 with a lag, else 12 */
+/* Thruster i (0-based): effort u_i (N), delivered force (N), motor current (A). */
+double odin_effort_of(const OdinParams *p, const double x[ODIN_NX], const double thrust_cmd[8],
+                      int i);
+double odin_thruster_force(double effort, int fault, double efficiency);
+double odin_thruster_current(const OdinParams *p, double effort, int fault);
+/* The same for all eight thrusters. */
 void odin_thruster_effort(const OdinParams *p, const double x[ODIN_NX],
                           const double thrust_cmd[8], double effort[8]);
 void odin_delivered_thrust(const double effort[8], const int fault[8],

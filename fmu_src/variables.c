@@ -134,8 +134,8 @@ void model_set_start_values(ModelData *md) {
 
 int model_check_initial(const ModelData *md, char *msg, size_t n) {
     if (!md->d.valid) {
-        snprintf(msg, n, "the mass matrix M = M_RB + M_A is singular for these parameters "
-                         "(check m, zG, r, rho, rho_v)");
+        snprintf(msg, n, "the mass matrix M = M_RB + M_A is not positive definite for these "
+                         "parameters (is zG too large for m, r, rho, rho_v?)");
         return MODEL_ERROR;
     }
     if (!odin_pitch_ok(md->x[4])) {
@@ -160,7 +160,7 @@ static int derivative_error(const ModelData *md, int status, char *msg, size_t n
                          "(|theta| must stay below %.1f deg)",
                  md->x[4], md->x[4] * 180.0 / 3.141592653589793, ODIN_PITCH_LIMIT_DEG);
     } else if (status == ODIN_SINGULAR_MASS) {
-        snprintf(msg, n, "the mass matrix is singular for these parameters");
+        snprintf(msg, n, "the mass matrix is not positive definite for these parameters");
     } else {
         snprintf(msg, n, "the state derivatives are not finite at this state");
     }
@@ -178,7 +178,6 @@ int model_get_derivatives(const ModelData *md, double dx[ODIN_NX], char *msg, si
 }
 
 int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, size_t n) {
-    double effort[ODIN_N_THRUSTERS], out[ODIN_N_THRUSTERS];
     if (in_block(vr, VR_THRUST_CMD, ODIN_N_THRUSTERS)) {
         *value = md->thrust_cmd[vr - VR_THRUST_CMD];
     } else if (in_block(vr, VR_EFFICIENCY, ODIN_N_THRUSTERS)) {
@@ -186,13 +185,13 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
     } else if (in_block(vr, VR_ETA, 2 * ODIN_N_DOF)) {
         *value = md->x[vr - VR_ETA];
     } else if (in_block(vr, VR_THRUST, ODIN_N_THRUSTERS)) {
-        odin_thruster_effort(&md->p, md->x, md->thrust_cmd, effort);
-        odin_delivered_thrust(effort, md->fault, md->efficiency, out);
-        *value = out[vr - VR_THRUST];
+        const int i = (int)(vr - VR_THRUST);
+        *value = odin_thruster_force(odin_effort_of(&md->p, md->x, md->thrust_cmd, i),
+                                     md->fault[i], md->efficiency[i]);
     } else if (in_block(vr, VR_CURRENT, ODIN_N_THRUSTERS)) {
-        odin_thruster_effort(&md->p, md->x, md->thrust_cmd, effort);
-        odin_motor_current(&md->p, effort, md->fault, out);
-        *value = out[vr - VR_CURRENT];
+        const int i = (int)(vr - VR_CURRENT);
+        *value = odin_thruster_current(&md->p, odin_effort_of(&md->p, md->x, md->thrust_cmd, i),
+                                       md->fault[i]);
     } else if (in_block(vr, VR_ETA0, ODIN_N_DOF)) {
         *value = md->eta0[vr - VR_ETA0];
     } else if (in_block(vr, VR_NU0, ODIN_N_DOF)) {

@@ -1,0 +1,355 @@
+"""The plant FMU's build, cache, validity, and its one interface in C, XML and Python."""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import math
+import re
+import shutil
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import fmpy
+import pytest
+from fmpy.validation import validate_fmu
+from fmu_helpers import unzipped
+
+from co_sim import fmu_build
+from co_sim import fmu_variables as fv
+from co_sim.cli import main as cli_main
+from co_sim.errors import FmuBuildError, UsageError
+from ftc_component.parameters import PITCH_LIMIT_RAD, OdinParameters
+
+SRC = Path(__file__).resolve().parent.parent / "fmu_src"
+
+
+def _config_defines() -> dict[str, str]:
+    text = (SRC / "config.h").read_text()
+    return dict(re.findall(r"^#define[ \t]+(\w+)[ \t]+(.+?)[ \t]*(?:/\*.*)?$", text, flags=re.M))
+
+
+def _xml_variables(version: int) -> dict[str, dict[str, str]]:
+    """name -> attributes (merged with the FMI 2 type element) of the source XML."""
+    root = ET.parse(SRC / f"fmi{version}" / "modelDescription.xml").getroot()
+    out = {}
+    if version == 2:
+        for sv in root.iter("ScalarVariable"):
+            (typed,) = list(sv)
+            attrs = {**sv.attrib, **typed.attrib, "type": typed.tag}
+            out[sv.get("name")] = attrs
+    else:
+        for el in root.find("ModelVariables"):
+            out[el.get("name")] = {**el.attrib, "type": el.tag}
+    return out
+
+
+# ---------------------------------------------------------------------------- the FMU file
+
+
+def test_fmu_passes_fmpy_validation(plant_fmu: Path) -> None:
+    assert validate_fmu(str(plant_fmu)) == []
+
+
+def test_fmu_holds_description_sources_and_binary(plant_fmu: Path) -> None:
+    version = 2 if fmpy.read_model_description(str(plant_fmu)).fmiVersion == "2.0" else 3
+    platform_dir = fmpy.platform if version == 2 else fmpy.platform_tuple
+    names = set(zipfile.ZipFile(plant_fmu).namelist())
+    expected = {
+        "modelDescription.xml",
+        f"binaries/{platform_dir}/odin.so",
+        *(f"sources/{n}" for n in fmu_build.source_files(version)),
+        *(f"sources/{n}" for n in ("config.h", "model.h", "variables.h", "fmu.h")),
+    }
+    if version == 3:
+        expected.add("sources/buildDescription.xml")
+    assert expected <= names
+    other = 3 if version == 2 else 2
+    assert f"sources/fmi{other}.c" not in names
+
+
+@pytest.mark.parametrize(
+    ("symbol", "exported"),
+    [
+        ("DoStep", True),
+        ("GetReal_or_Float64", True),
+        ("odin_derivatives", False),
+        ("odin_rk4_substep", False),
+        ("fmu_do_step", False),
+        ("model_get_real", False),
+    ],
+)
+def test_only_fmi_entry_points_are_exported(plant_fmu: Path, symbol: str, exported: bool) -> None:
+    md = fmpy.read_model_description(str(plant_fmu))
+    prefix = "fmi2" if md.fmiVersion == "2.0" else "fmi3"
+    if symbol == "GetReal_or_Float64":
+        symbol = "fmi2GetReal" if prefix == "fmi2" else "fmi3GetFloat64"
+    elif symbol == "DoStep":
+        symbol = f"{prefix}DoStep"
+    platform_dir = fmpy.platform if prefix == "fmi2" else fmpy.platform_tuple
+    library = Path(unzipped(plant_fmu)) / "binaries" / platform_dir / "odin.so"
+    lib = ctypes.CDLL(str(library))
+    assert hasattr(lib, symbol) is exported
+
+
+def test_model_descriptions_use_the_documented_sources() -> None:
+    root2 = ET.parse(SRC / "fmi2" / "modelDescription.xml").getroot()
+    for kind in ("ModelExchange", "CoSimulation"):
+        files = [f.get("name") for f in root2.find(kind).iter("File")]
+        assert tuple(files) == fmu_build.source_files(2)
+    build3 = ET.parse(SRC / "fmi3" / "buildDescription.xml").getroot()
+    files = [f.get("name") for f in build3.iter("SourceFile")]
+    assert tuple(files) == fmu_build.source_files(3)
+
+
+# ---------------------------------------------------------------------------- one interface
+
+
+def test_config_h_agrees_with_fmu_variables() -> None:
+    d = _config_defines()
+    assert d["MODEL_IDENTIFIER"] == fv.MODEL_IDENTIFIER
+    assert d["INSTANTIATION_TOKEN"] == f'"{fv.INSTANTIATION_TOKEN}"'
+    assert int(d["ODIN_NX"]) == fv.N_STATES
+    assert int(d["VR_TIME"]) == fv.VR_TIME
+    blocks = {
+        "VR_THRUST_CMD": fv.THRUST_CMD,
+        "VR_EFFICIENCY": fv.EFFICIENCY,
+        "VR_FAULT": fv.FAULT,
+        "VR_ETA": fv.ETA,
+        "VR_NU": fv.NU,
+        "VR_THRUST": fv.THRUST,
+        "VR_CURRENT": fv.CURRENT,
+        "VR_ETA0": fv.ETA0,
+        "VR_NU0": fv.NU0,
+        "VR_DER_ETA": fv.DER_ETA,
+        "VR_DER_NU": fv.DER_NU,
+        "VR_THRUST_LAG": fv.THRUST_LAG,
+        "VR_DER_THRUST_LAG": fv.DER_THRUST_LAG,
+    }
+    for macro, vrs in blocks.items():
+        assert int(d[macro]) == vrs[0], macro
+        assert list(vrs) == list(range(vrs[0], vrs[0] + len(vrs))), macro
+    assert int(d["VR_INTERNAL_STEP"]) == fv.PARAMETERS["internal_step"]
+    assert int(d["VR_PARAM_FIRST"]) == fv.PARAMETERS["r"]
+    assert int(d["VR_COUNT"]) == max(fv.VARIABLES.values()) + 1
+    # the per-parameter macros, in OdinParameters order
+    macro_of = {"R": "VR_R_V", "rho_v": "VR_RHO_V", "zG": "VR_ZG", "k_I": "VR_K_I"}
+    for name in fv.PHYSICAL_PARAMETERS:
+        macro = macro_of.get(name, f"VR_{name.upper()}")
+        assert int(d[macro]) == fv.PARAMETERS[name], name
+
+
+def test_config_h_defaults_are_the_python_defaults() -> None:
+    d = _config_defines()
+    macro_of = {
+        "R": "DEFAULT_R_V",
+        "rho_v": "DEFAULT_RHO_V",
+        "zG": "DEFAULT_ZG",
+        "k_I": "DEFAULT_K_I",
+    }
+    for name, value in OdinParameters().as_dict().items():
+        assert float(d[macro_of.get(name, f"DEFAULT_{name.upper()}")]) == value, name
+    assert [f.name for f in dataclasses.fields(OdinParameters)] == list(fv.PHYSICAL_PARAMETERS)
+
+
+def test_config_h_pitch_limit_is_the_python_limit() -> None:
+    d = _config_defines()
+    degrees = float(d["ODIN_PITCH_LIMIT_DEG"])
+    pi_literal = float(re.search(r"\(([\d.]+) / 180\.0\)", d["ODIN_PITCH_LIMIT_RAD"]).group(1))
+    assert pi_literal == math.pi
+    assert degrees * (pi_literal / 180.0) == PITCH_LIMIT_RAD
+    assert math.radians(degrees) == PITCH_LIMIT_RAD
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_description_agrees_with_fmu_variables(version: int) -> None:
+    variables = _xml_variables(version)
+    expected = dict(fv.VARIABLES)
+    if version == 3:
+        expected["time"] = fv.VR_TIME
+    assert {n: int(a["valueReference"]) for n, a in variables.items()} == expected
+    real = "Real" if version == 2 else "Float64"
+    integer = "Integer" if version == 2 else "Int32"
+    for name in fv.FAULT_NAMES:
+        assert variables[name]["type"] == integer
+        assert (variables[name]["min"], variables[name]["max"]) == ("0", "2")
+    for name, attrs in variables.items():
+        if name not in fv.FAULT_NAMES:
+            assert attrs["type"] == real, name
+    causality = {
+        **dict.fromkeys(fv.THRUST_CMD_NAMES + fv.EFFICIENCY_NAMES + fv.FAULT_NAMES, "input"),
+        **dict.fromkeys(fv.ETA_NAMES + fv.NU_NAMES + fv.THRUST_NAMES + fv.CURRENT_NAMES, "output"),
+        **dict.fromkeys((*fv.ETA0_NAMES, *fv.NU0_NAMES, *fv.PARAMETERS), "parameter"),
+    }
+    for name, attrs in variables.items():
+        assert attrs["causality"] == causality.get(
+            name, "local" if name != "time" else "independent"
+        )
+    # derivatives point at their states
+    for state, der in zip(fv.STATE_NAMES, (f"der({n})" for n in fv.STATE_NAMES), strict=True):
+        ref = variables[der]["derivative"]
+        if version == 3:
+            assert int(ref) == fv.VARIABLES[state]
+        else:
+            assert list(variables)[int(ref) - 1] == state
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_model_description_start_values(version: int) -> None:
+    variables = _xml_variables(version)
+    for name, value in OdinParameters().as_dict().items():
+        assert float(variables[name]["start"]) == value, name
+    d = _config_defines()
+    assert float(variables["internal_step"]["start"]) == float(d["DEFAULT_INTERNAL_STEP"])
+    for name in fv.THRUST_CMD_NAMES:
+        assert float(variables[name]["start"]) == float(d["DEFAULT_THRUST_CMD"])
+    for name in fv.EFFICIENCY_NAMES:
+        assert float(variables[name]["start"]) == float(d["DEFAULT_EFFICIENCY"])
+    for name in fv.FAULT_NAMES:
+        assert int(variables[name]["start"]) == int(d["DEFAULT_FAULT"])
+    for name in fv.ETA0_NAMES + fv.NU0_NAMES:
+        assert float(variables[name]["start"]) == 0.0
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_built_description_is_the_source_description(
+    version: int, plant_fmu2: Path, plant_fmu3: Path
+) -> None:
+    path = plant_fmu2 if version == 2 else plant_fmu3
+    with zipfile.ZipFile(path) as zf:
+        packed = zf.read("modelDescription.xml")
+    assert packed == (SRC / f"fmi{version}" / "modelDescription.xml").read_bytes()
+    md = fmpy.read_model_description(str(path))
+    assert md.coSimulation.modelIdentifier == fv.MODEL_IDENTIFIER
+    assert md.modelExchange.modelIdentifier == fv.MODEL_IDENTIFIER
+    assert md.guid == fv.INSTANTIATION_TOKEN
+    assert len(md.derivatives) == fv.N_STATES
+
+
+def test_variable_name_lookup() -> None:
+    assert fv.variable_name(fv.THRUST_CMD[2]) == "thrust_cmd[3]"
+    assert fv.variable_name(fv.DER_NU[5]) == "der(nu[6])"
+    assert fv.variable_name(fv.VR_TIME) == "time"
+    with pytest.raises(KeyError):
+        fv.variable_name(10_000)
+
+
+# ---------------------------------------------------------------------------- build and cache
+
+
+def test_ensure_fmu_reuses_the_cached_build(fmu_cache: Path, plant_fmu2: Path) -> None:
+    before = plant_fmu2.stat().st_mtime_ns
+    again = fmu_build.ensure_fmu(2, cache=fmu_cache)
+    assert again == plant_fmu2
+    assert again.stat().st_mtime_ns == before
+    assert not [p for p in fmu_cache.iterdir() if p.name.startswith(".")]
+
+
+def test_cache_key_depends_on_version(plant_fmu2: Path, plant_fmu3: Path) -> None:
+    assert plant_fmu2 != plant_fmu3
+    assert plant_fmu2.parent == plant_fmu3.parent
+    assert plant_fmu2.name.startswith("odin-fmi2-") and plant_fmu3.name.startswith("odin-fmi3-")
+
+
+@pytest.mark.parametrize(
+    ("env", "expected"),
+    [
+        ({"ODIN_FTC_CACHE_DIR": "{tmp}/override", "XDG_CACHE_HOME": "{tmp}/xdg"}, "override"),
+        ({"XDG_CACHE_HOME": "{tmp}/xdg"}, "xdg/odin-ftc-cosim"),
+        ({"HOME": "{tmp}/home"}, "home/.cache/odin-ftc-cosim"),
+    ],
+)
+def test_cache_dir_follows_the_environment(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, env: dict[str, str], expected: str
+) -> None:
+    for name in ("ODIN_FTC_CACHE_DIR", "XDG_CACHE_HOME"):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value.format(tmp=tmp_path))
+    assert fmu_build.cache_dir() == tmp_path / expected
+
+
+def test_build_refuses_to_overwrite_an_existing_file(tmp_path: Path) -> None:
+    target = tmp_path / "mine.fmu"
+    target.write_bytes(b"user data")
+    with pytest.raises(UsageError, match="refusing to overwrite"):
+        fmu_build.build_fmu(2, target)
+    assert target.read_bytes() == b"user data"
+
+
+def test_cli_refuses_to_overwrite_without_force(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "mine.fmu"
+    target.write_bytes(b"user data")
+    assert cli_main(["build-fmu", "--output", str(target)]) == 2
+    assert "refusing to overwrite" in capsys.readouterr().err
+    assert target.read_bytes() == b"user data"
+
+
+def test_cli_force_overwrites_with_a_valid_fmu(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "plant.fmu"
+    target.write_bytes(b"old")
+    assert cli_main(["build-fmu", "--fmi-version", "3", "--output", str(target), "--force"]) == 0
+    assert capsys.readouterr().out.strip() == str(target)
+    assert validate_fmu(str(target)) == []
+    assert fmpy.read_model_description(str(target)).fmiVersion == "3.0"
+
+
+def test_cli_prints_the_cached_fmu(
+    monkeypatch: pytest.MonkeyPatch,
+    fmu_cache: Path,
+    plant_fmu2: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+    assert cli_main(["build-fmu"]) == 0
+    assert capsys.readouterr().out.strip() == str(plant_fmu2)
+
+
+def test_unknown_fmi_version_is_refused() -> None:
+    with pytest.raises(UsageError, match="fmi_version must be 2 or 3"):
+        fmu_build.build_fmu(4)
+
+
+def test_compiler_errors_are_reported(tmp_path: Path) -> None:
+    broken = tmp_path / "src"
+    shutil.copytree(SRC, broken)
+    model_c = broken / "model.c"
+    model_c.write_text(
+        model_c.read_text() + "\nint odin_broken(void) { return undeclared_name; }\n"
+    )
+    with pytest.raises(FmuBuildError, match="building the FMU failed") as info:
+        fmu_build.build_fmu(2, tmp_path / "out.fmu", sources=broken)
+    assert "undeclared_name" in str(info.value)
+    assert not (tmp_path / "out.fmu").exists()
+
+
+def test_missing_source_is_reported(tmp_path: Path) -> None:
+    partial = tmp_path / "src"
+    shutil.copytree(SRC, partial)
+    (partial / "fmu.c").unlink()
+    with pytest.raises(FmuBuildError, match="fmu.c is missing"):
+        fmu_build.build_fmu(2, tmp_path / "out.fmu", sources=partial)
+
+
+@pytest.mark.parametrize(
+    ("present", "expected"),
+    [(("co_sim/_fmu_src", "fmu_src"), "co_sim/_fmu_src"), (("fmu_src",), "fmu_src"), ((), None)],
+)
+def test_sources_are_found_installed_first(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, present: tuple[str, ...], expected: str | None
+) -> None:
+    for directory in present:
+        (tmp_path / directory).mkdir(parents=True)
+        (tmp_path / directory / "config.h").write_text("/* */\n")
+    (tmp_path / "co_sim").mkdir(exist_ok=True)
+    monkeypatch.setattr(fmu_build, "__file__", str(tmp_path / "co_sim" / "fmu_build.py"))
+    if expected is None:
+        with pytest.raises(FmuBuildError, match="sources were not found"):
+            fmu_build.source_dir()
+    else:
+        assert fmu_build.source_dir() == tmp_path / expected
