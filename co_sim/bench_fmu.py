@@ -219,13 +219,18 @@ def bench_do_step(
     }
 
 
-def format_report(result: dict[str, object]) -> str:
-    """A human-readable report of :func:`bench_do_step`'s result."""
+def format_report(result: dict[str, object], command: str | None = None) -> str:
+    """A human-readable report of :func:`bench_do_step`'s result.
+
+    ``command`` is the command line to print (by default this process's).
+    """
+    if command is None:
+        command = " ".join([Path(sys.executable).name, *sys.argv])
     lines = [
         f"machine: {platform.machine()} {platform.processor() or ''} "
         f"{platform.system()} {platform.release()}, {os.cpu_count()} CPUs, "
         f"python {platform.python_version()}",
-        f"command: {' '.join([Path(sys.executable).name, '-m', 'co_sim.bench_fmu', *sys.argv[1:]])}",
+        f"command: {command}",
         f"FMI {result['fmi_version']} CS, step {result['step_size']} s, "
         f"{result['rounds']} rounds x {result['steps']} calls, timed in C (clock_gettime)",
     ]
@@ -250,9 +255,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--step-size", type=float, default=0.01)
     args = parser.parse_args(argv)
+    given = sys.argv[1:] if argv is None else argv
+    command = " ".join(["python -m co_sim.bench_fmu", *given])
     for version in args.fmi_version or [2, 3]:
         result = bench_do_step(version, args.rounds, args.steps, args.step_size)
-        print(format_report(result))
+        print(format_report(result, command))
     return 0
 
 

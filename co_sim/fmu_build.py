@@ -40,10 +40,13 @@ _COMMON_SOURCES = ("model.c", "variables.c", "fmu.c")
 
 # Compiler settings, written into the CMake cache by fmpy. The build type is
 # Release (-O3). -ffp-contract=off keeps a*b+c from being fused, so that the
-# binary computes what the source says on every machine. Only the FMI entry
-# points are visible: the FMI headers mark them with visibility("default").
+# binary computes what the source says on every machine; -fno-math-errno lets
+# the compiler pair sin/cos (errno is never read). Only the FMI entry points are
+# visible: the FMI headers mark them with visibility("default").
 _CMAKE_OPTIONS = {
-    "CMAKE_C_FLAGS:STRING": "-Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off -fno-math-errno",
+    "CMAKE_C_FLAGS:STRING": (
+        "-Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off -fno-math-errno"
+    ),
     "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
     "CMAKE_C_STANDARD": "99",
 }
