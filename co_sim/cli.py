@@ -18,6 +18,9 @@ __all__ = ["main", "build_parser"]
 # that ``ftc-cosim --help`` stays fast.
 _COMMANDS: dict[str, tuple[str, str]] = {
     "build-fmu": ("co_sim.fmu_build", "build the ODIN plant FMU and print its path"),
+    "run": ("co_sim.run_command", "co-simulate scenarios; write summary.json, log.mcap, figures"),
+    "replay": ("co_sim.replay_command", "re-run the controller from a log: verify, what-if"),
+    "log": ("co_sim.log_command", "inspect, recover and export run logs"),
 }
 
 

@@ -241,11 +241,15 @@ class RunLogWriter:
         tf_schema = w.register_schema(
             "foxglove.FrameTransform", "jsonschema", json.dumps(FRAME_TRANSFORM_SCHEMA).encode()
         )
-        fdi_schema = w.register_schema("odin.FdiEvent", "jsonschema", json.dumps(FDI_SCHEMA).encode())
+        fdi_schema = w.register_schema(
+            "odin.FdiEvent", "jsonschema", json.dumps(FDI_SCHEMA).encode()
+        )
         self._step_channel = w.register_channel(STEP_TOPIC, "cdr", step_schema)
         self._tf_channel = w.register_channel(TF_TOPIC, "json", tf_schema)
         self._fdi_channel = w.register_channel(FDI_TOPIC, "json", fdi_schema)
-        w.add_metadata("run", {k: json.dumps(v, sort_keys=True) for k, v in self._run_record.items()})
+        w.add_metadata(
+            "run", {k: json.dumps(v, sort_keys=True) for k, v in self._run_record.items()}
+        )
         # a fixed transform turning NED (z down) into Foxglove's z-up world view
         self._add_tf(0, "world", "ned", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
         return self
@@ -255,8 +259,8 @@ class RunLogWriter:
             "timestamp": _stamp(t_ns),
             "parent_frame_id": parent,
             "child_frame_id": child,
-            "translation": dict(zip("xyz", translation)),
-            "rotation": dict(zip("xyzw", rotation)),
+            "translation": dict(zip("xyz", translation, strict=True)),
+            "rotation": dict(zip("xyzw", rotation, strict=True)),
         }
         data = json.dumps(msg, separators=(",", ":")).encode()
         self._writer.add_message(self._tf_channel, t_ns, data, t_ns)
@@ -361,8 +365,5 @@ def read_run_log(path: Path) -> RunLog:
             raise
         msg = f"{str(path)!r} is not a readable MCAP file ({exc}); try 'ftc-cosim log recover'"
         raise LogError(msg) from None
-    steps = {
-        name: np.array([getattr(r, name) for r in records])
-        for name, _, _ in STEP_FIELDS
-    }
+    steps = {name: np.array([getattr(r, name) for r in records]) for name, _, _ in STEP_FIELDS}
     return RunLog(run=run, result=result, steps=steps, topics=topics)

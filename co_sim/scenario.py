@@ -24,6 +24,7 @@ __all__ = [
     "TrajectorySpec",
     "NoiseSpec",
     "FaultEvent",
+    "InitialSpec",
     "ControllerSpec",
     "PlantSpec",
     "Scenario",
@@ -93,6 +94,16 @@ class FaultEvent(BaseModel):
     efficiency: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
 
 
+class InitialSpec(BaseModel):
+    """Offsets added to the start-on-reference initial state (SPEC sec. 5 starts on it)."""
+
+    model_config = _STRICT
+    eta_offset: SixFloats = [0.0] * N_DOF
+    """Pose offset: x, y, z (m) and roll, pitch, yaw (deg)."""
+    nu_offset: SixFloats = [0.0] * N_DOF
+    """Body velocity offset: u, v, w (m/s) and p, q, r (deg/s)."""
+
+
 class ControllerSpec(BaseModel):
     """The control block's configuration (SPEC sec. 4-5)."""
 
@@ -142,6 +153,7 @@ class Scenario(BaseModel):
     trajectory: TrajectorySpec = TrajectorySpec()
     noise: NoiseSpec = NoiseSpec()
     faults: list[FaultEvent] = []
+    initial: InitialSpec = InitialSpec()
     controller: ControllerSpec = ControllerSpec()
     plant: PlantSpec = PlantSpec()
 
@@ -239,7 +251,9 @@ def _case2() -> Scenario:
         FaultEvent(thruster=1, time_s=12.0, mode="lost_propeller"),
         FaultEvent(thruster=8, time_s=12.0, mode="lost_propeller"),
     ]
-    return Scenario(name="case2", seed=2, faults=faults, controller=ControllerSpec(hydro_scale=1.25))
+    return Scenario(
+        name="case2", seed=2, faults=faults, controller=ControllerSpec(hydro_scale=1.25)
+    )
 
 
 BUILTIN_SCENARIOS = {"case1": _case1, "case2": _case2}

@@ -1,0 +1,380 @@
+"""The co-simulation master: plant and control block in one fixed-step loop."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ftc_component.errors import FtcError
+from ftc_component.parameters import N_DOF, N_THRUSTERS
+
+from . import __version__
+from .errors import PlantError
+from .mcap_log import LOG_FORMAT_VERSION, RunLogWriter, encode_step
+from .plants import FmuPlant, PythonPlant
+from .scenario import FAULT_MODES, Scenario
+from .sensors import SensorModel
+
+__all__ = [
+    "RunResult",
+    "FaultSchedule",
+    "build_controller",
+    "build_trajectory",
+    "build_detector",
+    "run_record",
+    "simulate",
+    "file_sha256",
+]
+
+_DEG = 180.0 / math.pi
+
+
+def file_sha256(path: Path) -> str:
+    """Hex SHA-256 of a file."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+class FaultSchedule:
+    """The scenario's plant fault events, resolved to control steps.
+
+    ``apply(k)`` returns True when the plant's fault modes or efficiencies change at
+    step ``k``; :attr:`fault` and :attr:`efficiency` then hold the new values,
+    which act over ``[k h, (k+1) h)`` and after.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.fault = np.zeros(N_THRUSTERS, dtype=np.int64)
+        self.efficiency = np.ones(N_THRUSTERS)
+        self._events: dict[int, list] = {}
+        for event in scenario.faults:
+            self._events.setdefault(scenario.fault_step(event), []).append(event)
+        self.onsets: dict[int, float] = {
+            e.thruster: scenario.fault_step(e) * scenario.control_period_s
+            for e in scenario.faults
+            if e.mode != "healthy"
+        }
+
+    def apply(self, k: int) -> bool:
+        """Update the fault state for step ``k``; True if anything changed."""
+        events = self._events.get(k)
+        if not events:
+            return False
+        for event in events:
+            i = event.thruster - 1
+            self.fault[i] = FAULT_MODES[event.mode]
+            if event.efficiency is not None:
+                self.efficiency[i] = event.efficiency
+        return True
+
+    def oracle_psi(self) -> np.ndarray:
+        """The paper's fault belief: 1 for a working thruster, 0 for a failed one."""
+        return np.where(self.fault == 0, 1.0, 0.0)
+
+
+def build_controller(scenario: Scenario):
+    """The :class:`ftc_component.controller.TaskSpaceController` the scenario configures.
+
+    The controller's model is the plant's parameters with ``M_A``, ``C_A`` and
+    ``D`` scaled by ``controller.hydro_scale`` (Case 2: 1.25).
+    """
+    from ftc_component.controller import Gains, TaskSpaceController
+
+    spec = scenario.controller
+    gains = Gains.from_natural_frequency(np.array(spec.wn), np.array(spec.zeta))
+    return TaskSpaceController(
+        scenario.plant_parameters(),
+        gains=gains,
+        hydro_scale=spec.hydro_scale,
+        allocator=spec.allocator,
+        degrade=spec.degrade,
+        thrust_limit=spec.thrust_limit_N,
+    )
+
+
+def build_trajectory(scenario: Scenario):
+    """The reference trajectory object of the scenario."""
+    from ftc_component.trajectory import CircleTrajectory, HoldTrajectory
+
+    spec = scenario.trajectory
+    attitude = np.radians(spec.attitude_deg)
+    if spec.kind == "circle":
+        return CircleTrajectory(
+            diameter=spec.diameter_m, period=spec.period_s, depth=spec.depth_m, attitude=attitude
+        )
+    return HoldTrajectory(pose=(0.0, 0.0, spec.depth_m, *attitude))
+
+
+def build_detector(scenario: Scenario):
+    """The current-based fault detector, or None for the oracle belief."""
+    if scenario.controller.fault_belief != "detector":
+        return None
+    from ftc_component.fault_detection import CurrentFaultDetector
+
+    return CurrentFaultDetector(
+        scenario.plant_parameters(),
+        current_noise_sigma=max(scenario.noise.current_std_A, 1e-3),
+        period=scenario.control_period_s,
+    )
+
+
+def run_record(
+    scenario: Scenario, plant: str, fmi_version: int | None, fmu_sha256: str | None
+) -> dict[str, Any]:
+    """The ``run`` metadata of a log: everything needed to reproduce the run."""
+    return {
+        "log_format_version": LOG_FORMAT_VERSION,
+        "package_version": __version__,
+        "scenario": scenario.to_dict(),
+        "seed": scenario.seed,
+        "plant": plant,
+        "fmi_version": fmi_version,
+        "fmu_sha256": fmu_sha256,
+    }
+
+
+@dataclass
+class RunResult:
+    """Outcome and statistics of one co-simulation run."""
+
+    status: str
+    steps: int
+    wall_time_s: float
+    arrays: dict[str, np.ndarray] = field(repr=False)
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def completed(self) -> bool:
+        """True when every step ran."""
+        return self.status == "completed"
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return np.mod(np.asarray(angle) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def _summarize(scenario: Scenario, arrays: dict[str, np.ndarray], n: int) -> dict[str, Any]:
+    if n == 0:
+        return {}
+    eta = arrays["eta_true"][:n]
+    x_d = arrays["x_d"][:n]
+    pos_err = np.linalg.norm(eta[:, :3] - x_d[:, :3], axis=1)
+    att_err = np.linalg.norm(_wrap(eta[:, 3:] - x_d[:, 3:]), axis=1) * _DEG
+    thrust = arrays["thrust"][:n]
+    return {
+        "position_error_rms_m": float(np.sqrt(np.mean(pos_err**2))),
+        "position_error_max_m": float(np.max(pos_err)),
+        "attitude_error_rms_deg": float(np.sqrt(np.mean(att_err**2))),
+        "attitude_error_max_deg": float(np.max(att_err)),
+        "thrust_peak_N": [float(x) for x in np.max(np.abs(thrust), axis=0)],
+        "thrust_cmd_peak_N": [float(x) for x in np.max(np.abs(arrays["thrust_cmd"][:n]), axis=0)],
+        "saturated_steps": int(np.count_nonzero(arrays["saturated"][:n])),
+    }
+
+
+def _initial_state(scenario: Scenario, trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """On the reference with its velocity, plus the scenario's offsets (deg -> rad)."""
+    eta0, nu0 = trajectory.initial_state()
+    eta_offset = np.array(scenario.initial.eta_offset, dtype=float)
+    nu_offset = np.array(scenario.initial.nu_offset, dtype=float)
+    eta_offset[3:] = np.radians(eta_offset[3:])
+    nu_offset[3:] = np.radians(nu_offset[3:])
+    return eta0 + eta_offset, nu0 + nu_offset
+
+
+def _open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0):
+    params = scenario.plant_parameters()
+    if plant == "python":
+        return PythonPlant(params, eta0, nu0, scenario.plant.internal_step_s)
+    return FmuPlant(fmu_path, params, eta0, nu0, scenario.plant.internal_step_s)
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    plant: str = "fmu",
+    fmu_path: Path | None = None,
+    log_path: Path | None = None,
+    progress: Callable[[int], None] | None = None,
+    stop: Callable[[int, float], bool] | None = None,
+) -> RunResult:
+    """Run one scenario: ``sample -> sense -> control -> set inputs -> doStep``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario.
+    plant : {"fmu", "python"}
+        The ODIN FMU (``fmu_path`` required) or the Python reference plant.
+    fmu_path : Path, optional
+        The plant FMU (FMI 2.0 or 3.0 Co-Simulation).
+    log_path : Path, optional
+        Where to write the MCAP log (must not exist); no log when None.
+    progress : callable, optional
+        Called with the number of steps done, about every 1 % of the run.
+    stop : callable, optional
+        ``stop(k, t) -> bool``, checked before each step; True ends the run with
+        status ``stopped``.
+
+    Returns
+    -------
+    RunResult
+        Status ``completed``, ``stopped``, or ``plant_error: ...`` /
+        ``controller_error: ...`` with the reason; the arrays of every completed
+        step; ``wall_time_s`` of the loop (sensing, control, FMU exchange and
+        logging, SPEC sec. 7).
+    """
+    h = scenario.control_period_s
+    n_steps = scenario.steps
+    trajectory = build_trajectory(scenario)
+    eta0, nu0 = _initial_state(scenario, trajectory)
+    controller = build_controller(scenario)
+    detector = build_detector(scenario)
+    schedule = FaultSchedule(scenario)
+    sensors = SensorModel(scenario.noise, scenario.seed)
+    fmu_sha = file_sha256(fmu_path) if plant == "fmu" and fmu_path is not None else None
+    the_plant = _open_plant(scenario, plant, fmu_path, eta0, nu0)
+    record = run_record(scenario, plant, getattr(the_plant, "fmi_version", None), fmu_sha)
+    log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+
+    arrays = {
+        "t": np.zeros(n_steps),
+        "eta_true": np.zeros((n_steps, N_DOF)),
+        "nu_true": np.zeros((n_steps, N_DOF)),
+        "eta_meas": np.zeros((n_steps, N_DOF)),
+        "x_d": np.zeros((n_steps, N_DOF)),
+        "x_d_dot": np.zeros((n_steps, N_DOF)),
+        "thrust_cmd": np.zeros((n_steps, N_THRUSTERS)),
+        "thrust": np.zeros((n_steps, N_THRUSTERS)),
+        "current": np.zeros((n_steps, N_THRUSTERS)),
+        "psi": np.zeros((n_steps, N_THRUSTERS)),
+        "fault": np.zeros((n_steps, N_THRUSTERS), dtype=np.int64),
+        "held_dofs": np.zeros((n_steps, N_DOF), dtype=np.int64),
+        "saturated": np.zeros(n_steps, dtype=bool),
+    }
+    status = "completed"
+    done = 0
+    detected_at: list[float | None] = [None] * N_THRUSTERS
+    last_cmd = np.zeros(N_THRUSTERS)
+    progress_every = max(1, n_steps // 100)
+    held_flags = np.zeros(N_DOF, dtype=np.int64)
+    wall_start = time.perf_counter()
+    try:
+        the_plant.set_faults(schedule.fault, schedule.efficiency, 0.0)
+        out = the_plant.sample()
+        for k in range(n_steps):
+            t = k * h
+            if stop is not None and stop(k, t):
+                status = "stopped"
+                break
+            if schedule.apply(k):
+                the_plant.set_faults(schedule.fault, schedule.efficiency, t)
+            sensors.measure(out.eta, out.nu, out.current)
+            if detector is None:
+                psi = schedule.oracle_psi()
+            else:
+                fdi = detector.update(t, last_cmd, sensors.current_meas)
+                psi = fdi.psi
+                for i in range(N_THRUSTERS):
+                    if detected_at[i] is None and fdi.detected_at[i] is not None:
+                        detected_at[i] = float(fdi.detected_at[i])
+                        if log is not None:
+                            log.write_fdi_event(k, i + 1, int(fdi.mode[i]), "fault_declared")
+            x_d, x_d_dot, x_d_ddot = trajectory.reference(t)
+            try:
+                ctrl = controller.step(
+                    t, sensors.eta_meas, sensors.nu_meas, x_d, x_d_dot, x_d_ddot, psi
+                )
+            except FtcError as exc:
+                status = f"controller_error: {exc}"
+                break
+            eta_true = out.eta.copy()
+            nu_true = out.nu.copy()
+            current_meas = sensors.current_meas.copy()
+            the_plant.set_thrust_cmd(ctrl.thrust_cmd, t)
+            try:
+                the_plant.do_step(t, h)
+            except PlantError as exc:
+                status = f"plant_error: {exc}"
+                break
+            out = the_plant.sample()
+            last_cmd = ctrl.thrust_cmd
+            held_flags[:] = 0
+            held_flags[list(ctrl.held_dofs)] = 1
+            arrays["t"][k] = t
+            arrays["eta_true"][k] = eta_true
+            arrays["nu_true"][k] = nu_true
+            arrays["eta_meas"][k] = sensors.eta_meas
+            arrays["x_d"][k] = x_d
+            arrays["x_d_dot"][k] = x_d_dot
+            arrays["thrust_cmd"][k] = ctrl.thrust_cmd
+            arrays["thrust"][k] = out.thrust
+            arrays["current"][k] = out.current
+            arrays["psi"][k] = psi
+            arrays["fault"][k] = schedule.fault
+            arrays["held_dofs"][k] = held_flags
+            arrays["saturated"][k] = ctrl.saturated
+            if log is not None:
+                payload = encode_step(
+                    k,
+                    t,
+                    *eta_true,
+                    *nu_true,
+                    *sensors.eta_meas,
+                    *sensors.nu_meas,
+                    *x_d,
+                    *x_d_dot,
+                    *x_d_ddot,
+                    *ctrl.thrust_cmd,
+                    *out.thrust,
+                    *out.current,
+                    *current_meas,
+                    *psi,
+                    *ctrl.unallocated,
+                    *schedule.fault,
+                    *held_flags,
+                    bool(ctrl.saturated),
+                )
+                log.write_step(k, payload, eta_true)
+            done = k + 1
+            if progress is not None and done % progress_every == 0:
+                progress(done)
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        the_plant.close()
+        stats = _summarize(scenario, arrays, done)
+        if log is not None:
+            log.close(
+                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
+            )
+        # the loop's wall time includes finishing the log (its summary and index)
+        wall = time.perf_counter() - wall_start
+    summary = {
+        "scenario": scenario.name,
+        "seed": scenario.seed,
+        "steps": done,
+        "control_period_s": h,
+        "simulated_time_s": done * h,
+        "plant": plant,
+        "fmi_version": record["fmi_version"],
+        "fmu_sha256": fmu_sha,
+        **stats,
+        "fault_onsets_s": {str(k): v for k, v in sorted(schedule.onsets.items())},
+        "fault_detected_at_s": detected_at,
+        "wall_time_s": wall,
+        "real_time_factor": (done * h / wall) if wall > 0 else None,
+        "status": status,
+        "package_version": __version__,
+    }
+    return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)

@@ -1,0 +1,342 @@
+"""The plant side of the loop: the ODIN FMU through fmpy, or the Python reference plant."""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+
+from ftc_component.errors import FtcError
+from ftc_component.parameters import N_DOF, N_THRUSTERS, OdinParameters
+from ftc_component.reference_plant import ReferencePlant
+
+from .errors import PlantError
+
+__all__ = ["PlantOutputs", "FmuPlant", "PythonPlant", "indexed_names"]
+
+_STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+def indexed_names(base: str, count: int) -> list[str]:
+    """FMU structured names ``base[1]`` .. ``base[count]`` (SPEC sec. 3)."""
+    return [f"{base}[{i}]" for i in range(1, count + 1)]
+
+
+class PlantOutputs:
+    """Buffers for one sample of the plant outputs (reused every step, no allocation).
+
+    Attributes
+    ----------
+    eta : ndarray (6,)
+        Pose, NED m and rad.
+    nu : ndarray (6,)
+        Body velocity, m/s and rad/s.
+    thrust : ndarray (8,)
+        Delivered thruster force over the last interval (N).
+    current : ndarray (8,)
+        Motor current (A).
+    """
+
+    def __init__(self) -> None:
+        self.eta = np.zeros(N_DOF)
+        self.nu = np.zeros(N_DOF)
+        self.thrust = np.zeros(N_THRUSTERS)
+        self.current = np.zeros(N_THRUSTERS)
+
+
+class FmuPlant:
+    """The ODIN plant FMU (FMI 2.0 or 3.0 Co-Simulation) driven through fmpy.
+
+    Value references are resolved once from the model description; inputs and
+    outputs go through ctypes buffers allocated once, calling the FMU's functions
+    as fmpy loaded them. A ``Discard`` or ``Error`` from the FMU raises
+    :class:`PlantError` carrying the FMU's logged messages.
+
+    Parameters
+    ----------
+    fmu_path : Path
+        The ``.fmu`` file.
+    params : OdinParameters
+        Plant parameters, set as FMU parameters before initialisation.
+    eta0, nu0 : array_like
+        Initial state (NED m, rad; body m/s, rad/s).
+    internal_step : float
+        The FMU's RK4 step (s).
+    """
+
+    def __init__(
+        self,
+        fmu_path: Path,
+        params: OdinParameters,
+        eta0: np.ndarray,
+        nu0: np.ndarray,
+        internal_step: float = 1e-3,
+        start_time: float = 0.0,
+    ):
+        self.fmu_path = Path(fmu_path)
+        self.messages: list[str] = []
+        self._unzipdir = tempfile.mkdtemp(prefix="odin-fmu-")
+        try:
+            extract(str(self.fmu_path), self._unzipdir)
+            md = read_model_description(self._unzipdir)
+            self.fmi_version = int(md.fmiVersion[0])
+            vrs = {v.name: v.valueReference for v in md.modelVariables}
+            self._open(md, vrs, params, eta0, nu0, internal_step, start_time)
+        except BaseException:
+            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            raise
+        self.outputs = PlantOutputs()
+
+    # --- set-up ---------------------------------------------------------------
+    def _log(self, status: int, message: bytes | str) -> None:
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
+        self.messages.append(f"[{label}] {text}")
+
+    def _open(self, md, vrs, params, eta0, nu0, internal_step, start_time) -> None:
+        def vr_list(names: list[str]) -> list[int]:
+            missing = [n for n in names if n not in vrs]
+            if missing:
+                msg = f"FMU {self.fmu_path} lacks variables {missing[:3]}..."
+                raise PlantError(msg)
+            return [vrs[n] for n in names]
+
+        real_in = vr_list(indexed_names("thrust_cmd", N_THRUSTERS))
+        eff_in = vr_list(indexed_names("efficiency", N_THRUSTERS))
+        fault_in = vr_list(indexed_names("fault", N_THRUSTERS))
+        out_names = (
+            indexed_names("eta", N_DOF)
+            + indexed_names("nu", N_DOF)
+            + indexed_names("thrust", N_THRUSTERS)
+            + indexed_names("current", N_THRUSTERS)
+        )
+        out_vrs = vr_list(out_names)
+        par_names = list(params.as_dict()) + ["internal_step"]
+        par_values = [*params.as_dict().values(), float(internal_step)]
+        par_names += indexed_names("eta0", N_DOF) + indexed_names("nu0", N_DOF)
+        par_values += [float(x) for x in eta0] + [float(x) for x in nu0]
+        par_vrs = vr_list(par_names)
+
+        vr_t = ctypes.c_uint32
+        self._cmd_vr = (vr_t * N_THRUSTERS)(*real_in)
+        self._eff_vr = (vr_t * N_THRUSTERS)(*eff_in)
+        self._fault_vr = (vr_t * N_THRUSTERS)(*fault_in)
+        self._out_vr = (vr_t * len(out_vrs))(*out_vrs)
+        self._cmd_buf = (ctypes.c_double * N_THRUSTERS)()
+        self._eff_buf = (ctypes.c_double * N_THRUSTERS)()
+        self._fault_buf = (ctypes.c_int32 * N_THRUSTERS)()
+        self._out_buf = (ctypes.c_double * len(out_vrs))()
+        # a numpy view of the output buffer: one copy per sample, no Python lists
+        self._out_view = np.ctypeslib.as_array(self._out_buf)
+        self._n_out = len(out_vrs)
+
+        if self.fmi_version == 2:
+            self._open_fmi2(md, par_vrs, par_values, start_time)
+        else:
+            self._open_fmi3(md, par_vrs, par_values, start_time)
+
+    def _open_fmi2(self, md, par_vrs, par_values, start_time) -> None:
+        from fmpy import fmi2
+
+        self._callbacks = fmi2.fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(
+            lambda env, name, status, cat, msg: self._log(status, msg)
+        )
+        self._callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        self._callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(self._callbacks))
+        except Exception:  # pragma: no cover - the proxy only formats varargs
+            pass
+        fmu = fmi2.FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="odin",
+        )
+        self._fmu = fmu
+        self._call_fmi(lambda: fmu.instantiate(callbacks=self._callbacks, loggingOn=False))
+        self._call_fmi(lambda: fmu.setupExperiment(startTime=start_time))
+        self._call_fmi(lambda: fmu.setReal(par_vrs, par_values))
+        self._call_fmi(fmu.enterInitializationMode)
+        self._call_fmi(fmu.exitInitializationMode)
+        dll = fmu.dll
+        comp = fmu.component
+        set_real, set_int, get_real = dll.fmi2SetReal, dll.fmi2SetInteger, dll.fmi2GetReal
+        do_step = dll.fmi2DoStep
+        n8, nout = N_THRUSTERS, self._n_out
+        cmd_vr, cmd_buf, eff_vr, eff_buf = self._cmd_vr, self._cmd_buf, self._eff_vr, self._eff_buf
+        fault_vr, fault_buf, out_vr, out_buf = (
+            self._fault_vr,
+            self._fault_buf,
+            self._out_vr,
+            self._out_buf,
+        )
+        self._raw_set_cmd = lambda: set_real(comp, cmd_vr, n8, cmd_buf)
+        self._raw_set_faults = lambda: (
+            set_real(comp, eff_vr, n8, eff_buf) or set_int(comp, fault_vr, n8, fault_buf)
+        )
+        self._raw_step = lambda t, h: do_step(comp, t, h, 1)
+        self._raw_get = lambda: get_real(comp, out_vr, nout, out_buf)
+
+    def _open_fmi3(self, md, par_vrs, par_values, start_time) -> None:
+        from fmpy import fmi3
+
+        self._log_cb = fmi3.fmi3LogMessageCallback(
+            lambda env, status, cat, msg: self._log(status, msg)
+        )
+        fmu = fmi3.FMU3Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="odin",
+        )
+        self._fmu = fmu
+        self._call_fmi(lambda: fmu.instantiate(loggingOn=False, logMessage=self._log_cb))
+        self._call_fmi(lambda: fmu.setFloat64(par_vrs, par_values))
+        self._call_fmi(lambda: fmu.enterInitializationMode(startTime=start_time))
+        self._call_fmi(fmu.exitInitializationMode)
+        dll = fmu.dll
+        comp = fmu.component
+        set_f64, set_i32, get_f64 = dll.fmi3SetFloat64, dll.fmi3SetInt32, dll.fmi3GetFloat64
+        do_step = dll.fmi3DoStep
+        n8, nout = N_THRUSTERS, self._n_out
+        cmd_vr, cmd_buf, eff_vr, eff_buf = self._cmd_vr, self._cmd_buf, self._eff_vr, self._eff_buf
+        fault_vr, fault_buf, out_vr, out_buf = (
+            self._fault_vr,
+            self._fault_buf,
+            self._out_vr,
+            self._out_buf,
+        )
+        event = fmi3.fmi3Boolean()
+        terminate = fmi3.fmi3Boolean()
+        early = fmi3.fmi3Boolean()
+        last_time = fmi3.fmi3Float64()
+        refs = (
+            ctypes.byref(event),
+            ctypes.byref(terminate),
+            ctypes.byref(early),
+            ctypes.byref(last_time),
+        )
+        self._raw_set_cmd = lambda: set_f64(comp, cmd_vr, n8, cmd_buf, n8)
+        self._raw_set_faults = lambda: (
+            set_f64(comp, eff_vr, n8, eff_buf, n8) or set_i32(comp, fault_vr, n8, fault_buf, n8)
+        )
+        self._raw_step = lambda t, h: do_step(comp, t, h, True, *refs)
+        self._raw_get = lambda: get_f64(comp, out_vr, nout, out_buf, nout)
+
+    def _call_fmi(self, call) -> None:
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            call()
+        except FMICallException as exc:
+            msg = f"FMU call failed during set-up: {exc}; FMU said: {self._last_messages()}"
+            raise PlantError(msg) from None
+
+    def _last_messages(self) -> str:
+        return " | ".join(self.messages[-3:]) or "(no message)"
+
+    def _check(self, status: int, what: str, t: float) -> None:
+        if status > 1:
+            label = _STATUS_LABELS[status] if status < len(_STATUS_LABELS) else str(status)
+            msg = f"FMU {what} returned {label} at t = {t:.6f} s: {self._last_messages()}"
+            raise PlantError(msg)
+
+    # --- the loop's interface ---------------------------------------------------
+    def set_faults(self, fault: np.ndarray, efficiency: np.ndarray, t: float = 0.0) -> None:
+        """Set the fault modes and efficiencies (held until changed)."""
+        self._fault_buf[:] = [int(f) for f in fault]
+        self._eff_buf[:] = [float(e) for e in efficiency]
+        self._check(self._raw_set_faults(), "fault/efficiency input", t)
+
+    def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
+        """Set the commanded thruster forces (N) for the next step."""
+        self._cmd_buf[:] = thrust_cmd
+        self._check(self._raw_set_cmd(), "thrust_cmd input", t)
+
+    def do_step(self, t: float, h: float) -> None:
+        """One communication step ``[t, t+h)``; raises :class:`PlantError` on Discard/Error."""
+        self._check(self._raw_step(t, h), "doStep", t)
+
+    def sample(self) -> PlantOutputs:
+        """Read ``eta, nu, thrust, current`` into :attr:`outputs` and return it."""
+        status = self._raw_get()
+        if status > 1:
+            self._check(status, "get outputs", float("nan"))
+        view = self._out_view
+        out = self.outputs
+        out.eta[:] = view[0:6]
+        out.nu[:] = view[6:12]
+        out.thrust[:] = view[12:20]
+        out.current[:] = view[20:28]
+        return out
+
+    def close(self) -> None:
+        """Terminate and free the FMU instance; safe to call twice."""
+        fmu = getattr(self, "_fmu", None)
+        if fmu is not None:
+            self._fmu = None
+            # an FMU in the error state may refuse terminate; free it regardless
+            with contextlib.suppress(Exception):
+                fmu.terminate()
+            with contextlib.suppress(Exception):
+                fmu.freeInstance()
+        shutil.rmtree(self._unzipdir, ignore_errors=True)
+
+
+class PythonPlant:
+    """The Python reference plant behind the same interface as :class:`FmuPlant`."""
+
+    def __init__(
+        self,
+        params: OdinParameters,
+        eta0: np.ndarray,
+        nu0: np.ndarray,
+        internal_step: float = 1e-3,
+    ):
+        self._plant = ReferencePlant(params, internal_step, eta0=eta0, nu0=nu0)
+        self.outputs = PlantOutputs()
+        self.fmi_version = None
+        self.messages: list[str] = []
+
+    def set_faults(self, fault: np.ndarray, efficiency: np.ndarray, t: float = 0.0) -> None:
+        """Set the fault modes and efficiencies (held until changed)."""
+        p = self._plant
+        self._guard(lambda: p.set_inputs(p.thrust_cmd, fault, efficiency), "fault input", t)
+
+    def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
+        """Set the commanded thruster forces (N) for the next step."""
+        self._guard(lambda: self._plant.set_inputs(thrust_cmd), "thrust_cmd input", t)
+
+    def do_step(self, t: float, h: float) -> None:
+        """One step ``[t, t+h)``; raises :class:`PlantError` as the FMU would."""
+        self._guard(lambda: self._plant.do_step(h), "doStep", t)
+
+    def _guard(self, call, what: str, t: float) -> None:
+        try:
+            call()
+        except FtcError as exc:
+            self.messages.append(str(exc))
+            msg = f"Python plant {what} failed at t = {t:.6f} s: {exc}"
+            raise PlantError(msg) from None
+
+    def sample(self) -> PlantOutputs:
+        """Read ``eta, nu, thrust, current`` into :attr:`outputs` and return it."""
+        out = self.outputs
+        p = self._plant
+        out.eta[:] = p.state[:6]
+        out.nu[:] = p.state[6:12]
+        out.thrust[:] = p.thrust
+        out.current[:] = p.current
+        return out
+
+    def close(self) -> None:
+        """Nothing to release."""

@@ -1,0 +1,217 @@
+"""The co-simulation master end to end: the paper's Cases 1 and 2 against the FMU."""
+
+from __future__ import annotations
+
+import json
+import re
+import textwrap
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from co_sim.cli import main
+from co_sim.cosim import simulate
+from co_sim.mcap_log import STEP_TOPIC, read_run_log
+from co_sim.scenario import builtin_scenario
+from ftc_component.dynamics import OdinModel
+from ftc_component.reference_plant import plant_derivative
+
+
+@pytest.fixture(scope="module")
+def fmu_env(fmu_cache, plant_fmu2, plant_fmu3):
+    """Point the CLI's FMU cache at the session's freshly built FMUs."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+        yield fmu_cache
+
+
+@pytest.fixture(scope="module")
+def case_runs(fmu_env, tmp_path_factory):
+    """``ftc-cosim run case1`` and ``case2`` through the CLI, as a user runs them."""
+    out = tmp_path_factory.mktemp("cases")
+    results = {}
+    for name in ("case1", "case2"):
+        code = main(["run", name, "--out", str(out / name)])
+        summary = json.loads((out / name / "summary.json").read_text())
+        results[name] = (code, summary, out / name)
+    return results
+
+
+@pytest.mark.parametrize(
+    ("name", "rms_max", "max_max", "att_rms_max"),
+    [("case1", 3e-3, 4e-3, 0.5), ("case2", 12e-3, 20e-3, 0.5)],
+)
+def test_cases_meet_accuracy_bounds(case_runs, name, rms_max, max_max, att_rms_max):
+    code, summary, out = case_runs[name]
+    assert code == 0
+    assert summary["status"] == "completed"
+    assert summary["steps"] == 3000
+    assert summary["position_error_rms_m"] < rms_max
+    assert summary["position_error_max_m"] < max_max
+    assert summary["attitude_error_rms_deg"] < att_rms_max
+    assert max(summary["thrust_peak_N"]) <= 40.0
+    for key in (
+        "scenario",
+        "seed",
+        "control_period_s",
+        "attitude_error_max_deg",
+        "wall_time_s",
+        "real_time_factor",
+    ):
+        assert key in summary
+    assert summary["real_time_factor"] > 0
+    for figure in summary["figures"]:
+        assert (out / figure).stat().st_size > 10_000
+
+
+def test_case2_faulty_thrusters_deliver_exactly_zero(case_runs):
+    _, _, out = case_runs["case2"]
+    log = read_run_log(out / "log.mcap")
+    t = log.steps["t"]
+    after = t >= 12.0 - 1e-9
+    assert np.all(log.steps["thrust"][after][:, [0, 7]] == 0.0)
+    assert np.any(np.abs(log.steps["thrust"][~after][:, 0]) > 1.0)
+    assert np.all(log.steps["psi"][after][:, [0, 7]] == 0.0)
+    assert np.all(log.steps["fault"][after][:, [0, 7]] == 1)
+    assert np.all(np.abs(log.steps["thrust"]) <= 40.0)
+
+
+def test_log_time_is_integer_simulation_time(case_runs):
+    from mcap.reader import make_reader
+
+    _, _, out = case_runs["case1"]
+    with open(out / "log.mcap", "rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=[STEP_TOPIC])]
+    assert times == [k * 10_000_000 for k in range(3000)]
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_each_logged_step_follows_from_the_model(case_runs, name):
+    """eta, nu at t+h equal the SPEC model integrated over [t, t+h) with that step's thrust."""
+    _, _, out = case_runs[name]
+    log = read_run_log(out / "log.mcap")
+    s = log.steps
+    model = OdinModel()
+    ones = np.ones(8)
+    healthy = np.zeros(8, dtype=int)
+    for k in (0, 1, 500, 1199, 1200, 1201, 2998):
+        x0 = np.concatenate([s["eta_true"][k], s["nu_true"][k]])
+        thrust = s["thrust"][k]  # delivered over [t, t+h): fed as an ideal healthy command
+
+        def rhs(_t, x, thrust=thrust):
+            return plant_derivative(x, thrust, healthy, ones, model)
+
+        sol = solve_ivp(rhs, (0.0, 0.01), x0, method="DOP853", rtol=1e-12, atol=1e-14)
+        x1 = np.concatenate([s["eta_true"][k + 1], s["nu_true"][k + 1]])
+        assert_allclose(sol.y[:, -1], x1, rtol=0, atol=1e-9)
+
+
+def test_same_seed_gives_byte_identical_logs(fmu_env, tmp_path):
+    scenario = builtin_scenario("case2").with_overrides(duration_s=13.0)
+    from co_sim.fmu_build import ensure_fmu
+
+    fmu = ensure_fmu(2)
+    a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
+    simulate(scenario, fmu_path=fmu, log_path=a)
+    simulate(scenario, fmu_path=fmu, log_path=b)
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_fmi2_and_fmi3_give_identical_logs(fmu_env, tmp_path):
+    """Every step message is byte-identical; only the run record names the FMU."""
+    from mcap.reader import make_reader
+
+    scenario = builtin_scenario("case2").with_overrides(duration_s=13.0)
+    from co_sim.fmu_build import ensure_fmu
+
+    payloads = {}
+    for version in (2, 3):
+        path = tmp_path / f"fmi{version}.mcap"
+        simulate(scenario, fmu_path=ensure_fmu(version), log_path=path)
+        with open(path, "rb") as f:
+            payloads[version] = [
+                (c.topic, m.log_time, m.data) for _, c, m in make_reader(f).iter_messages()
+            ]
+    assert len(payloads[2]) > 1300
+    assert payloads[2] == payloads[3]
+
+
+@pytest.mark.slow
+def test_python_plant_matches_fmu_plant(fmu_env):
+    scenario = builtin_scenario("case2").with_overrides(duration_s=14.0)
+    from co_sim.fmu_build import ensure_fmu
+
+    fmu = simulate(scenario, fmu_path=ensure_fmu(2))
+    py = simulate(scenario, plant="python")
+    assert fmu.completed and py.completed
+    assert_allclose(py.arrays["eta_true"][:, :3], fmu.arrays["eta_true"][:, :3], rtol=0, atol=1e-6)
+    assert_allclose(py.arrays["eta_true"][:, 3:], fmu.arrays["eta_true"][:, 3:], rtol=0, atol=1e-6)
+
+
+_PITCH_OVER = """
+    name = "pitch-over"
+    duration_s = 3.0
+    [noise]
+    attitude_mean_deg = 0.0
+    attitude_std_deg = 0.0
+    [trajectory]
+    kind = "hold"
+    attitude_deg = [0.0, 89.0, 0.0]
+    [initial]
+    eta_offset = [0.0, 0.0, 0.0, 0.0, -9.0, 0.0]
+    [controller]
+    zeta = [1.0, 1.0, 1.0, 1.0, 0.1, 1.0]
+    [plant]
+    parameters = { thrust_max = 1000.0 }
+"""
+
+
+def test_plant_error_mid_run_stops_with_a_finished_log(fmu_env, tmp_path, capsys):
+    """An underdamped pitch manoeuvre overshoots into the Euler singularity."""
+    scenario_file = tmp_path / "pitch.toml"
+    scenario_file.write_text(textwrap.dedent(_PITCH_OVER))
+    out = tmp_path / "run"
+    code = main(["run", str(scenario_file), "--out", str(out), "--no-figures"])
+    assert code == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"].startswith("plant_error:")
+    assert "Discard" in summary["status"]
+    assert "Euler singularity" in summary["status"]
+    assert 5 < summary["steps"] < 300
+    log = read_run_log(out / "log.mcap")
+    assert log.n_steps == summary["steps"]
+    assert log.result["status"] == summary["status"]
+    assert np.all(np.isfinite(log.steps["eta_true"]))
+    assert "plant_error" in capsys.readouterr().err
+
+
+def test_existing_outputs_are_never_overwritten(fmu_env, tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "summary.json").write_text("mine")
+    code = main(["run", "case1", "--out", str(out), "--duration", "0.1"])
+    assert code == 2
+    assert (out / "summary.json").read_text() == "mine"
+    assert "--force" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("body", "match"),
+    [
+        ("control_period_s = -0.01\n", "control_period_s"),
+        ("[[faults]]\nthruster = 12\ntime_s = 1.0\n", r"faults\.0\.thruster"),
+        ("colour = 'blue'\n", "colour: unknown key"),
+    ],
+)
+def test_bad_scenario_file_exits_2_before_running(tmp_path, capsys, body, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(body)
+    out = tmp_path / "never"
+    code = main(["run", str(path), "--out", str(out)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert re.search(match, err)
+    assert not out.exists()
