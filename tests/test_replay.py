@@ -1,0 +1,241 @@
+"""Replay and log tools: bit-exact verification, what-if, recovery, export, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+from numpy.testing import assert_allclose
+
+from co_sim.cli import main
+from co_sim.cosim import build_controller
+from co_sim.mcap_log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
+from co_sim.scenario import scenario_from_dict
+
+
+@pytest.fixture(scope="module")
+def fmu_env(fmu_cache, plant_fmu2):
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+        yield fmu_cache
+
+
+@pytest.fixture(scope="module")
+def logs(fmu_env, tmp_path_factory):
+    out = tmp_path_factory.mktemp("logs")
+    paths = {}
+    for name in ("case1", "case2"):
+        assert main(["run", name, "--out", str(out / name), "--no-figures"]) == 0
+        paths[name] = out / name / "log.mcap"
+    return paths
+
+
+def _rewrite(src, dst, edit):
+    """Copy a log record by record, passing each step payload through ``edit(k, data)``."""
+    with open(src, "rb") as f, open(dst, "wb") as g:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(g, compression=CompressionType.ZSTD)
+        w.start()
+        schema_ids = {
+            sid: w.register_schema(s.name, s.encoding, s.data) for sid, s in summary.schemas.items()
+        }
+        channel_ids = {
+            cid: w.register_channel(c.topic, c.message_encoding, schema_ids[c.schema_id])
+            for cid, c in summary.channels.items()
+        }
+        for record in reader.iter_metadata():
+            w.add_metadata(record.name, dict(record.metadata))
+        for _, channel, m in reader.iter_messages():
+            data = m.data
+            if channel.topic == STEP_TOPIC:
+                data = edit(m.sequence, data)
+            w.add_message(channel_ids[channel.id], m.log_time, data, m.publish_time, m.sequence)
+        w.finish()
+
+
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_verify_passes_on_fresh_logs(logs, capsys, name):
+    assert main(["replay", str(logs[name]), "--verify"]) == 0
+    assert "all 3000 commands reproduced bit for bit" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("step", [0, 777, 1500])
+def test_verify_fails_at_exactly_the_edited_step(logs, tmp_path, capsys, step):
+    def edit(k, data):
+        if k != step:
+            return data
+        record = decode_step(data)
+        record.eta_meas[1] += 1e-4  # one measured coordinate, 0.1 mm
+        values = []
+        for field, _, count in STEP_FIELDS:
+            v = getattr(record, field)
+            values.extend([v] if count == 1 else list(v))
+        return encode_step(*values)
+
+    edited = tmp_path / "edited.mcap"
+    _rewrite(logs["case2"], edited, edit)
+    assert main(["replay", str(edited), "--verify"]) == 1
+    err = capsys.readouterr().err
+    assert f"MISMATCH at step {step} " in err
+    assert "thrust_cmd[" in err
+
+
+def test_what_if_allocator_matches_recomputation_from_csv(logs, tmp_path):
+    out = tmp_path / "whatif"
+    assert main(["replay", str(logs["case2"]), "--allocator", "box_qp", "--out", str(out)]) == 0
+    comparison = json.loads((out / "comparison.json").read_text())
+    csv_dir = tmp_path / "csv"
+    assert main(["log", "export", str(logs["case2"]), "--csv", str(csv_dir)]) == 0
+    with open(csv_dir / "odin_step.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 3000
+
+    def col(base, n):
+        return np.array([[float(r[f"{base}_{i}"]) for i in range(1, n + 1)] for r in rows])
+
+    logged = col("thrust_cmd", 8)
+    assert_allclose(
+        comparison["original"]["thrust_peak_N"], np.max(np.abs(logged), axis=0), rtol=1e-12
+    )
+    assert_allclose(
+        comparison["original"]["thrust_rms_N"], np.sqrt(np.mean(logged**2, axis=0)), rtol=1e-12
+    )
+    # the what-if: a fresh controller with box_qp on the CSV's measurement stream
+    scenario = scenario_from_dict(read_run_log(logs["case2"]).run["scenario"])
+    controller_spec = scenario.controller.model_dump(mode="json") | {"allocator": "box_qp"}
+    controller = build_controller(scenario.with_overrides(controller=controller_spec))
+    eta, nu = col("eta_meas", 6), col("nu_meas", 6)
+    x_d, x_d_dot, x_d_ddot = col("x_d", 6), col("x_d_dot", 6), col("x_d_ddot", 6)
+    psi = col("psi", 8)
+    cmds = np.array(
+        [
+            controller.step(
+                float(r["t"]), eta[k], nu[k], x_d[k], x_d_dot[k], x_d_ddot[k], psi[k]
+            ).thrust_cmd
+            for k, r in enumerate(rows)
+        ]
+    )
+    assert_allclose(
+        comparison["what_if"]["thrust_peak_N"], np.max(np.abs(cmds), axis=0), rtol=1e-12
+    )
+    assert_allclose(
+        comparison["what_if"]["thrust_rms_N"], np.sqrt(np.mean(cmds**2, axis=0)), rtol=1e-12
+    )
+    assert np.max(np.abs(cmds)) <= 40.0 + 1e-9
+    assert (out / "comparison_thrust.png").stat().st_size > 10_000
+
+
+def test_log_info(logs, capsys):
+    assert main(["log", "info", str(logs["case2"]), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["scenario"] == "case2"
+    assert info["status"] == "completed"
+    assert info["topics"]["/odin/step"] == 3000
+    assert info["duration_s"] == pytest.approx(30.0, abs=1e-9)
+
+
+def test_export_columns_and_exact_values(logs, tmp_path):
+    out = tmp_path / "csv"
+    assert main(["log", "export", str(logs["case1"]), "--csv", str(out)]) == 0
+    with open(out / "odin_step.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        header = reader.fieldnames
+        first = next(reader)
+    assert header[:4] == ["log_time_ns", "step", "t", "eta_true_1"]
+    assert "thrust_cmd_8" in header and "held_dofs_6" in header
+    log = read_run_log(logs["case1"])
+    assert float(first["eta_meas_3"]) == log.steps["eta_meas"][0, 2]  # repr round-trips
+    assert (out / "tf.csv").exists()
+    # a second export refuses to overwrite
+    assert main(["log", "export", str(logs["case1"]), "--csv", str(out)]) == 2
+
+
+def test_sigkill_run_is_recovered(fmu_env, tmp_path):
+    """A run killed mid-way loses at most the second that was not yet flushed."""
+    out = tmp_path / "killed"
+    env = dict(os.environ)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "co_sim.cli",
+            "run",
+            "case2",
+            "--plant",
+            "python",
+            "--out",
+            str(out),
+            "--no-figures",
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    log = out / "log.mcap"
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline:
+            if log.exists() and log.stat().st_size > 60_000:
+                break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    size_at_kill = log.stat().st_size
+    # the cut-off log is refused by the indexed reader, with advice
+    assert main(["log", "info", str(log)]) == 2
+    recovered = tmp_path / "recovered.mcap"
+    assert main(["log", "recover", str(log), "-o", str(recovered)]) == 0
+    assert log.stat().st_size == size_at_kill  # the source is left as it was
+    with open(recovered, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary() is not None  # fully indexed
+        steps = [m.sequence for _, _, m in reader.iter_messages(topics=[STEP_TOPIC])]
+    assert len(steps) >= 200
+    assert steps == list(range(len(steps)))
+    # everything flushed was recovered: whole seconds of 100 steps
+    assert len(steps) % 100 == 0
+    # what was lost is at most the chunk in progress: less than one second's bytes on disk
+    per_second = size_at_kill / (len(steps) / 100 + 1)
+    assert size_at_kill - recovered.stat().st_size < 2 * per_second
+    assert read_run_log(recovered).run["scenario"]["name"] == "case2"
+
+
+@pytest.mark.parametrize("kind", ["not_mcap", "no_run", "other_version", "truncated", "missing"])
+def test_bad_logs_exit_2_with_a_clear_message(logs, tmp_path, capsys, kind):
+    path = tmp_path / "bad.mcap"
+    if kind == "not_mcap":
+        path.write_text("hello")
+        expected = "not a readable MCAP file"
+    elif kind == "truncated":
+        data = logs["case1"].read_bytes()
+        path.write_bytes(data[: len(data) // 2])
+        expected = "log recover"
+    elif kind == "missing":
+        expected = "does not exist"
+    else:
+        with open(path, "wb") as f:
+            w = Writer(f)
+            w.start()
+            if kind == "other_version":
+                w.add_metadata("run", {"log_format_version": "99"})
+            w.finish()
+        expected = "no 'run' metadata" if kind == "no_run" else "log format version 99"
+    before = path.read_bytes() if path.exists() else None
+    assert main(["replay", str(path), "--verify"]) == 2
+    err = capsys.readouterr().err
+    assert expected in err
+    assert "Traceback" not in err
+    if before is not None:
+        assert path.read_bytes() == before
