@@ -167,7 +167,10 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     (void)FMUstate;
     RETURN_IF_NULL(c);
-    if (size == NULL) return fmi2Error;
+    if (size == NULL) {
+        fmu_log(INST, FMU_ERROR, LOG_STATUS_ERROR, "fmi2SerializedFMUstateSize: size is NULL");
+        return fmi2Error;
+    }
     *size = fmu_serialized_state_size();
     return fmi2OK;
 }

@@ -311,7 +311,10 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
                                       size_t *size) {
     (void)FMUState;
     RETURN_IF_NULL(instance);
-    if (size == NULL) return fmi3Error;
+    if (size == NULL) {
+        fmu_log(INST, FMU_ERROR, LOG_STATUS_ERROR, "fmi3SerializedFMUStateSize: size is NULL");
+        return fmi3Error;
+    }
     *size = fmu_serialized_state_size();
     return fmi3OK;
 }
@@ -345,68 +348,98 @@ fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
 }
 
 /* The FMU has no clocks: every clock call with value references is an Error. */
-fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]) {
+fmi3Status fmi3GetIntervalDecimal(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    fmi3Float64 intervals[],
+    fmi3IntervalQualifier qualifiers[]) {
     (void)intervals, (void)qualifiers;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetIntervalDecimal", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetIntervalDecimal", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[]) {
+fmi3Status fmi3GetIntervalFraction(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    fmi3UInt64 counters[],
+    fmi3UInt64 resolutions[],
+    fmi3IntervalQualifier qualifiers[]) {
     (void)counters, (void)resolutions, (void)qualifiers;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetIntervalFraction", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetIntervalFraction", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, fmi3Float64 shifts[]) {
+fmi3Status fmi3GetShiftDecimal(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    fmi3Float64 shifts[]) {
     (void)shifts;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetShiftDecimal", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetShiftDecimal", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+fmi3Status fmi3GetShiftFraction(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    fmi3UInt64 counters[],
+    fmi3UInt64 resolutions[]) {
     (void)counters, (void)resolutions;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetShiftFraction", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3GetShiftFraction", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, const fmi3Float64 intervals[]) {
+fmi3Status fmi3SetIntervalDecimal(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    const fmi3Float64 intervals[]) {
     (void)intervals;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetIntervalDecimal", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetIntervalDecimal", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+fmi3Status fmi3SetIntervalFraction(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    const fmi3UInt64 counters[],
+    const fmi3UInt64 resolutions[]) {
     (void)counters, (void)resolutions;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetIntervalFraction", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetIntervalFraction", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, const fmi3Float64 shifts[]) {
+fmi3Status fmi3SetShiftDecimal(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    const fmi3Float64 shifts[]) {
     (void)shifts;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetShiftDecimal", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetShiftDecimal", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
-fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                    size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+fmi3Status fmi3SetShiftFraction(
+    fmi3Instance instance,
+    const fmi3ValueReference valueReferences[],
+    size_t nValueReferences,
+    const fmi3UInt64 counters[],
+    const fmi3UInt64 resolutions[]) {
     (void)counters, (void)resolutions;
     RETURN_IF_NULL(instance);
-    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetShiftFraction", valueReferences, nValueReferences,
-                                        "Clock");
+    return (fmi3Status)fmu_no_such_type(INST, "fmi3SetShiftFraction", valueReferences,
+                                        nValueReferences, "Clock");
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
@@ -496,14 +529,22 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
     RETURN_IF_NULL(instance);
-    if (nEventIndicators == NULL) return fmi3Error;
+    if (nEventIndicators == NULL) {
+        fmu_log(INST, FMU_ERROR, LOG_STATUS_ERROR,
+                "fmi3GetNumberOfEventIndicators: nEventIndicators is NULL");
+        return fmi3Error;
+    }
     *nEventIndicators = ODIN_NZ;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
     RETURN_IF_NULL(instance);
-    if (nContinuousStates == NULL) return fmi3Error;
+    if (nContinuousStates == NULL) {
+        fmu_log(INST, FMU_ERROR, LOG_STATUS_ERROR,
+                "fmi3GetNumberOfContinuousStates: nContinuousStates is NULL");
+        return fmi3Error;
+    }
     *nContinuousStates = ODIN_NX;
     return fmi3OK;
 }

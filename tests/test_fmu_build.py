@@ -246,6 +246,17 @@ def test_ensure_fmu_reuses_the_cached_build(fmu_cache: Path, plant_fmu2: Path) -
     assert not [p for p in fmu_cache.iterdir() if p.name.startswith(".")]
 
 
+def test_concurrent_builds_leave_one_valid_fmu(tmp_path: Path) -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    cache = tmp_path / "cache"
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        paths = list(pool.map(lambda _: fmu_build.ensure_fmu(2, cache=cache), range(2)))
+    assert paths[0] == paths[1]
+    assert [p.name for p in cache.iterdir()] == [paths[0].name]  # no partial files left
+    assert validate_fmu(str(paths[0])) == []
+
+
 def test_cache_key_depends_on_version(plant_fmu2: Path, plant_fmu3: Path) -> None:
     assert plant_fmu2 != plant_fmu3
     assert plant_fmu2.parent == plant_fmu3.parent
@@ -353,3 +364,15 @@ def test_sources_are_found_installed_first(
             fmu_build.source_dir()
     else:
         assert fmu_build.source_dir() == tmp_path / expected
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_benchmark_harness_compiles_and_runs(version: int) -> None:
+    from co_sim.bench_fmu import bench_do_step, format_report
+
+    result = bench_do_step(version, rounds=3, steps=20)
+    for key in ("do_step_ns", "exchange_ns"):
+        stats = result[key]
+        assert 0.0 < stats["min"] <= stats["median"] <= stats["max"] < math.inf
+    report = format_report(result, command="test")
+    assert f"FMI {version} CS" in report and "median" in report
