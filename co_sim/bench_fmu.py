@@ -219,6 +219,16 @@ def bench_do_step(
     }
 
 
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def format_report(result: dict[str, object], command: str | None = None) -> str:
     """A human-readable report of :func:`bench_do_step`'s result.
 
@@ -227,8 +237,8 @@ def format_report(result: dict[str, object], command: str | None = None) -> str:
     if command is None:
         command = " ".join([Path(sys.executable).name, *sys.argv])
     lines = [
-        f"machine: {platform.machine()} {platform.processor() or ''} "
-        f"{platform.system()} {platform.release()}, {os.cpu_count()} CPUs, "
+        f"machine: {_cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs, "
+        f"{platform.system()} {platform.release()}, "
         f"python {platform.python_version()}",
         f"command: {command}",
         f"FMI {result['fmi_version']} CS, step {result['step_size']} s, "
