@@ -1,0 +1,473 @@
+"""The task-space control block of Eq. 12/16 with fault-aware thrust allocation."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .allocation import (
+    FULL_TASK,
+    allocate_box_qp,
+    allocate_pinv,
+    allocate_redistributed,
+    check_feasible,
+    held_task_axes,
+    validate_psi,
+)
+from .allocation import (
+    WeightedPseudoinverse as _WeightedPseudoinverse,
+)
+from .dynamics import OdinModel
+from .errors import ConfigurationError
+from .kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
+from .parameters import N_DOF, N_THRUSTERS, PITCH_LIMIT_RAD, OdinParameters
+
+__all__ = [
+    "ALLOCATORS",
+    "Gains",
+    "ControlOutput",
+    "TaskSpaceController",
+    "wrap_angle",
+]
+
+ALLOCATORS = ("pinv", "pinv_fast", "redistributed", "box_qp")
+"""Allocator names: the direct Eq. 16, its constant-E fast path, and the two
+saturation-aware allocators of :mod:`ftc_component.allocation`."""
+
+_TWO_PI = 2.0 * math.pi
+_COS_PITCH_LIMIT = math.cos(PITCH_LIMIT_RAD)
+
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` (rad) wrapped to (-pi, pi]."""
+    return math.pi - (math.pi - angle) % _TWO_PI
+
+
+def _axis_vector(value, name: str) -> np.ndarray:
+    vec = np.array(np.broadcast_to(np.asarray(value, dtype=float), (N_DOF,)))
+    if not np.all(np.isfinite(vec)):
+        msg = f"{name} must be finite, got {np.asarray(value).tolist()}"
+        raise ConfigurationError(msg)
+    return vec
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Task-space PD gains per axis x, y, z, phi, theta, psi (Eq. 12).
+
+    Attributes
+    ----------
+    kp : ndarray, shape (6,)
+        Position gains (1/s^2), >= 0.
+    kv : ndarray, shape (6,)
+        Velocity gains (1/s), >= 0.
+    """
+
+    kp: np.ndarray
+    kv: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "kv"):
+            vec = _axis_vector(getattr(self, name), name)
+            if np.any(vec < 0.0):
+                msg = f"{name} must be >= 0 on every axis, got {vec.tolist()}"
+                raise ConfigurationError(msg)
+            vec.flags.writeable = False
+            object.__setattr__(self, name, vec)
+
+    @classmethod
+    def from_natural_frequency(cls, wn, zeta=1.0) -> Gains:
+        """``Kp = wn^2``, ``Kv = 2 zeta wn`` per axis (``wn`` rad/s, scalar or (6,))."""
+        w = _axis_vector(wn, "wn")
+        z = _axis_vector(zeta, "zeta")
+        if np.any(w <= 0.0) or np.any(z <= 0.0):
+            msg = f"wn and zeta must be > 0, got wn={w.tolist()}, zeta={z.tolist()}"
+            raise ConfigurationError(msg)
+        return cls(kp=w * w, kv=2.0 * z * w)
+
+    @classmethod
+    def default(cls) -> Gains:
+        """SPEC sec. 5: ``wn = 2`` rad/s for x, y, z and 10 rad/s for roll, pitch, yaw; zeta 1."""
+        return cls.from_natural_frequency([2.0, 2.0, 2.0, 10.0, 10.0, 10.0], 1.0)
+
+
+@dataclass
+class ControlOutput:
+    """One control step's command and diagnostics.
+
+    Attributes
+    ----------
+    thrust_cmd : ndarray, shape (8,)
+        Commanded thruster forces (N); exactly 0 for failed thrusters.
+    held_dofs : tuple of int
+        Task axes (0..5: x, y, z, phi, theta, psi) the allocation holds.
+    beta : ndarray, shape (6,)
+        ``S B_dot nu - S B M^-1 zeta`` of Eq. 10 over all six axes (m/s^2, rad/s^2).
+    mu : ndarray, shape (6, 8)
+        ``S B M^-1 E`` of Eq. 10 over all six axes ((m/s^2, rad/s^2) per N).
+    unallocated : ndarray, shape (6,)
+        ``a - mu F`` on the held axes (m/s^2, rad/s^2); 0 on axes not held.
+        Exactly 0 for ``pinv`` and ``pinv_fast``, which solve ``mu F = a``.
+    saturated : bool
+        Some ``|thrust_cmd|`` would exceed the limit under Eq. 16: the
+        saturation-aware allocators then depart from it; with ``pinv`` and
+        ``pinv_fast`` it flags that the plant will clip.
+    """
+
+    thrust_cmd: np.ndarray
+    held_dofs: tuple[int, ...]
+    beta: np.ndarray
+    mu: np.ndarray
+    unallocated: np.ndarray
+    saturated: bool
+
+
+class _FastModel:
+    """Float constants of the controller's model for the per-step fast path."""
+
+    def __init__(self, model: OdinModel):
+        p, hs = model.params, model.hydro_scale
+        self.m = p.m
+        self.mzg = p.m * p.zG
+        self.inertia = p.inertia
+        self.ma = hs * p.added_mass
+        self.m_tot = p.m + self.ma
+        self.dt1, self.dt2 = hs * p.dt1, hs * p.dt2
+        self.d1, self.d2 = hs * p.d1, hs * p.d2
+        self.wb = p.net_weight
+        self.zgw = p.zG * p.m * p.g
+
+
+def _fast_terms(fm: _FastModel, eta, nu):
+    """Kinematic and model terms of one step in plain floats.
+
+    Returns ``(trig, j1, x_dot, bdot_nu, zeta)`` where ``trig = (cf, sf, ct, st)``,
+    ``j1`` is the 9 entries of ``J1`` row-major, ``x_dot = B nu``,
+    ``bdot_nu = B_dot nu`` and ``zeta = C nu + D nu + G`` (tuples of floats).
+    Equal to :func:`kinematics_matrix`, :func:`kinematics_matrix_dot` and
+    :func:`nonlinear_forces` to rounding (tested to 1e-12).
+    """
+    _, _, _, phi, th, ps = eta
+    u, v, w, p, q, r = nu
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(th), math.sin(th)
+    cp, sp = math.cos(ps), math.sin(ps)
+    if not ct > _COS_PITCH_LIMIT:
+        check_pitch(th)
+    tt = st / ct
+    r11, r12, r13 = cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st
+    r21, r22, r23 = sp * ct, cp * cf + sp * st * sf, -cp * sf + sp * cf * st
+    r31, r32, r33 = -st, ct * sf, ct * cf
+    sq_cr = sf * q + cf * r
+    cq_sr = cf * q - sf * r
+    phid = p + tt * sq_cr
+    thd = cq_sr
+    psd = sq_cr / ct
+    x_dot = (
+        r11 * u + r12 * v + r13 * w,
+        r21 * u + r22 * v + r23 * w,
+        r31 * u + r32 * v + r33 * w,
+        phid,
+        thd,
+        psd,
+    )
+    # J1_dot v = J1 (omega x v); J2_dot omega from the analytic partials.
+    ox, oy, oz = q * w - r * v, r * u - p * w, p * v - q * u
+    ct2 = ct * ct
+    bdot_nu = (
+        r11 * ox + r12 * oy + r13 * oz,
+        r21 * ox + r22 * oy + r23 * oz,
+        r31 * ox + r32 * oy + r33 * oz,
+        phid * tt * cq_sr + thd * sq_cr / ct2,
+        -phid * sq_cr,
+        phid * cq_sr / ct + thd * st * sq_cr / ct2,
+    )
+    m, mzg, inertia, ma = fm.m, fm.mzg, fm.inertia, fm.ma
+    zg = mzg / m
+    au, av, aw, ap, aq, ar = abs(u), abs(v), abs(w), abs(p), abs(q), abs(r)
+    wb_ct = fm.wb * ct
+    zgw_ct = fm.zgw * ct
+    zeta = (
+        mzg * r * p + m * w * q - m * v * r + ma * (w * q - v * r)
+        + (fm.dt1 * au + fm.dt2) * u + fm.wb * st,
+        -m * w * p + mzg * r * q + m * u * r + ma * (u * r - w * p)
+        + (fm.dt1 * av + fm.dt2) * v - wb_ct * sf,
+        m * (v - zg * p) * p - m * (u + zg * q) * q + ma * (v * p - u * q)
+        + (fm.dt1 * aw + fm.dt2) * w - wb_ct * cf,
+        -mzg * r * u + m * w * v - m * (v - zg * p) * w + inertia * r * q - inertia * q * r
+        + ma * (w * v - v * w) + (fm.d1 * ap + fm.d2) * p + zgw_ct * sf,
+        -m * w * u - mzg * r * v + m * (u + zg * q) * w - inertia * r * p + inertia * p * r
+        + ma * (u * w - w * u) + (fm.d1 * aq + fm.d2) * q + fm.zgw * st,
+        m * v * u - m * u * v + inertia * q * p - inertia * p * q
+        + ma * (v * u - u * v) + (fm.d1 * ar + fm.d2) * r,
+    )
+    return (cf, sf, ct, st), (r11, r12, r13, r21, r22, r23, r31, r32, r33), x_dot, bdot_nu, zeta
+
+
+def _mass_inverse_blocks(mass_inv: np.ndarray) -> tuple[float, ...]:
+    """The entries of ``M^-1`` the fast path uses, after checking its pattern.
+
+    ``M = M_RB + M_A`` couples surge with pitch and sway with roll only, so
+    ``M^-1`` has 2x2 blocks on (u, q) and (v, p) and a diagonal on w and r.
+    """
+    pattern = np.zeros((N_DOF, N_DOF), dtype=bool)
+    for i, j in ((0, 0), (0, 4), (4, 0), (4, 4), (1, 1), (1, 3), (3, 1), (3, 3), (2, 2), (5, 5)):
+        pattern[i, j] = True
+    if np.any(mass_inv[~pattern] != 0.0):
+        msg = "the model's mass matrix couples axes beyond surge-pitch and sway-roll"
+        raise ConfigurationError(msg)
+    mi = mass_inv
+    return (
+        float(mi[0, 0]), float(mi[0, 4]), float(mi[4, 4]),
+        float(mi[1, 1]), float(mi[1, 3]), float(mi[3, 3]),
+        float(mi[2, 2]), float(mi[5, 5]),
+    )
+
+
+class TaskSpaceController:
+    """Eq. 16: ``F = Psi mu^T (mu Psi mu^T)^-1 [(x_ddot_d - beta) + Kv e_dot + Kp e]``.
+
+    The task is ``x = S eta`` with ``S`` the held axes (all six unless graceful
+    degradation drops some); ``mu = S B M^-1 E`` and
+    ``beta = S B_dot nu - S B M^-1 zeta`` (Eq. 10) use the controller's model of
+    ODIN, whose ``M_A``, ``C_A`` and ``D`` are scaled by ``hydro_scale``.
+
+    Parameters
+    ----------
+    params : OdinParameters, optional
+        The model's physical parameters (the paper's by default).
+    gains : Gains, optional
+        ``Gains.default()`` when omitted.
+    hydro_scale : float, optional
+        Factor on the model's ``M_A``, ``C_A``, ``D`` (Case 2: 1.25), > 0.
+    allocator : {"pinv", "pinv_fast", "redistributed", "box_qp"}, optional
+        ``pinv``: Eq. 16 evaluated directly in task space; ``pinv_fast``: the
+        same through the cached weighted pseudoinverse of the constant ``E``
+        (``tau = M B^-1 (v - B_dot nu) + zeta``, ``F = E_Psi^+ tau``);
+        ``redistributed`` / ``box_qp``: Eq. 16 whenever it is within
+        ``thrust_limit``, else :func:`allocate_redistributed` /
+        :func:`allocate_box_qp`.
+    degrade : bool, optional
+        False: a fault set leaving the six-axis task infeasible raises
+        ``InfeasibleTaskError`` (the paper has no answer). True: the first
+        feasible task of :data:`allocation.DEGRADATION_ORDER` is held.
+    thrust_limit : float, optional
+        Per-thruster limit (N) of the saturation-aware allocators;
+        ``params.thrust_max`` by default.
+
+    Notes
+    -----
+    The six-axis ``pinv_fast`` step evaluates ``B``, ``B_dot nu`` and ``zeta`` in
+    plain floats and multiplies by the pseudoinverse cached per ``psi``. With
+    fewer held axes ``mu`` is no longer ``T E`` with ``T`` square, and every
+    allocator works on ``mu`` directly.
+    """
+
+    def __init__(
+        self,
+        params: OdinParameters | None = None,
+        *,
+        gains: Gains | None = None,
+        hydro_scale: float = 1.0,
+        allocator: str = "pinv_fast",
+        degrade: bool = False,
+        thrust_limit: float | None = None,
+    ):
+        if allocator not in ALLOCATORS:
+            msg = f"allocator must be one of {ALLOCATORS}, got {allocator!r}"
+            raise ConfigurationError(msg)
+        if not (math.isfinite(hydro_scale) and hydro_scale > 0.0):
+            msg = f"hydro_scale must be a finite number > 0, got {hydro_scale!r}"
+            raise ConfigurationError(msg)
+        self.model = OdinModel(params, hydro_scale)
+        self.params = self.model.params
+        self.gains = Gains.default() if gains is None else gains
+        if not isinstance(self.gains, Gains):
+            msg = f"gains must be a Gains instance, got {type(self.gains).__name__}"
+            raise ConfigurationError(msg)
+        self.hydro_scale = float(hydro_scale)
+        self.allocator = allocator
+        self.degrade = bool(degrade)
+        limit = self.params.thrust_max if thrust_limit is None else thrust_limit
+        if not (math.isfinite(limit) and limit > 0.0):
+            msg = f"thrust_limit must be a finite number > 0 N, got {thrust_limit!r}"
+            raise ConfigurationError(msg)
+        self.thrust_limit = float(limit)
+        self._fm = _FastModel(self.model)
+        self._mass = self.model.mass
+        self._mass_inv = self.model.mass_inv
+        self._config = self.model.thruster_config
+        self._minv_e = self._mass_inv @ self._config
+        self._kp = tuple(float(k) for k in self.gains.kp)
+        self._kv = tuple(float(k) for k in self.gains.kv)
+        self._b = np.zeros((N_DOF, N_DOF))
+        self._minv_blocks = _mass_inverse_blocks(self._mass_inv)
+        self._pinv = _WeightedPseudoinverse(self._config)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the fault belief and the last command (a fresh controller)."""
+        self._psi_key: bytes | None = None
+        self._psi = np.ones(N_THRUSTERS)
+        self._held: tuple[int, ...] = FULL_TASK
+        self._pinv_matrix = self._pinv.pinv(self._psi)
+        self.last_output: ControlOutput | None = None
+
+    def _update_fault_belief(self, psi: np.ndarray) -> None:
+        weights = validate_psi(psi)
+        if self.degrade:
+            held = held_task_axes(weights, params=self.params)
+        else:
+            check_feasible(self._config, weights, FULL_TASK)
+            held = FULL_TASK
+        self._psi = weights.copy()
+        self._held = held
+        if held == FULL_TASK:
+            self._pinv_matrix = self._pinv.pinv(self._psi)
+        self._psi_key = psi.tobytes()
+
+    def step(
+        self,
+        t: float,
+        eta_meas: np.ndarray,
+        nu_meas: np.ndarray,
+        x_d: np.ndarray,
+        x_d_dot: np.ndarray,
+        x_d_ddot: np.ndarray,
+        psi: np.ndarray,
+    ) -> ControlOutput:
+        """One control step: thrust commands for the measured state and reference.
+
+        Parameters
+        ----------
+        t : float
+            Time (s); the law itself is time-invariant.
+        eta_meas : ndarray, shape (6,)
+            Measured pose (NED m, rad).
+        nu_meas : ndarray, shape (6,)
+            Measured body velocity (m/s, rad/s).
+        x_d, x_d_dot, x_d_ddot : ndarray, shape (6,)
+            Task-space reference and its derivatives.
+        psi : ndarray, shape (8,)
+            Fault belief, the diagonal of ``Psi`` in [0, 1].
+
+        Raises
+        ------
+        InfeasibleTaskError
+            With ``degrade=False`` when ``psi`` leaves the six-axis task
+            infeasible, or when no task can be held.
+        KinematicSingularityError
+            When the measured pitch reaches the Euler singularity.
+        """
+        psi = np.asarray(psi, dtype=float)
+        if psi.tobytes() != self._psi_key:
+            self._update_fault_belief(psi)
+        if self.allocator == "pinv" or self._held != FULL_TASK:
+            out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
+        else:
+            out = self._step_fast(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
+        self.last_output = out
+        return out
+
+    def _command(self, x_d, x_d_dot, x_d_ddot, eta, x_dot):
+        """``v = x_ddot_d + Kv (x_dot_d - x_dot) + Kp (x_d - x)``, angles wrapped."""
+        kp, kv = self._kp, self._kv
+        xd, xdd, xddd = x_d.tolist(), x_d_dot.tolist(), x_d_ddot.tolist()
+        cmd = []
+        for i in range(N_DOF):
+            err = xd[i] - eta[i]
+            if i >= 3:
+                err = wrap_angle(err)
+            cmd.append(xddd[i] + kv[i] * (xdd[i] - x_dot[i]) + kp[i] * err)
+        return cmd
+
+    def _step_fast(self, eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot) -> ControlOutput:
+        eta = np.asarray(eta_meas, dtype=float).tolist()
+        nu = np.asarray(nu_meas, dtype=float).tolist()
+        fm = self._fm
+        (cf, sf, ct, st), j1, x_dot, bdn, zeta = _fast_terms(fm, eta, nu)
+        cmd = self._command(np.asarray(x_d), np.asarray(x_d_dot), np.asarray(x_d_ddot),
+                            eta, x_dot)
+        w0, w1, w2, w3, w4, w5 = (c - b for c, b in zip(cmd, bdn, strict=True))
+        r11, r12, r13, r21, r22, r23, r31, r32, r33 = j1
+        # nu_dot_des = B^-1 (v - B_dot nu), B^-1 = blockdiag(J1^T, J2^-1).
+        ud = r11 * w0 + r21 * w1 + r31 * w2
+        vd = r12 * w0 + r22 * w1 + r32 * w2
+        wd = r13 * w0 + r23 * w1 + r33 * w2
+        pd = w3 - st * w5
+        qd = cf * w4 + sf * ct * w5
+        rd = -sf * w4 + cf * ct * w5
+        mt, mzg, inertia = fm.m_tot, fm.mzg, fm.inertia
+        z0, z1, z2, z3, z4, z5 = zeta
+        tau = np.array(
+            [
+                mt * ud + mzg * qd + z0,
+                mt * vd - mzg * pd + z1,
+                mt * wd + z2,
+                -mzg * vd + inertia * pd + z3,
+                mzg * ud + inertia * qd + z4,
+                inertia * rd + z5,
+            ]
+        )
+        thrust = self._pinv_matrix @ tau
+        # beta = B_dot nu - B M^-1 zeta, with M^-1 in its coupled 2x2 blocks.
+        iuu, iuq, iqq, ivv, ivp, ipp, iww, irr = self._minv_blocks
+        nu_u, nu_q = iuu * z0 + iuq * z4, iuq * z0 + iqq * z4
+        nu_v, nu_p = ivv * z1 + ivp * z3, ivp * z1 + ipp * z3
+        nu_w, nu_r = iww * z2, irr * z5
+        tt = st / ct
+        j2_01, j2_02, j2_21, j2_22 = sf * tt, cf * tt, sf / ct, cf / ct
+        b0, b1, b2, b3, b4, b5 = bdn
+        beta = np.array(
+            [
+                b0 - (r11 * nu_u + r12 * nu_v + r13 * nu_w),
+                b1 - (r21 * nu_u + r22 * nu_v + r23 * nu_w),
+                b2 - (r31 * nu_u + r32 * nu_v + r33 * nu_w),
+                b3 - (nu_p + j2_01 * nu_q + j2_02 * nu_r),
+                b4 - (cf * nu_q - sf * nu_r),
+                b5 - (j2_21 * nu_q + j2_22 * nu_r),
+            ]
+        )
+        b = self._b
+        b.flat[_B_FLAT] = (*j1, 1.0, j2_01, j2_02, cf, -sf, j2_21, j2_22)
+        mu = b @ self._minv_e
+        saturated = max(map(abs, thrust.tolist())) > self.thrust_limit
+        unallocated = np.zeros(N_DOF)
+        if saturated and self.allocator != "pinv_fast":
+            res = self._saturating(mu, np.array(cmd) - beta, FULL_TASK)
+            thrust = res.thrust
+            unallocated = res.unallocated
+        return ControlOutput(thrust, FULL_TASK, beta, mu, unallocated, saturated)
+
+    def _saturating(self, mu, demand, axes):
+        if self.allocator == "box_qp":
+            return allocate_box_qp(mu, demand, self._psi, self.thrust_limit, task_axes=axes)
+        return allocate_redistributed(mu, demand, self._psi, self.thrust_limit, task_axes=axes)
+
+    def _step_direct(self, eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot) -> ControlOutput:
+        eta = np.asarray(eta_meas, dtype=float)
+        nu = np.asarray(nu_meas, dtype=float)
+        b = kinematics_matrix(eta)
+        b_dot = kinematics_matrix_dot(eta, nu)
+        zeta = self.model.nonlinear_forces(eta, nu)
+        mu = b @ self._minv_e
+        beta = b_dot @ nu - b @ (self._mass_inv @ zeta)
+        cmd = np.array(self._command(np.asarray(x_d), np.asarray(x_d_dot),
+                                     np.asarray(x_d_ddot), eta.tolist(), (b @ nu).tolist()))
+        demand = cmd - beta
+        axes = self._held
+        rows = list(axes)
+        if self.allocator in ("pinv", "pinv_fast"):
+            res = allocate_pinv(mu[rows], demand[rows], self._psi, limit=self.thrust_limit,
+                                task_axes=axes)
+        else:
+            res = self._saturating(mu[rows], demand[rows], axes)
+        unallocated = np.zeros(N_DOF)
+        unallocated[rows] = res.unallocated
+        return ControlOutput(res.thrust, axes, beta, mu, unallocated, res.saturated)
+
+
+_B_FLAT = np.array([0, 1, 2, 6, 7, 8, 12, 13, 14, 21, 22, 23, 28, 29, 34, 35])
+"""Flat indices of ``J1`` (rows 0-2, cols 0-2) and ``J2`` (rows 3-5, cols 3-5) in ``B``."""
