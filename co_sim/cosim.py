@@ -12,12 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.errors import FtcError
 from ftc_component.parameters import N_DOF, N_THRUSTERS
 
 from . import __version__
 from .errors import PlantError
-from .mcap_log import LOG_FORMAT_VERSION, RunLogWriter, encode_step
+from .mcap_log import LOG_FORMAT_VERSION, RunLogWriter, encode_step, thruster_positions
 from .plants import FmuPlant, PythonPlant
 from .scenario import FAULT_MODES, Scenario
 from .sensors import SensorModel
@@ -268,6 +269,9 @@ def simulate(
     last_cmd = np.zeros(N_THRUSTERS)
     progress_every = max(1, n_steps // 100)
     held_flags = np.zeros(N_DOF, dtype=np.int64)
+    params = scenario.plant_parameters()
+    thruster_xyz = thruster_positions(thruster_config_matrix(params))
+    hull_radius = params.r
     wall_start = time.perf_counter()
     try:
         the_plant.set_faults(schedule.fault, schedule.efficiency, 0.0)
@@ -277,8 +281,11 @@ def simulate(
             if stop is not None and stop(k, t):
                 status = "stopped"
                 break
-            if schedule.apply(k):
+            changed = schedule.apply(k)
+            if changed:
                 the_plant.set_faults(schedule.fault, schedule.efficiency, t)
+            if log is not None and (changed or k == 0):
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
             sensors.measure(out.eta, out.nu, out.current)
             if detector is None:
                 psi = schedule.oracle_psi()

@@ -6,9 +6,13 @@ import argparse
 import json
 from pathlib import Path
 
+from .errors import UsageError
 from .log_tools import export_csv, log_info, recover_log
 
-__all__ = ["configure", "run"]
+FOXGLOVE_LAYOUT = Path(__file__).parent / "data" / "foxglove_layout.json"
+"""Foxglove layout: 3D view of ODIN, reference vs true path, attitude, thrust, current, psi."""
+
+__all__ = ["configure", "run", "FOXGLOVE_LAYOUT"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -23,6 +27,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     export = sub.add_parser("export", help="one CSV per topic")
     export.add_argument("log", type=Path, metavar="LOG")
     export.add_argument("--csv", type=Path, required=True, metavar="DIR")
+    layout = sub.add_parser("layout", help="write the Foxglove layout for ODIN run logs")
+    layout.add_argument("-o", "--output", type=Path, required=True, metavar="FILE")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,6 +53,13 @@ def run(args: argparse.Namespace) -> int:
             f"t = {info['last_step_time_s']} s) into {args.output}; scan stopped at "
             f"{info['scan_stopped_at']}"
         )
+        return 0
+    if args.log_command == "layout":
+        if args.output.exists():
+            msg = f"{str(args.output)!r} exists; choose another file name"
+            raise UsageError(msg)
+        args.output.write_bytes(FOXGLOVE_LAYOUT.read_bytes())
+        print(args.output)
         return 0
     written = export_csv(args.log, args.csv)
     for path in written:

@@ -19,6 +19,8 @@ __all__ = [
     "STEP_TOPIC",
     "TF_TOPIC",
     "FDI_TOPIC",
+    "SCENE_TOPIC",
+    "thruster_positions",
     "STEP_SCHEMA_NAME",
     "STEP_SCHEMA",
     "STEP_FIELDS",
@@ -35,6 +37,7 @@ LOG_FORMAT_VERSION = 1
 
 STEP_TOPIC = "/odin/step"
 TF_TOPIC = "/tf"
+SCENE_TOPIC = "/odin/scene"
 FDI_TOPIC = "/odin/fdi"
 STEP_SCHEMA_NAME = "odin_msgs/msg/Step"
 
@@ -176,6 +179,66 @@ FDI_SCHEMA = {
 }
 
 
+_COLOR = {
+    "type": "object",
+    "properties": {k: {"type": "number"} for k in ("r", "g", "b", "a")},
+}
+_POSE = {"type": "object", "properties": {"position": _VEC3, "orientation": _QUAT}}
+_SPHERE = {"type": "object", "properties": {"pose": _POSE, "size": _VEC3, "color": _COLOR}}
+_TEXT = {
+    "type": "object",
+    "properties": {
+        "pose": _POSE,
+        "billboard": {"type": "boolean"},
+        "font_size": {"type": "number"},
+        "scale_invariant": {"type": "boolean"},
+        "color": _COLOR,
+        "text": {"type": "string"},
+    },
+}
+SCENE_UPDATE_SCHEMA = {
+    "title": "foxglove.SceneUpdate",
+    "type": "object",
+    "properties": {
+        "deletions": {"type": "array", "items": {"type": "object"}},
+        "entities": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "properties": {
+                    "timestamp": _TIME,
+                    "frame_id": {"type": "string"},
+                    "id": {"type": "string"},
+                    "lifetime": _TIME,
+                    "frame_locked": {"type": "boolean"},
+                    "spheres": {"type": "array", "items": _SPHERE},
+                    "texts": {"type": "array", "items": _TEXT},
+                },
+            },
+        },
+    },
+}
+# healthy green, lost propeller red, jammed orange; a degraded (efficiency < 1)
+# healthy thruster is drawn yellow
+_FAULT_COLORS = {
+    0: (0.1, 0.75, 0.2, 1.0),
+    1: (0.9, 0.1, 0.1, 1.0),
+    2: (1.0, 0.55, 0.0, 1.0),
+}
+_DEGRADED_COLOR = (0.95, 0.85, 0.1, 1.0)
+
+
+def thruster_positions(thruster_config: np.ndarray) -> np.ndarray:
+    """Thruster positions (8, 3) in the body frame (m) recovered from ``E``.
+
+    Each column of ``E`` is a unit force direction ``d`` and its moment
+    ``m = p x d``; the position perpendicular to ``d`` is ``p = d x m``.
+    """
+    d = thruster_config[:3].T
+    m = thruster_config[3:].T
+    return np.cross(d, m)
+
+
 def _quaternion_zyx(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
     """Unit quaternion (x, y, z, w) of roll-pitch-yaw (ZYX) Euler angles (rad)."""
     cr, sr = math.cos(phi / 2), math.sin(phi / 2)
@@ -247,6 +310,10 @@ class RunLogWriter:
         self._step_channel = w.register_channel(STEP_TOPIC, "cdr", step_schema)
         self._tf_channel = w.register_channel(TF_TOPIC, "json", tf_schema)
         self._fdi_channel = w.register_channel(FDI_TOPIC, "json", fdi_schema)
+        scene_schema = w.register_schema(
+            "foxglove.SceneUpdate", "jsonschema", json.dumps(SCENE_UPDATE_SCHEMA).encode()
+        )
+        self._scene_channel = w.register_channel(SCENE_TOPIC, "json", scene_schema)
         w.add_metadata(
             "run", {k: json.dumps(v, sort_keys=True) for k, v in self._run_record.items()}
         )
@@ -276,6 +343,71 @@ class RunLogWriter:
         self.steps_written += 1
         if self.steps_written % self.flush_every == 0:
             w.flush()
+
+    def write_scene(
+        self,
+        k: int,
+        fault: np.ndarray,
+        efficiency: np.ndarray,
+        thruster_xyz: np.ndarray,
+        hull_radius: float,
+    ) -> None:
+        """Draw ODIN for Foxglove's 3D panel: the hull and the eight thrusters by fault state.
+
+        Call it at the first step and whenever the fault state changes; the entity
+        is locked to the ``odin`` frame and lives until replaced.
+        """
+        t_ns = k * self.period_ns
+        identity = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+
+        def pose(xyz):
+            return {
+                "position": dict(zip("xyz", map(float, xyz), strict=True)),
+                "orientation": identity,
+            }
+
+        d = 2.0 * hull_radius
+        spheres = [
+            {
+                "pose": pose((0, 0, 0)),
+                "size": {"x": d, "y": d, "z": d},
+                "color": {"r": 0.6, "g": 0.65, "b": 0.7, "a": 0.35},
+            }
+        ]
+        texts = []
+        for i in range(len(fault)):
+            rgba = _FAULT_COLORS[int(fault[i])]
+            if int(fault[i]) == 0 and efficiency[i] < 1.0:
+                rgba = _DEGRADED_COLOR
+            spheres.append(
+                {
+                    "pose": pose(thruster_xyz[i]),
+                    "size": {"x": 0.12, "y": 0.12, "z": 0.12},
+                    "color": dict(zip("rgba", rgba, strict=True)),
+                }
+            )
+            label_xyz = thruster_xyz[i] * 1.25
+            texts.append(
+                {
+                    "pose": pose(label_xyz),
+                    "billboard": True,
+                    "font_size": 14.0,
+                    "scale_invariant": True,
+                    "color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
+                    "text": f"T{i + 1}",
+                }
+            )
+        entity = {
+            "timestamp": _stamp(t_ns),
+            "frame_id": "odin",
+            "id": "odin",
+            "lifetime": {"sec": 0, "nsec": 0},
+            "frame_locked": True,
+            "spheres": spheres,
+            "texts": texts,
+        }
+        data = json.dumps({"deletions": [], "entities": [entity]}, separators=(",", ":")).encode()
+        self._writer.add_message(self._scene_channel, t_ns, data, t_ns)
 
     def write_fdi_event(self, k: int, thruster: int, mode: int, kind: str) -> None:
         """Log a fault-detection event (declared fault, or observability change)."""

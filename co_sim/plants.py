@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import itertools
 import shutil
 import tempfile
 from pathlib import Path
@@ -25,6 +26,42 @@ _STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 def indexed_names(base: str, count: int) -> list[str]:
     """FMU structured names ``base[1]`` .. ``base[count]`` (SPEC sec. 3)."""
     return [f"{base}[{i}]" for i in range(1, count + 1)]
+
+
+# fmpy's FMI 2 logger proxy (which formats the printf-style varargs) keeps a
+# single Python logger for the whole process, so every instance gets the same
+# logger function and the message is routed to its plant by componentEnvironment.
+_FMI2_ROUTES: dict[int, FmuPlant] = {}
+_FMI2_NEXT_KEY = itertools.count(1)
+
+
+def _fmi2_dispatch(env, instance_name, status, category, message) -> None:
+    plant = _FMI2_ROUTES.get(int(env or 0))
+    if plant is not None:
+        plant._log(status, message)
+
+
+_FMI2_LOGGER = None
+
+
+def _fmi2_callbacks(plant: FmuPlant):
+    global _FMI2_LOGGER
+    from fmpy import fmi2
+
+    if _FMI2_LOGGER is None:
+        _FMI2_LOGGER = fmi2.fmi2CallbackLoggerTYPE(_fmi2_dispatch)
+    key = next(_FMI2_NEXT_KEY)
+    _FMI2_ROUTES[key] = plant
+    plant._route_key = key
+    callbacks = fmi2.fmi2CallbackFunctions()
+    callbacks.logger = _FMI2_LOGGER
+    callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+    callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+    callbacks.componentEnvironment = key
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
 
 
 class PlantOutputs:
@@ -143,18 +180,7 @@ class FmuPlant:
     def _open_fmi2(self, md, par_vrs, par_values, start_time) -> None:
         from fmpy import fmi2
 
-        self._callbacks = fmi2.fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(
-            lambda env, name, status, cat, msg: self._log(status, msg)
-        )
-        self._callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-        self._callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-        try:
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(ctypes.byref(self._callbacks))
-        except Exception:  # pragma: no cover - the proxy only formats varargs
-            pass
+        self._callbacks = _fmi2_callbacks(self)
         fmu = fmi2.FMU2Slave(
             guid=md.guid,
             unzipDirectory=self._unzipdir,
@@ -289,6 +315,7 @@ class FmuPlant:
                 fmu.terminate()
             with contextlib.suppress(Exception):
                 fmu.freeInstance()
+        _FMI2_ROUTES.pop(getattr(self, "_route_key", 0), None)
         shutil.rmtree(self._unzipdir, ignore_errors=True)
 
 

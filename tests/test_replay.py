@@ -239,3 +239,44 @@ def test_bad_logs_exit_2_with_a_clear_message(logs, tmp_path, capsys, kind):
     assert "Traceback" not in err
     if before is not None:
         assert path.read_bytes() == before
+
+
+def test_scene_update_marks_faulty_thrusters(logs):
+    with open(logs["case2"], "rb") as f:
+        reader = make_reader(f)
+        scenes = [
+            (m.log_time, json.loads(m.data))
+            for _, _, m in reader.iter_messages(topics=["/odin/scene"])
+        ]
+    assert [t for t, _ in scenes] == [0, 12_000_000_000]
+    red = {"r": 0.9, "g": 0.1, "b": 0.1, "a": 1.0}
+    before, after = (scene["entities"][0]["spheres"][1:] for _, scene in scenes)
+    assert [s["color"] == red for s in before] == [False] * 8
+    assert [s["color"] == red for s in after] == [True] + [False] * 6 + [True]
+    assert scenes[0][1]["entities"][0]["frame_id"] == "odin"
+
+
+def test_foxglove_layout_refers_to_logged_fields(logs, tmp_path):
+    import re
+
+    out = tmp_path / "layout.json"
+    assert main(["log", "layout", "-o", str(out)]) == 0
+    layout = json.loads(out.read_text())
+    counts = {name: count for name, _, count in STEP_FIELDS}
+    topics = set(read_run_log(logs["case1"]).topics)
+    paths = [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
+    assert len(paths) >= 20
+    for value in paths:
+        topic, field, index = re.fullmatch(r"(/[\w/]+)\.(\w+)\[(\d+)\]", value).groups()
+        assert topic in topics
+        assert int(index) < counts[field]
+    assert "/odin/scene" in layout["configById"]["3D!odin"]["topics"]
+    assert main(["log", "layout", "-o", str(out)]) == 2  # never overwrites
+
+
+def test_closed_loop_rerun_reproduces_the_log(logs, tmp_path, capsys):
+    out = tmp_path / "again"
+    assert main(["replay", str(logs["case1"]), "--closed-loop", "--out", str(out)]) == 0
+    report = json.loads((out / "closed_loop.json").read_text())
+    assert report["identical"] is True
+    assert report["bytes_identical"] is True
