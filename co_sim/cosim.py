@@ -14,12 +14,18 @@ import numpy as np
 
 from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.errors import FtcError
-from ftc_component.parameters import N_DOF, N_THRUSTERS
+from ftc_component.parameters import N_THRUSTERS
 
 from . import __version__
 from .errors import PlantError
-from .mcap_log import LOG_FORMAT_VERSION, RunLogWriter, encode_step, thruster_positions
-from .plants import FmuPlant, PythonPlant
+from .mcap_log import (
+    LOG_FORMAT_VERSION,
+    STEP_FIELDS,
+    RunLogWriter,
+    new_step_records,
+    thruster_positions,
+)
+from .plants import CURRENT, ETA_NU, THRUST_CURRENT, FmuPlant, PythonPlant
 from .scenario import FAULT_MODES, Scenario
 from .sensors import SensorModel
 
@@ -164,6 +170,38 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
     return np.mod(np.asarray(angle) + np.pi, 2.0 * np.pi) - np.pi
 
 
+def _float_slices() -> dict[str, slice]:
+    """Offsets of the float64 fields within a step record's float block."""
+    slices, offset = {}, 0
+    for name, ros_type, count in STEP_FIELDS:
+        if ros_type == "float64":
+            slices[name] = slice(offset, offset + count)
+            offset += count
+    return slices
+
+
+_SLICES = _float_slices()
+_N_FLOATS = sum(count for _, ros_type, count in STEP_FIELDS if ros_type == "float64")
+_ETA_TRUE = _SLICES["eta_true"]
+_ETA_NU_TRUE = slice(_SLICES["eta_true"].start, _SLICES["nu_true"].stop)
+_ETA_MEAS = _SLICES["eta_meas"]
+_NU_MEAS = _SLICES["nu_meas"]
+_ETA_NU_MEAS = slice(_SLICES["eta_meas"].start, _SLICES["nu_meas"].stop)
+_THRUST_CMD = _SLICES["thrust_cmd"]
+_THRUST_CURRENT = slice(_SLICES["thrust"].start, _SLICES["current"].stop)
+_CURRENT_MEAS = _SLICES["current_meas"]
+_UNALLOCATED = _SLICES["unallocated"]
+assert (
+    _SLICES["nu_true"].start == _ETA_TRUE.stop
+    and _SLICES["current"].start == _SLICES["thrust"].stop
+)
+
+
+def _arrays(rec: np.ndarray) -> dict[str, np.ndarray]:
+    """The run's arrays (contiguous copies) from its step records."""
+    return {name: np.array(rec[name]) for name, _, _ in STEP_FIELDS}
+
+
 def _summarize(scenario: Scenario, arrays: dict[str, np.ndarray], n: int) -> dict[str, Any]:
     if n == 0:
         return {}
@@ -243,37 +281,36 @@ def simulate(
     detector = build_detector(scenario)
     schedule = FaultSchedule(scenario)
     sensors = SensorModel(scenario.noise, scenario.seed)
+    params = scenario.plant_parameters()
+    thruster_xyz = thruster_positions(thruster_config_matrix(params))
     fmu_sha = file_sha256(fmu_path) if plant == "fmu" and fmu_path is not None else None
     the_plant = _open_plant(scenario, plant, fmu_path, eta0, nu0)
     record = run_record(scenario, plant, getattr(the_plant, "fmi_version", None), fmu_sha)
     log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
 
-    arrays = {
-        "t": np.zeros(n_steps),
-        "eta_true": np.zeros((n_steps, N_DOF)),
-        "nu_true": np.zeros((n_steps, N_DOF)),
-        "eta_meas": np.zeros((n_steps, N_DOF)),
-        "x_d": np.zeros((n_steps, N_DOF)),
-        "x_d_dot": np.zeros((n_steps, N_DOF)),
-        "thrust_cmd": np.zeros((n_steps, N_THRUSTERS)),
-        "thrust": np.zeros((n_steps, N_THRUSTERS)),
-        "current": np.zeros((n_steps, N_THRUSTERS)),
-        "psi": np.zeros((n_steps, N_THRUSTERS)),
-        "fault": np.zeros((n_steps, N_THRUSTERS), dtype=np.int64),
-        "held_dofs": np.zeros((n_steps, N_DOF), dtype=np.int64),
-        "saturated": np.zeros(n_steps, dtype=bool),
-    }
+    # Every step is written into one row of a packed record array whose bytes are
+    # the logged CDR message; the run's arrays are views of its fields.
+    rec = new_step_records(n_steps)
     status = "completed"
     done = 0
     detected_at: list[float | None] = [None] * N_THRUSTERS
     last_cmd = np.zeros(N_THRUSTERS)
     progress_every = max(1, n_steps // 100)
-    held_flags = np.zeros(N_DOF, dtype=np.int64)
-    params = scenario.plant_parameters()
-    thruster_xyz = thruster_positions(thruster_config_matrix(params))
-    hull_radius = params.r
+    held_dofs: tuple[int, ...] | None = None
     wall_start = time.perf_counter()
     try:
+        rec["step"] = np.arange(n_steps)
+        times = rec["step"] * h
+        rec["t"] = times
+        x_d_all, x_d_dot_all, x_d_ddot_all = trajectory.sample(times)
+        rec["x_d"], rec["x_d_dot"], rec["x_d_ddot"] = x_d_all, x_d_dot_all, x_d_ddot_all
+        # float views of each row: [t, eta_true, nu_true, eta_meas, nu_meas, ...]
+        flat = rec.view(np.uint8).reshape(n_steps, rec.dtype.itemsize)
+        f64 = flat[:, 12 : 12 + 8 * _N_FLOATS].view("<f8")
+        fault_col, psi_col, held_col = rec["fault"], rec["psi"], rec["held_dofs"]
+        psi = schedule.oracle_psi()
+        fault_col[:] = schedule.fault
+        psi_col[:] = psi
         the_plant.set_faults(schedule.fault, schedule.efficiency, 0.0)
         out = the_plant.sample()
         for k in range(n_steps):
@@ -281,78 +318,61 @@ def simulate(
             if stop is not None and stop(k, t):
                 status = "stopped"
                 break
+            row = f64[k]
             changed = schedule.apply(k)
             if changed:
                 the_plant.set_faults(schedule.fault, schedule.efficiency, t)
+                fault_col[k:] = schedule.fault
+                if detector is None:
+                    psi = schedule.oracle_psi()
+                    psi_col[k:] = psi
             if log is not None and (changed or k == 0):
-                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
-            sensors.measure(out.eta, out.nu, out.current)
-            if detector is None:
-                psi = schedule.oracle_psi()
-            else:
-                fdi = detector.update(t, last_cmd, sensors.current_meas)
-                psi = fdi.psi
-                for i in range(N_THRUSTERS):
-                    if detected_at[i] is None and fdi.detected_at[i] is not None:
-                        detected_at[i] = float(fdi.detected_at[i])
-                        if log is not None:
-                            log.write_fdi_event(k, i + 1, int(fdi.mode[i]), "fault_declared")
-            x_d, x_d_dot, x_d_ddot = trajectory.reference(t)
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
+            row[_ETA_NU_TRUE] = out[ETA_NU]
+            sensors.measure_into(out[ETA_NU], out[CURRENT], row[_ETA_NU_MEAS], row[_CURRENT_MEAS])
+            if detector is not None:
+                fdi = detector.update(t, last_cmd, row[_CURRENT_MEAS])
+                if fdi.changed:
+                    psi = np.array(fdi.psi, dtype=float)
+                    psi_col[k:] = psi
+                    for i in range(N_THRUSTERS):
+                        if detected_at[i] is None and fdi.detected_at[i] is not None:
+                            detected_at[i] = float(fdi.detected_at[i])
+                            if log is not None:
+                                log.write_fdi_event(k, i + 1, int(fdi.mode[i]), "fault_declared")
             try:
                 ctrl = controller.step(
-                    t, sensors.eta_meas, sensors.nu_meas, x_d, x_d_dot, x_d_ddot, psi
+                    t,
+                    row[_ETA_MEAS],
+                    row[_NU_MEAS],
+                    x_d_all[k],
+                    x_d_dot_all[k],
+                    x_d_ddot_all[k],
+                    psi,
                 )
             except FtcError as exc:
                 status = f"controller_error: {exc}"
                 break
-            eta_true = out.eta.copy()
-            nu_true = out.nu.copy()
-            current_meas = sensors.current_meas.copy()
-            the_plant.set_thrust_cmd(ctrl.thrust_cmd, t)
+            thrust_cmd = ctrl.thrust_cmd
+            the_plant.set_thrust_cmd(thrust_cmd, t)
             try:
                 the_plant.do_step(t, h)
             except PlantError as exc:
                 status = f"plant_error: {exc}"
                 break
             out = the_plant.sample()
-            last_cmd = ctrl.thrust_cmd
-            held_flags[:] = 0
-            held_flags[list(ctrl.held_dofs)] = 1
-            arrays["t"][k] = t
-            arrays["eta_true"][k] = eta_true
-            arrays["nu_true"][k] = nu_true
-            arrays["eta_meas"][k] = sensors.eta_meas
-            arrays["x_d"][k] = x_d
-            arrays["x_d_dot"][k] = x_d_dot
-            arrays["thrust_cmd"][k] = ctrl.thrust_cmd
-            arrays["thrust"][k] = out.thrust
-            arrays["current"][k] = out.current
-            arrays["psi"][k] = psi
-            arrays["fault"][k] = schedule.fault
-            arrays["held_dofs"][k] = held_flags
-            arrays["saturated"][k] = ctrl.saturated
+            last_cmd = thrust_cmd
+            row[_THRUST_CMD] = thrust_cmd
+            row[_THRUST_CURRENT] = out[THRUST_CURRENT]
+            row[_UNALLOCATED] = ctrl.unallocated
+            if ctrl.saturated:
+                rec["saturated"][k] = True
+            if ctrl.held_dofs != held_dofs:
+                held_dofs = ctrl.held_dofs
+                held_col[k:] = 0
+                held_col[k:, list(held_dofs)] = 1
             if log is not None:
-                payload = encode_step(
-                    k,
-                    t,
-                    *eta_true,
-                    *nu_true,
-                    *sensors.eta_meas,
-                    *sensors.nu_meas,
-                    *x_d,
-                    *x_d_dot,
-                    *x_d_ddot,
-                    *ctrl.thrust_cmd,
-                    *out.thrust,
-                    *out.current,
-                    *current_meas,
-                    *psi,
-                    *ctrl.unallocated,
-                    *schedule.fault,
-                    *held_flags,
-                    bool(ctrl.saturated),
-                )
-                log.write_step(k, payload, eta_true)
+                log.write_step(k, flat[k].tobytes(), row[_ETA_TRUE])
             done = k + 1
             if progress is not None and done % progress_every == 0:
                 progress(done)
@@ -360,6 +380,7 @@ def simulate(
         status = "interrupted"
     finally:
         the_plant.close()
+        arrays = _arrays(rec[:done])
         stats = _summarize(scenario, arrays, done)
         if log is not None:
             log.close(

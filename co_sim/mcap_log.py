@@ -25,6 +25,8 @@ __all__ = [
     "STEP_SCHEMA",
     "STEP_FIELDS",
     "StepRecord",
+    "STEP_DTYPE",
+    "new_step_records",
     "RunLogWriter",
     "encode_step",
     "decode_step",
@@ -78,7 +80,28 @@ _FORMAT_CODES = {"uint64": "Q", "float64": "d", "uint8": "B", "bool": "?"}
 _STEP_STRUCT = struct.Struct(
     "<4s" + "".join(f"{count}{_FORMAT_CODES[t]}" for _, t, count in STEP_FIELDS)
 )
-_FLOAT_FIELDS = [(n, c) for n, t, c in STEP_FIELDS if t == "float64"]
+_NUMPY_TYPES = {"uint64": "<u8", "float64": "<f8", "uint8": "u1", "bool": "?"}
+
+STEP_DTYPE = np.dtype(
+    [("cdr_header", "V4")]
+    + [
+        (name, _NUMPY_TYPES[t]) if count == 1 else (name, _NUMPY_TYPES[t], (count,))
+        for name, t, count in STEP_FIELDS
+    ]
+)
+"""A packed numpy record whose bytes are exactly one CDR step message.
+
+The co-simulation loop writes each step into a row of an array of this dtype
+and logs the row's bytes; the reader decodes all steps with ``numpy.frombuffer``.
+"""
+assert STEP_DTYPE.itemsize == _STEP_STRUCT.size
+
+
+def new_step_records(n: int) -> np.ndarray:
+    """``n`` zeroed step records with the CDR header filled in."""
+    records = np.zeros(n, dtype=STEP_DTYPE)
+    records["cdr_header"] = np.void(_CDR_LE_HEADER)
+    return records
 
 
 @dataclass
@@ -252,6 +275,13 @@ def _quaternion_zyx(phi: float, theta: float, psi: float) -> tuple[float, float,
     )
 
 
+_POSE_TF_TEMPLATE = (
+    '{{"timestamp":{{"sec":{},"nsec":{}}},"parent_frame_id":"ned","child_frame_id":"odin",'
+    '"translation":{{"x":{!r},"y":{!r},"z":{!r}}},'
+    '"rotation":{{"x":{!r},"y":{!r},"z":{!r},"w":{!r}}}}}'
+)
+
+
 def _stamp(t_ns: int) -> dict[str, int]:
     return {"sec": t_ns // 1_000_000_000, "nsec": t_ns % 1_000_000_000}
 
@@ -338,8 +368,12 @@ class RunLogWriter:
         w = self._writer
         w.add_message(self._step_channel, t_ns, payload, t_ns, k)
         if k % self.tf_every == 0:
-            e = eta_true
-            self._add_tf(t_ns, "ned", "odin", (e[0], e[1], e[2]), _quaternion_zyx(e[3], e[4], e[5]))
+            x, y, z, phi, theta, psi = eta_true.tolist()
+            qx, qy, qz, qw = _quaternion_zyx(phi, theta, psi)
+            sec, nsec = divmod(t_ns, 1_000_000_000)
+            # formatted directly (the same JSON json.dumps gives, a test checks): cheaper
+            data = _POSE_TF_TEMPLATE.format(sec, nsec, x, y, z, qx, qy, qz, qw).encode()
+            w.add_message(self._tf_channel, t_ns, data, t_ns)
         self.steps_written += 1
         if self.steps_written % self.flush_every == 0:
             w.flush()
@@ -487,15 +521,21 @@ def read_run_log(path: Path) -> RunLog:
                 )
                 raise LogError(msg)
             topics: dict[str, int] = {}
-            records = []
+            payloads = []
             for _schema, channel, message in reader.iter_messages():
                 topics[channel.topic] = topics.get(channel.topic, 0) + 1
                 if channel.topic == STEP_TOPIC:
-                    records.append(decode_step(message.data))
+                    if len(message.data) != STEP_DTYPE.itemsize:
+                        decode_step(message.data)  # raises LogError naming the mismatch
+                    payloads.append(message.data)
     except (McapError, struct.error, ValueError, EOFError) as exc:
         if isinstance(exc, LogError):
             raise
         msg = f"{str(path)!r} is not a readable MCAP file ({exc}); try 'ftc-cosim log recover'"
         raise LogError(msg) from None
-    steps = {name: np.array([getattr(r, name) for r in records]) for name, _, _ in STEP_FIELDS}
+    records = np.frombuffer(b"".join(payloads), dtype=STEP_DTYPE)
+    steps = {}
+    for name, ros_type, _ in STEP_FIELDS:
+        column = records[name]
+        steps[name] = column.astype(np.int64 if ros_type == "uint8" else column.dtype)
     return RunLog(run=run, result=result, steps=steps, topics=topics)

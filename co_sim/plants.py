@@ -18,7 +18,7 @@ from ftc_component.reference_plant import ReferencePlant
 
 from .errors import PlantError
 
-__all__ = ["PlantOutputs", "FmuPlant", "PythonPlant", "indexed_names"]
+__all__ = ["N_OUTPUTS", "FmuPlant", "PythonPlant", "indexed_names"]
 
 _STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
@@ -64,26 +64,12 @@ def _fmi2_callbacks(plant: FmuPlant):
     return callbacks
 
 
-class PlantOutputs:
-    """Buffers for one sample of the plant outputs (reused every step, no allocation).
+N_OUTPUTS = 2 * N_DOF + 2 * N_THRUSTERS
+"""Length of a plant sample: ``eta`` (6), ``nu`` (6), ``thrust`` (8), ``current`` (8)."""
 
-    Attributes
-    ----------
-    eta : ndarray (6,)
-        Pose, NED m and rad.
-    nu : ndarray (6,)
-        Body velocity, m/s and rad/s.
-    thrust : ndarray (8,)
-        Delivered thruster force over the last interval (N).
-    current : ndarray (8,)
-        Motor current (A).
-    """
-
-    def __init__(self) -> None:
-        self.eta = np.zeros(N_DOF)
-        self.nu = np.zeros(N_DOF)
-        self.thrust = np.zeros(N_THRUSTERS)
-        self.current = np.zeros(N_THRUSTERS)
+ETA_NU = slice(0, 12)
+THRUST_CURRENT = slice(12, 28)
+CURRENT = slice(20, 28)
 
 
 class FmuPlant:
@@ -127,7 +113,6 @@ class FmuPlant:
         except BaseException:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             raise
-        self.outputs = PlantOutputs()
 
     # --- set-up ---------------------------------------------------------------
     def _log(self, status: int, message: bytes | str) -> None:
@@ -170,6 +155,7 @@ class FmuPlant:
         self._out_buf = (ctypes.c_double * len(out_vrs))()
         # a numpy view of the output buffer: one copy per sample, no Python lists
         self._out_view = np.ctypeslib.as_array(self._out_buf)
+        self._cmd_view = np.ctypeslib.as_array(self._cmd_buf)
         self._n_out = len(out_vrs)
 
         if self.fmi_version == 2:
@@ -285,25 +271,27 @@ class FmuPlant:
 
     def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
         """Set the commanded thruster forces (N) for the next step."""
-        self._cmd_buf[:] = thrust_cmd
-        self._check(self._raw_set_cmd(), "thrust_cmd input", t)
+        self._cmd_view[:] = thrust_cmd
+        status = self._raw_set_cmd()
+        if status > 1:
+            self._check(status, "thrust_cmd input", t)
 
     def do_step(self, t: float, h: float) -> None:
         """One communication step ``[t, t+h)``; raises :class:`PlantError` on Discard/Error."""
-        self._check(self._raw_step(t, h), "doStep", t)
+        status = self._raw_step(t, h)
+        if status > 1:
+            self._check(status, "doStep", t)
 
-    def sample(self) -> PlantOutputs:
-        """Read ``eta, nu, thrust, current`` into :attr:`outputs` and return it."""
+    def sample(self) -> np.ndarray:
+        """Read the outputs: ``[eta (6), nu (6), thrust (8), current (8)]``.
+
+        Returns a view of the FMU's output buffer (no copy), valid until the next
+        call: copy what must outlive it.
+        """
         status = self._raw_get()
         if status > 1:
             self._check(status, "get outputs", float("nan"))
-        view = self._out_view
-        out = self.outputs
-        out.eta[:] = view[0:6]
-        out.nu[:] = view[6:12]
-        out.thrust[:] = view[12:20]
-        out.current[:] = view[20:28]
-        return out
+        return self._out_view
 
     def close(self) -> None:
         """Terminate and free the FMU instance; safe to call twice."""
@@ -330,7 +318,7 @@ class PythonPlant:
         internal_step: float = 1e-3,
     ):
         self._plant = ReferencePlant(params, internal_step, eta0=eta0, nu0=nu0)
-        self.outputs = PlantOutputs()
+        self._outputs = np.zeros(N_OUTPUTS)
         self.fmi_version = None
         self.messages: list[str] = []
 
@@ -355,14 +343,13 @@ class PythonPlant:
             msg = f"Python plant {what} failed at t = {t:.6f} s: {exc}"
             raise PlantError(msg) from None
 
-    def sample(self) -> PlantOutputs:
-        """Read ``eta, nu, thrust, current`` into :attr:`outputs` and return it."""
-        out = self.outputs
+    def sample(self) -> np.ndarray:
+        """The outputs ``[eta (6), nu (6), thrust (8), current (8)]`` (a reused buffer)."""
+        out = self._outputs
         p = self._plant
-        out.eta[:] = p.state[:6]
-        out.nu[:] = p.state[6:12]
-        out.thrust[:] = p.thrust
-        out.current[:] = p.current
+        out[0:12] = p.state[:12]
+        out[12:20] = p.thrust
+        out[20:28] = p.current
         return out
 
     def close(self) -> None:

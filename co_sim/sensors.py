@@ -59,6 +59,21 @@ class SensorModel:
         self._row += 1
         return row
 
+    def measure_into(
+        self,
+        eta_nu: np.ndarray,
+        current: np.ndarray,
+        eta_nu_meas: np.ndarray,
+        current_meas: np.ndarray,
+    ) -> None:
+        """Noisy ``[eta, nu]`` (12,) and ``current`` (8,) written into the given buffers.
+
+        Consumes the same draws as :meth:`measure`; the master's fast path.
+        """
+        row = self._next_row()
+        np.add(eta_nu, row[0:12], out=eta_nu_meas)
+        np.add(current, row[12:20], out=current_meas)
+
     def measure(self, eta: np.ndarray, nu: np.ndarray, current: np.ndarray) -> None:
         """Fill :attr:`eta_meas`, :attr:`nu_meas`, :attr:`current_meas` for this step."""
         row = self._next_row()

@@ -144,3 +144,20 @@ def test_reader_rejects_bad_files(tmp_path, content, match):
         path.write_bytes(content)
     with pytest.raises(LogError, match=match):
         read_run_log(path)
+
+
+def test_formatted_tf_equals_json_dumps(tmp_path):
+    """The hand-formatted /tf pose is byte for byte what json.dumps would write."""
+    path = tmp_path / "log.mcap"
+    log = RunLogWriter(path, {"log_format_version": 1}, 10_000_000).open()
+    eta = np.array([1.5, -0.25, 3e-7, 0.01, -0.02, 1.5707963267948966])
+    try:
+        log.write_step(0, encode_step(*_values(np.random.default_rng(0), 0)), eta)
+    finally:
+        log.close()
+    with open(path, "rb") as f:
+        msgs = [m.data for _, _, m in make_reader(f).iter_messages(topics=[TF_TOPIC])]
+    decoded = json.loads(msgs[1])
+    assert json.dumps(decoded, separators=(",", ":")).encode() == msgs[1]
+    assert decoded["translation"] == {"x": 1.5, "y": -0.25, "z": 3e-7}
+    assert decoded["timestamp"] == {"sec": 0, "nsec": 0}
