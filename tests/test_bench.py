@@ -1,0 +1,41 @@
+"""``ftc-cosim bench --json`` runs and reports every figure (the figures are not asserted)."""
+
+import json
+
+import pytest
+
+from co_sim.cli import main
+
+_STATS = ("median_us", "q25_us", "q75_us")
+
+
+@pytest.fixture()
+def fmu_env(fmu_cache, plant_fmu2, monkeypatch):
+    monkeypatch.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+    return fmu_cache
+
+
+def test_bench_json_reports_every_figure(fmu_env, capsys):
+    assert main(["bench", "--json", "--quick"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    for key in (
+        "bare_exchange_small_fmu_us",
+        "bare_exchange_odin_plant_us",
+        "controller_step_us",
+        "sensors_us",
+        "logging_per_step_us",
+        "cosim_step_us",
+        "cosim_step_1ms_us",
+    ):
+        for stat in _STATS:
+            assert result[key][stat] > 0, (key, stat)
+        assert result[key]["q25_us"] <= result[key]["median_us"] <= result[key]["q75_us"]
+    assert {"pinv", "pinv_fast_cached", "redistributed_within", "box_qp_within"} <= set(
+        result["allocators_us"]
+    )
+    assert result["ratio_step_to_small_exchange"] == pytest.approx(
+        result["cosim_step_us"]["median_us"] / result["bare_exchange_small_fmu_us"]["median_us"]
+    )
+    assert result["real_time_factor_10ms"] > 0 and result["real_time_factor_1ms"] > 0
+    assert result["replay"]["replay_verify_s"] > 0
+    assert result["machine"]["python"]
