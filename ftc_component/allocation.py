@@ -209,9 +209,11 @@ def _scaled_svd(mu: np.ndarray, psi: np.ndarray):
 
 
 def _rank_from_singular_values(s: np.ndarray) -> int:
-    if s.size == 0 or s[0] == 0.0:
+    values = s.tolist()
+    if not values or values[0] == 0.0:
         return 0
-    return int(np.count_nonzero(s > RANK_RTOL * s[0]))
+    floor = RANK_RTOL * values[0]
+    return sum(1 for v in values if v > floor)
 
 
 def task_rank(mu: np.ndarray, psi: np.ndarray) -> int:
@@ -257,8 +259,10 @@ def _weighted_min_norm(mu: np.ndarray, a: np.ndarray, psi: np.ndarray):
     """
     root, u, s, vt = _scaled_svd(mu, psi)
     rank = _rank_from_singular_values(s)
-    coeff = (u[:, :rank].T @ a) / s[:rank]
-    return root * (vt[:rank].T @ coeff), rank, s
+    if rank == s.size:
+        return root * (((a @ u) / s) @ vt), rank, s
+    coeff = (a @ u[:, :rank]) / s[:rank]
+    return root * (coeff @ vt[:rank]), rank, s
 
 
 def _eq15(mu, a, psi):
@@ -438,7 +442,11 @@ def allocate_box_qp(
        least weighted norm ``F^T Psi^-1 F`` (an equality- and box-constrained QP:
        ``mu F = a`` then holds to solver precision);
     3. else the regularized least-squares QP above, with
-       ``eps = regularization * ||W_v mu||_F^2`` (scale-free).
+       ``eps = regularization * ||W_v mu||_F^2`` (scale-free), then polished:
+       the thrusters it puts at a bound stay there and the free ones get the
+       exact (``eps -> 0``) least-squares answer, kept when it passes the KKT
+       check. Step 2 is skipped when Eq. 15 itself proves ``a`` unattainable
+       (``sum F_i^2 / psi_i > sum limit_i |F_i| / psi_i``).
 
     The QPs are solved by daqp (dual active set, native simple bounds); the
     note below gives the measurements behind that choice.
@@ -486,8 +494,10 @@ def allocate_box_qp(
     if not regularization > 0.0:
         msg = f"regularization must be > 0, got {regularization!r}"
         raise ConfigurationError(msg)
-    wv = np.ones(mu.shape[0]) if axis_weights is None else np.asarray(axis_weights, float)
-    if wv.shape != (mu.shape[0],) or not all(0.0 < x < math.inf for x in wv.tolist()):
+    wv = None if axis_weights is None else np.asarray(axis_weights, dtype=float)
+    if wv is not None and (
+        wv.shape != (mu.shape[0],) or not all(0.0 < x < math.inf for x in wv.tolist())
+    ):
         msg = f"axis_weights must be {mu.shape[0]} finite weights > 0, got {wv!r}"
         raise ConfigurationError(msg)
     first = _eq15(mu, a, weights)
@@ -496,9 +506,26 @@ def allocate_box_qp(
     thrust = np.zeros(mu.shape[1])
     work = np.flatnonzero(weights > 0.0)
     if work.size:
+        attainable = first is None or not _certainly_unattainable(first, weights, lim)
         thrust[work] = _box_qp_working(mu[:, work], a, weights[work], lim[work], wv,
-                                       regularization)
+                                       regularization, attainable)
     return AllocationResult(thrust, a - mu @ thrust, True, axes)
+
+
+def _certainly_unattainable(eq15: np.ndarray, psi: np.ndarray, lim: np.ndarray) -> bool:
+    """A cheap proof that no ``F`` in the box meets ``mu F = a``, from Eq. 15's answer.
+
+    With ``y = (mu Psi mu^T)^-1 a``, Eq. 15 is ``F_i = psi_i mu_i^T y``, so
+    ``y^T a = sum F_i^2 / psi_i``, while over the box ``y^T mu F`` is at most
+    ``sum lim_i |mu_i^T y| = sum lim_i |F_i| / psi_i``. If the first exceeds the
+    second, ``a`` lies outside the attainable set ``{mu F : |F_i| <= lim_i}``.
+    False means only "not proven".
+    """
+    margin = 0.0
+    for f, w, bound in zip(eq15.tolist(), psi.tolist(), lim.tolist(), strict=True):
+        if w > 0.0:
+            margin += abs(f) * (abs(f) - bound) / w
+    return margin > 0.0
 
 
 _QP_CACHE: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
@@ -513,31 +540,86 @@ def _qp_constants(m: int, n: int) -> tuple[np.ndarray, ...]:
     return _QP_CACHE[key]
 
 
-def _box_qp_working(mu, a, psi, lim, wv, regularization) -> np.ndarray:
-    """Steps 2-3 of :func:`allocate_box_qp` over the working thrusters only (daqp)."""
+def _box_qp_working(mu, a, psi, lim, wv, regularization, attainable=True) -> np.ndarray:
+    """Steps 2-3 of :func:`allocate_box_qp` over the working thrusters only (daqp).
+
+    ``wv`` is ``diag(W_v)``, or None for all ones. ``attainable=False`` (proven
+    by :func:`_certainly_unattainable`) skips step 2.
+    """
     m, n = mu.shape
     sense_eq, sense_box, zero, no_rows = _qp_constants(m, n)
     inv_w = 1.0 / psi
-    # Step 2: min 1/2 F^T Psi^-1 F  s.t.  mu F = a (sense 5),  -lim <= F <= lim.
-    sol, _, flag, _ = daqp.solve(np.diag(inv_w), zero, mu, np.concatenate([lim, a]),
-                                 np.concatenate([-lim, a]), sense_eq)
-    if flag == 1:
-        return np.minimum(np.maximum(sol, -lim), lim)
-    # flag -1: a is not attainable in the box (any other failure: fall through too).
+    if attainable:
+        # Step 2: min 1/2 F^T Psi^-1 F  s.t.  mu F = a (sense 5),  -lim <= F <= lim.
+        sol, _, flag, _ = daqp.solve(np.diag(inv_w), zero, mu, np.concatenate([lim, a]),
+                                     np.concatenate([-lim, a]), sense_eq)
+        if flag == 1:
+            return np.minimum(np.maximum(sol, -lim), lim)
+        # flag -1: a is not attainable in the box (any other failure: fall through too).
     # Step 3: min 1/2 F^T (mu^T Wv^2 mu + eps Psi^-1) F - (mu^T Wv^2 a)^T F  in the box.
-    weighted = mu * wv[:, None]
+    if wv is None:
+        weighted, target = mu, a
+    else:
+        weighted, target = mu * wv[:, None], wv * a
     hessian = weighted.T @ weighted
     eps = regularization * float(np.trace(hessian))
     hessian.flat[:: n + 1] += eps * inv_w
-    sol, _, flag, _ = daqp.solve(hessian, -(weighted.T @ (wv * a)), no_rows, lim, -lim,
-                                 sense_box)
+    sol, _, flag, _ = daqp.solve(hessian, -(target @ weighted), no_rows, lim, -lim, sense_box)
     if flag != 1:
         msg = (
             f"daqp failed on the box-constrained least squares (exit flag {flag}) for "
             f"demand {a.tolist()} and limits {lim.tolist()}"
         )
         raise AllocationError(msg)
-    return np.minimum(np.maximum(sol, -lim), lim)
+    sol = np.minimum(np.maximum(sol, -lim), lim)
+    tol = _KKT_RTOL * math.sqrt(eps / regularization) * float(np.abs(target).max())
+    return _polish(sol, weighted, target, psi, lim, tol)
+
+
+def _polish(sol, weighted, target, psi, lim, tol) -> np.ndarray:
+    """Remove the ``eps`` bias of step 3 on the active set the QP found.
+
+    The thrusters at a bound stay there; the free ones get the minimum-weighted-
+    norm least-squares answer for the demand the fixed ones leave (the
+    ``eps -> 0`` limit). The polished point is kept only if it is in the box and
+    satisfies the KKT sign conditions of ``min ||W_v (mu F - a)||^2`` to ``tol``
+    (then it is that convex problem's optimum); otherwise the QP's point is
+    returned unchanged.
+    """
+    upper, lower, free = [], [], []
+    fixed = sol.tolist()
+    bounds = lim.tolist()
+    for i, bound in enumerate(bounds):
+        edge = bound * (1.0 - _ACTIVE_RTOL)
+        if fixed[i] >= edge:
+            upper.append(i)
+            fixed[i] = bound
+        elif fixed[i] <= -edge:
+            lower.append(i)
+            fixed[i] = -bound
+        else:
+            free.append(i)
+            fixed[i] = 0.0
+    if not free:
+        return sol
+    polished = np.array(fixed)
+    rest = target - weighted @ polished if upper or lower else target
+    sub, _, _ = _weighted_min_norm(weighted[:, free], rest, psi[free])
+    values = sub.tolist()
+    if not all(abs(f) <= bounds[i] for f, i in zip(values, free, strict=True)):
+        return sol
+    polished[free] = sub
+    grad = ((weighted @ polished - target) @ weighted).tolist()
+    if any(grad[i] > tol for i in upper) or any(grad[i] < -tol for i in lower):
+        return sol
+    return polished
+
+
+_ACTIVE_RTOL = 1e-9
+"""A thruster within this fraction of its limit counts as at the limit when polishing."""
+
+_KKT_RTOL = 1e-9
+"""Relative tolerance of the KKT sign check of the polished least-squares point."""
 
 
 def wrench_task_matrix(task_axes, params: OdinParameters | None = None) -> np.ndarray:
