@@ -21,6 +21,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("co_sim.run_command", "co-simulate scenarios; write summary.json, log.mcap, figures"),
     "replay": ("co_sim.replay_command", "re-run the controller from a log: verify, what-if"),
     "log": ("co_sim.log_command", "inspect, recover and export run logs"),
+    "campaign": ("co_sim.campaign_command", "every fault set x method: survival table, CSV, grid"),
     "bench": ("co_sim.bench", "time the co-simulation step and its parts on this machine"),
 }
 
