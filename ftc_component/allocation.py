@@ -37,7 +37,6 @@ from dataclasses import dataclass
 
 import daqp
 import numpy as np
-from scipy.linalg.lapack import dgesdd as _dgesdd
 
 from .dynamics import thruster_config_matrix
 from .errors import AllocationError, ConfigurationError, InfeasibleTaskError
@@ -194,6 +193,18 @@ def _within(thrust: np.ndarray, lim: np.ndarray) -> bool:
     return all(abs(f) <= x for f, x in zip(thrust.tolist(), lim.tolist(), strict=True))
 
 
+_DGESDD = []
+
+
+def _lapack_dgesdd():
+    """scipy's ``dgesdd``, imported on first use (scipy.linalg costs ~0.2 s to import)."""
+    if not _DGESDD:
+        from scipy.linalg.lapack import dgesdd
+
+        _DGESDD.append(dgesdd)
+    return _DGESDD[0]
+
+
 def _scaled_svd(mu: np.ndarray, psi: np.ndarray):
     """Thin SVD of ``mu Psi^(1/2)``, with the square roots of the weights.
 
@@ -201,7 +212,7 @@ def _scaled_svd(mu: np.ndarray, psi: np.ndarray):
     ``numpy.linalg.svd``, with a fraction of its per-call overhead on a 6x8.
     """
     root = np.sqrt(psi)
-    u, s, vt, info = _dgesdd(mu * root, full_matrices=0)
+    u, s, vt, info = _lapack_dgesdd()(mu * root, full_matrices=0)
     if info != 0:
         msg = f"the SVD of mu Psi^(1/2) did not converge (LAPACK dgesdd info {info})"
         raise AllocationError(msg)
