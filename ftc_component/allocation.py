@@ -19,14 +19,21 @@ Readings fixed here (SPEC sec. 4):
   for a rank-deficient task: they return the best effort and report the rest.
 - Graceful degradation (:data:`DEGRADATION_ORDER`): keep all six axes; else
   drop roll and pitch (ODIN's ``zG`` keeps them passively stable); else drop
-  depth (ODIN is only 2 N heavy, it sinks slowly); else drop yaw and keep the
-  horizontal position; else keep depth alone. Horizontal position and yaw are
-  kept longest because they are what the circle task is about.
+  depth (ODIN is only 2 N heavy, it sinks slowly), then yaw, keeping the
+  horizontal position longest; when no horizontal position can be held, depth
+  and yaw, then either alone.
 - Which thrusters a fault set leaves able to hold a task is decided on the
   thruster configuration matrix ``E``: the task axes are held when the rows of
   ``E`` that produce them (x, y, z, roll, pitch, yaw -> the body wrench
   components X, Y, Z, K, M, N at level attitude) keep full rank over the
-  working thrusters (see :func:`wrench_task_matrix`).
+  working thrusters (see :func:`wrench_task_matrix`). For all six axes this is
+  the rank of ``mu Psi mu^T`` itself (``mu = T E``, ``T`` invertible). For fewer
+  axes the rows of ``mu`` keep full rank for every set of 1-3 faults, because
+  ``M^-1`` couples surge with pitch and sway with roll (``m zG``): a vertical
+  thruster's moment accelerates the vehicle sideways for an instant, but it
+  cannot sustain a horizontal force. Allocating on that reading loses the
+  vehicle (thrusters 1 and 2 lost: above 100 N and 0.2 m off within seconds,
+  ``tests/test_closed_loop_python.py``), so the wrench rank decides.
 """
 
 from __future__ import annotations
@@ -108,9 +115,10 @@ class AllocationResult:
         ``a - mu F``: the task acceleration (m/s^2, rad/s^2) the forces do not
         produce, in the order of ``held_dofs``.
     saturated : bool
-        True when Eq. 15's answer exceeds a limit: the saturation-aware
-        allocators then depart from it (some thruster sits at its limit); for
-        :func:`allocate_pinv` it only flags that the plant will clip.
+        True when Eq. 15's answer exceeds a limit (or, for the saturation-aware
+        allocators, does not exist because the task is rank-deficient): they
+        then depart from it; for :func:`allocate_pinv` it only flags that the
+        plant will clip.
     held_dofs : tuple of int
         The task axes (0..5: x, y, z, phi, theta, psi) the allocation was made for.
     """
@@ -193,16 +201,16 @@ def _within(thrust: np.ndarray, lim: np.ndarray) -> bool:
     return all(abs(f) <= x for f, x in zip(thrust.tolist(), lim.tolist(), strict=True))
 
 
-_DGESDD = []
+_LAPACK: dict = {}
 
 
-def _lapack_dgesdd():
-    """scipy's ``dgesdd``, imported on first use (scipy.linalg costs ~0.2 s to import)."""
-    if not _DGESDD:
-        from scipy.linalg.lapack import dgesdd
+def _lapack(name: str):
+    """A scipy LAPACK routine, imported on first use (scipy.linalg costs ~0.2 s to import)."""
+    if name not in _LAPACK:
+        from scipy.linalg import lapack
 
-        _DGESDD.append(dgesdd)
-    return _DGESDD[0]
+        _LAPACK[name] = getattr(lapack, name)
+    return _LAPACK[name]
 
 
 def _scaled_svd(mu: np.ndarray, psi: np.ndarray):
@@ -212,7 +220,7 @@ def _scaled_svd(mu: np.ndarray, psi: np.ndarray):
     ``numpy.linalg.svd``, with a fraction of its per-call overhead on a 6x8.
     """
     root = np.sqrt(psi)
-    u, s, vt, info = _lapack_dgesdd()(mu * root, full_matrices=0)
+    u, s, vt, info = _lapack("dgesdd")(mu * root, full_matrices=0)
     if info != 0:
         msg = f"the SVD of mu Psi^(1/2) did not converge (LAPACK dgesdd info {info})"
         raise AllocationError(msg)
@@ -356,7 +364,7 @@ class WeightedPseudoinverse:
         """How many times the pseudoinverse was computed (a psi change each)."""
 
     def pinv(self, psi: np.ndarray) -> np.ndarray:
-        """``Psi A^T (A Psi A^T)^-1`` (n x m) for fault weights ``psi``, cached.
+        """``Psi A^T (A Psi A^T)^-1`` (n x m, read-only) for fault weights ``psi``, cached.
 
         Raises
         ------
@@ -375,6 +383,7 @@ class WeightedPseudoinverse:
                 msg = _infeasible_message(weights, axes, rank, ratio)
                 raise InfeasibleTaskError(msg)
             self._pinv = np.ascontiguousarray(root[:, None] * (vt.T / s) @ u.T)
+            self._pinv.flags.writeable = False
             self._key = key
             self.recomputations += 1
         return self._pinv
@@ -583,7 +592,7 @@ def _box_qp_working(mu, a, psi, lim, wv, regularization, attainable=True) -> np.
         )
         raise AllocationError(msg)
     sol = np.minimum(np.maximum(sol, -lim), lim)
-    tol = _KKT_RTOL * math.sqrt(eps / regularization) * float(np.abs(target).max())
+    tol = _KKT_RTOL * math.sqrt(eps / regularization) * max(map(abs, target.tolist()))
     return _polish(sol, weighted, target, psi, lim, tol)
 
 
@@ -615,15 +624,35 @@ def _polish(sol, weighted, target, psi, lim, tol) -> np.ndarray:
         return sol
     polished = np.array(fixed)
     rest = target - weighted @ polished if upper or lower else target
-    sub, _, _ = _weighted_min_norm(weighted[:, free], rest, psi[free])
-    values = sub.tolist()
-    if not all(abs(f) <= bounds[i] for f, i in zip(values, free, strict=True)):
-        return sol
-    polished[free] = sub
-    grad = ((weighted @ polished - target) @ weighted).tolist()
-    if any(grad[i] > tol for i in upper) or any(grad[i] < -tol for i in lower):
-        return sol
-    return polished
+    columns = weighted[:, free]
+    for exact in (False, True):
+        sub = _free_least_squares(columns, rest, psi[free], exact)
+        if sub is None:
+            continue
+        values = sub.tolist()
+        if not all(abs(f) <= bounds[i] for f, i in zip(values, free, strict=True)):
+            continue
+        polished[free] = sub
+        grad = ((weighted @ polished - target) @ weighted).tolist()
+        if any(grad[i] > tol for i in upper) or any(grad[i] < -tol for i in lower):
+            continue
+        return polished
+    return sol
+
+
+def _free_least_squares(mu, a, psi, exact):
+    """Minimum-weighted-norm least squares ``mu F ~ a`` over the polished free set.
+
+    ``exact=False``: the normal equations by Cholesky (LAPACK ``dposv``) when
+    ``mu`` has at least as many rows as columns, None otherwise or if not
+    positive definite; ``exact=True``: the SVD of :func:`_weighted_min_norm`.
+    """
+    if exact:
+        return _weighted_min_norm(mu, a, psi)[0]
+    if mu.shape[1] > mu.shape[0]:
+        return None
+    _, sol, info = _lapack("dposv")(mu.T @ mu, a @ mu)
+    return sol if info == 0 else None
 
 
 _ACTIVE_RTOL = 1e-9

@@ -437,8 +437,7 @@ class TaskSpaceController:
         unallocated = np.zeros(N_DOF)
         if saturated and self.allocator != "pinv_fast":
             res = self._saturating(mu, np.array(cmd) - beta, FULL_TASK)
-            thrust = res.thrust
-            unallocated = res.unallocated
+            thrust, unallocated, saturated = res.thrust, res.unallocated, res.saturated
         return ControlOutput(thrust, FULL_TASK, beta, mu, unallocated, saturated)
 
     def _saturating(self, mu, demand, axes):
