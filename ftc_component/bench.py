@@ -323,11 +323,14 @@ def main(argv: list[str] | None = None) -> int:
           f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
           f"numpy {np.__version__}")
     print("controller step (healthy, on the circle):")
-    for name, stats in bench_controller_step(number=2000 // scale).items():
-        print(f"  {name:24s} {_fmt(stats)}")
-    print("allocators per call (6x8 mu, 40 N; see bench_allocators):")
+    steps = bench_controller_step(number=2000 // scale)
+    unit = steps["pinv_fast"]["median_us"]
+    for name, stats in steps.items():
+        print(f"  {name:26s} {_fmt(stats)}  x{stats['median_us'] / unit:5.2f}")
+    print("allocators per call (6x8 mu, 40 N; see bench_allocators); x = ratio to the "
+          "pinv_fast step above:")
     for name, stats in bench_allocators(number=500 // scale).items():
-        print(f"  {name:24s} {_fmt(stats)}")
+        print(f"  {name:26s} {_fmt(stats)}  x{stats['median_us'] / unit:5.2f}")
     count = 200 // scale
     print(f"QP solvers on the two QPs of allocate_box_qp ({count} saturated problems):")
     for name, rep in bench_qp_solvers(count=count).items():
