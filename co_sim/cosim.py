@@ -17,7 +17,7 @@ from ftc_component.errors import FtcError
 from ftc_component.parameters import N_THRUSTERS
 
 from . import __version__
-from .errors import PlantError
+from .errors import PlantError, UsageError
 from .mcap_log import (
     LOG_FORMAT_VERSION,
     STEP_FIELDS,
@@ -246,6 +246,7 @@ def simulate(
     log_path: Path | None = None,
     progress: Callable[[int], None] | None = None,
     stop: Callable[[int, float], bool] | None = None,
+    command_delay_steps: int = 0,
 ) -> RunResult:
     """Run one scenario: ``sample -> sense -> control -> set inputs -> doStep``.
 
@@ -264,6 +265,13 @@ def simulate(
     stop : callable, optional
         ``stop(k, t) -> bool``, checked before each step; True ends the run with
         status ``stopped``.
+    command_delay_steps : {0, 1}
+        0: the command computed from the sample at ``t_k`` drives the plant over
+        ``[t_k, t_{k+1})`` (the control block runs between the plant's steps).
+        1: over ``[t_{k+1}, t_{k+2})``, zero thrust over the first interval, and
+        the detector pairs each current with the command that drove it: the
+        coupling of a Jacobi master such as libcosim
+        (:mod:`co_sim.libcosim_master`), reproduced here to compare with it.
 
     Returns
     -------
@@ -273,6 +281,9 @@ def simulate(
         step; ``wall_time_s`` of the loop (sensing, control, FMU exchange and
         logging, SPEC sec. 7).
     """
+    if command_delay_steps not in (0, 1):
+        msg = f"command_delay_steps must be 0 or 1, got {command_delay_steps!r}"
+        raise UsageError(msg)
     h = scenario.control_period_s
     n_steps = scenario.steps
     trajectory = build_trajectory(scenario)
@@ -286,6 +297,8 @@ def simulate(
     fmu_sha = file_sha256(fmu_path) if plant == "fmu" and fmu_path is not None else None
     the_plant = _open_plant(scenario, plant, fmu_path, eta0, nu0)
     record = run_record(scenario, plant, getattr(the_plant, "fmi_version", None), fmu_sha)
+    if command_delay_steps:
+        record["command_delay_steps"] = command_delay_steps
     log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
 
     # Every step is written into one row of a packed record array whose bytes are
@@ -295,6 +308,7 @@ def simulate(
     done = 0
     detected_at: list[float | None] = [None] * N_THRUSTERS
     last_cmd = np.zeros(N_THRUSTERS)
+    pending = np.zeros(N_THRUSTERS)  # command_delay_steps = 1: the next interval's command
     progress_every = max(1, n_steps // 100)
     held_dofs: tuple[int, ...] | None = None
     wall_start = time.perf_counter()
@@ -353,15 +367,17 @@ def simulate(
             except FtcError as exc:
                 status = f"controller_error: {exc}"
                 break
-            thrust_cmd = ctrl.thrust_cmd
-            the_plant.set_thrust_cmd(thrust_cmd, t)
+            thrust_cmd = applied = ctrl.thrust_cmd
+            if command_delay_steps:
+                applied, pending = pending, np.array(thrust_cmd)
+            the_plant.set_thrust_cmd(applied, t)
             try:
                 the_plant.do_step(t, h)
             except PlantError as exc:
                 status = f"plant_error: {exc}"
                 break
             out = the_plant.sample()
-            last_cmd = thrust_cmd
+            last_cmd = applied
             row[_THRUST_CMD] = thrust_cmd
             row[_THRUST_CURRENT] = out[THRUST_CURRENT]
             row[_UNALLOCATED] = ctrl.unallocated
@@ -404,5 +420,6 @@ def simulate(
         "real_time_factor": (done * h / wall) if wall > 0 else None,
         "status": status,
         "package_version": __version__,
+        "command_delay_steps": command_delay_steps,
     }
     return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)

@@ -73,6 +73,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
     parser.add_argument("--plant", choices=("fmu", "python"), default="fmu")
+    parser.add_argument(
+        "--master",
+        choices=("native", "libcosim"),
+        default="native",
+        help="native: this package's loop; libcosim: the exported OSP system (plant FMU + "
+        "controller FMU, in DIR/osp) stepped by libcosim (needs the 'osp' extra)",
+    )
     add_scenario_options(parser)
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument(
@@ -156,25 +163,49 @@ def run_to_directory(
     figures: bool = True,
     force: bool = False,
     show_progress: bool = True,
+    master: str = "native",
 ):
-    """Run one scenario into ``out_dir``: ``summary.json``, ``log.mcap`` and figures."""
+    """Run one scenario into ``out_dir``: ``summary.json``, ``log.mcap`` and figures.
+
+    ``master="libcosim"`` exports the OSP system into ``out_dir/osp`` and runs it in
+    libcosim (:func:`co_sim.libcosim_master.simulate_libcosim`; FMI 2.0 FMU plant only).
+    """
     from .cosim import simulate
 
+    if master == "libcosim" and (plant != "fmu" or fmi_version != 2):
+        msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
+        raise UsageError(msg)
     _prepare_dir(out_dir, force)
     fmu_path = None
     if plant == "fmu":
         from .fmu_build import ensure_fmu
 
         fmu_path = ensure_fmu(fmi_version)
+    if master == "libcosim":
+        from .libcosim_master import load_libcosim, simulate_libcosim
+        from .osp_system import export_system
+
+        load_libcosim()  # a missing extra fails before the export
+        export_system(scenario, out_dir / "osp", plant_fmu=fmu_path)
     bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
     try:
-        result = simulate(
-            scenario, plant=plant, fmu_path=fmu_path, log_path=out_dir / "log.mcap", progress=update
-        )
+        if master == "libcosim":
+            result = simulate_libcosim(
+                scenario, out_dir / "osp", log_path=out_dir / "log.mcap", progress=update
+            )
+        else:
+            result = simulate(
+                scenario,
+                plant=plant,
+                fmu_path=fmu_path,
+                log_path=out_dir / "log.mcap",
+                progress=update,
+            )
     finally:
         if bar is not None:
             bar.close()
     summary = dict(result.summary)
+    summary["master"] = master
     summary["log"] = "log.mcap"
     if figures and result.steps > 0:
         from .figures import write_run_figures
@@ -227,6 +258,7 @@ def run(args: argparse.Namespace) -> int:
             fmi_version=args.fmi_version,
             figures=not args.no_figures,
             force=args.force,
+            master=args.master,
         )
         results[scenario.name] = result
         _report(result, out_dir)
