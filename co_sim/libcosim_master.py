@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -117,6 +118,12 @@ def _split(values, blocks) -> dict[str, np.ndarray]:
     return out
 
 
+def _restore_path(saved: list[str]) -> None:
+    """Drop the ``sys.path`` entries pythonfmu added (one per controller instance)."""
+    before = set(saved)
+    sys.path[:] = [p for p in sys.path if p in before]
+
+
 def _open_execution(system_file: Path, faults_file: Path):
     CosimExecution, CosimManipulator, CosimObserver = load_libcosim()
     try:
@@ -187,15 +194,6 @@ def simulate_libcosim(
             "under libcosim's Jacobi stepping"
         )
         raise OspError(msg)
-    execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)
-    ci = execution.slave_index_from_instance_name(CONTROLLER_NAME)
-    pi = execution.slave_index_from_instance_name(PLANT_NAME)
-    c_real = _references(execution, ci, _CONTROLLER_REALS)
-    c_int = _references(execution, ci, _CONTROLLER_INTEGERS)
-    c_bool = _references(execution, ci, (("saturated", 1),))
-    p_real = _references(execution, pi, _PLANT_REALS)
-    p_int = _references(execution, pi, _PLANT_INTEGERS)
-
     h = scenario.control_period_s
     n_steps = scenario.steps
     schedule = FaultSchedule(scenario)
@@ -206,7 +204,21 @@ def simulate_libcosim(
         command_delay_steps=COMMAND_DELAY_STEPS,
         controller_fmu_sha256=file_sha256(desc.sources[CONTROLLER_NAME]),
     )
-    log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+    saved_path = list(sys.path)
+    try:
+        execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)
+        ci = execution.slave_index_from_instance_name(CONTROLLER_NAME)
+        pi = execution.slave_index_from_instance_name(PLANT_NAME)
+        c_real = _references(execution, ci, _CONTROLLER_REALS)
+        c_int = _references(execution, ci, _CONTROLLER_INTEGERS)
+        c_bool = _references(execution, ci, (("saturated", 1),))
+        p_real = _references(execution, pi, _PLANT_REALS)
+        p_int = _references(execution, pi, _PLANT_INTEGERS)
+        log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+    except BaseException:
+        execution = None
+        _restore_path(saved_path)
+        raise
     rec = new_step_records(n_steps)
     params = scenario.plant_parameters()
     thruster_xyz = thruster_positions(thruster_config_matrix(params))
@@ -274,6 +286,7 @@ def simulate_libcosim(
         status = "interrupted"
     finally:
         del execution  # unloads both FMUs
+        _restore_path(saved_path)
         arrays = _arrays(rec[:done])
         stats = _summarize(scenario, arrays, done)
         if log is not None:
