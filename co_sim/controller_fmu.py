@@ -460,11 +460,18 @@ def export_controller_fmu(
     """Export the control block as an FMI 2.0 Co-Simulation FMU with pythonfmu.
 
     The FMU's parameter start values reproduce ``scenario`` (``case1`` when None).
-    At run time the FMU needs a CPython of the same minor version as the one that
-    exported it, with this package (``odin-ftc-cosim``) and its dependencies
-    importable: the FMU's binary embeds no interpreter and the slave imports
-    ``co_sim`` and ``ftc_component``; the importing process or the environment
-    must provide them.
+    Sensor noise lives inside the FMU: the scenario's seeded generator, so a run
+    draws the same sequence as the native master (set the ``noise.*`` parameters
+    to 0 for none).
+
+    At run time the FMU needs the importing process to host CPython (>= 3.10)
+    with this package (``odin-ftc-cosim``) and its dependencies importable: the
+    FMU ships only its slave script and pythonfmu's glue, and the slave imports
+    ``co_sim`` and ``ftc_component``. Python importers (fmpy, libcosimpy) work as
+    they are; pythonfmu's Linux binary does not link ``libpython``, so a
+    non-Python importer must load it first (``LD_PRELOAD``; not tested here).
+    The slave module is cached per process: two controller FMUs of different
+    package versions cannot run in one process.
 
     Parameters
     ----------

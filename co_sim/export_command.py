@@ -10,9 +10,11 @@ from .run_command import add_scenario_options, resolve_scenario
 __all__ = ["configure", "run", "RUNTIME_NOTE"]
 
 RUNTIME_NOTE = (
-    "the FMU runs Python: its importer's process must host a CPython of the version "
-    "that exported it with odin-ftc-cosim and its dependencies importable (pip install "
-    "'odin-ftc-cosim[osp]', or PYTHONPATH pointing at the source tree)"
+    "the FMU runs Python code: the importing process must host CPython >= 3.10 with "
+    "odin-ftc-cosim and its dependencies importable (pip install 'odin-ftc-cosim[osp]', or "
+    "PYTHONPATH at the source tree). Python importers (fmpy, libcosimpy) work as they are; "
+    "pythonfmu's Linux binary does not link libpython, so a non-Python importer must load "
+    "it first (e.g. LD_PRELOAD=libpython3.11.so; untested here)"
 )
 """What an exported controller FMU needs at run time."""
 
