@@ -1,0 +1,446 @@
+"""Tests of ``ftc-cosim analyze``: FMU linearisation, the sampled plant loop, confirmations."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from co_sim import confirmations as cf
+from co_sim import plant_loop as pl
+from co_sim.analyze_command import OUTPUT_FILES, analyze_scenario
+from co_sim.cli import main
+from co_sim.cosim import RunResult
+from co_sim.fmu_linearize import FmuModelExchange, linearize_fmu
+from co_sim.scenario import builtin_scenario
+from ftc_component import linear_analysis as la
+from ftc_component.dynamics import mass_matrix, thruster_config_matrix
+from ftc_component.errors import ConfigurationError, KinematicSingularityError
+from ftc_component.parameters import OdinParameters
+
+ROTATION = slice(3, 6)
+
+
+@pytest.fixture(scope="module")
+def fmu_env(fmu_cache, plant_fmu2, plant_fmu3):
+    """Point the CLI's FMU cache at the session's freshly built FMUs."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+        yield fmu_cache
+
+
+# --------------------------------------------------------------------------- FMU linearisation
+
+OPERATING_POINTS = {
+    "rest": (OdinParameters(), la.DEFAULT_OPERATING_POINT, np.zeros(6), np.zeros(8)),
+    "moving": (
+        OdinParameters(),
+        [1.0, -2.0, 3.0, 0.2, -0.3, 1.0],
+        [0.3, -0.2, 0.1, 0.2, 0.1, -0.3],
+        np.linspace(-20.0, 20.0, 8),
+    ),
+    "lag": (
+        OdinParameters(thrust_tau=0.05),
+        [0.0, 0.0, 1.0, -0.1, 0.4, -2.0],
+        [-0.2, 0.1, 0.05, -0.1, 0.2, 0.3],
+        np.array([5.0, -3.0, 2.0, 0.0, 10.0, -10.0, 7.0, 1.0]),
+    ),
+    "heavy": (
+        OdinParameters(m=140.0, dt2=80.0),
+        [0.0, 0.0, 0.5, 0.05, 0.05, 0.3],
+        np.zeros(6),
+        np.full(8, 3.0),
+    ),
+}
+
+
+@pytest.mark.parametrize("point", sorted(OPERATING_POINTS))
+def test_fmu_linearisation_equals_python_to_1e6_relative(plant_fmu, point):
+    params, eta0, nu0, thrust0 = OPERATING_POINTS[point]
+    fmu = linearize_fmu(plant_fmu, eta0, nu0, thrust0, params)
+    python = la.linearize_python_plant(eta0, nu0, thrust0, params)
+    n = 20 if params.thrust_tau > 0.0 else 12
+    assert (fmu.nstates, fmu.ninputs, fmu.noutputs) == (n, 8, 12)
+    for name in ("A", "B"):
+        got, want = np.asarray(getattr(fmu, name)), np.asarray(getattr(python, name))
+        scale = np.max(np.abs(want))
+        # Per entry to 1e-6 relative; entries that are zero up to round-off of
+        # the matrix's largest entry compare absolutely.
+        assert_allclose(got, want, rtol=1e-6, atol=1e-12 * scale, err_msg=name)
+        assert np.max(np.abs(got - want)) <= 1e-6 * scale
+    assert_allclose(fmu.C, python.C, rtol=0, atol=0)
+
+
+def test_fmu_linearisation_recovers_the_model_at_rest(plant_fmu2):
+    params = OdinParameters()
+    sys = linearize_fmu(plant_fmu2, la.DEFAULT_OPERATING_POINT, np.zeros(6), np.zeros(8))
+    m_inv = np.linalg.inv(mass_matrix(params))
+    assert_allclose(sys.B[6:], m_inv @ thruster_config_matrix(params), rtol=1e-9, atol=1e-12)
+    # The central difference of |u| u at 0 with step h is h: the stated step
+    # (1e-6 relative, at least 1e-6 absolute) shows up exactly in the damping.
+    h = la.DEFAULT_LINEARIZATION_STEP
+    d_fd = np.diag([params.dt2 + params.dt1 * h] * 3 + [params.d2 + params.d1 * h] * 3)
+    assert_allclose(sys.A[6:, 6:], -m_inv @ d_fd, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"eta0": [0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0]}, KinematicSingularityError, "singular"),
+        ({"eta0": [0.0] * 5}, ConfigurationError, "eta0 must be 6 finite values"),
+        ({"nu0": [np.nan] * 6}, ConfigurationError, "nu0 must be 6 finite values"),
+        ({"thrust0": np.zeros(7)}, ConfigurationError, "thrust0 must be 8 finite values"),
+        ({"step": 0.0}, ConfigurationError, "linearisation step"),
+    ],
+)
+def test_fmu_linearisation_rejects_bad_input(plant_fmu2, kwargs, error, match):
+    args = {"eta0": np.zeros(6), "nu0": np.zeros(6), "thrust0": np.zeros(8), **kwargs}
+    with pytest.raises(error, match=match):
+        linearize_fmu(plant_fmu2, **args)
+
+
+def test_model_exchange_instance_reads_the_derivative(plant_fmu3):
+    params = OdinParameters()
+    with FmuModelExchange(plant_fmu3, params) as me:
+        assert me.fmi_version == 3
+        x = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.2])
+        dx = me.derivative(x, np.zeros(8))
+    # eta_dot = B(eta) nu: at zero roll and pitch the yaw rate is r.
+    assert dx.shape == (12,)
+    assert_allclose(dx[5], 0.2, rtol=1e-12)
+    assert_allclose(dx[:2], [0.1 * math.cos(1.0), 0.1 * math.sin(1.0)], rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- sampled plant loop
+
+
+def _double_integrator_plant() -> tuple[control.StateSpace, np.ndarray]:
+    """A plant ``x_ddot = M^-1 E F`` in every axis (no damping, no kinematics)."""
+    params = OdinParameters()
+    minv_e = np.linalg.inv(mass_matrix(params)) @ thruster_config_matrix(params)
+    a = np.zeros((12, 12))
+    a[:6, 6:] = np.eye(6)
+    b = np.zeros((12, 8))
+    b[6:] = minv_e
+    return control.ss(a, b, np.eye(12), np.zeros((12, 8))), np.linalg.pinv(minv_e)
+
+
+@pytest.mark.parametrize(("kp", "kv"), [(4.0, 4.0), (100.0, 20.0), (2.0, 0.8), (1.0, 3.0)])
+def test_plant_loop_on_a_double_integrator_reproduces_the_ideal_bound(kp, kv):
+    plant, alloc = _double_integrator_plant()
+    gain = alloc @ np.hstack([-kp * np.eye(6), -kv * np.eye(6)])
+    assert_allclose(pl.max_stable_period(plant, gain), min(2.0 / kv, 2.0 * kv / kp), rtol=2e-6)
+    for h in (0.3 * min(2.0 / kv, 2.0 * kv / kp), 0.01):
+        assert_allclose(
+            pl.group_spectral_radius(plant, gain, h),
+            la.sampled_spectral_radius(kp, kv, h),
+            rtol=1e-9,
+        )
+
+
+@pytest.mark.parametrize("period", [0.01, 0.3, 1.7])
+def test_sampled_loop_equals_python_control_c2d_and_feedback(period):
+    plant, alloc = _double_integrator_plant()
+    plant = control.ss(plant.A - 0.5 * np.eye(12), plant.B, plant.C, plant.D)
+    gain = alloc @ np.hstack([-np.diag([4.0, 4, 4, 9, 9, 9]), -np.diag([3.0, 3, 3, 6, 6, 6])])
+    mine = pl.sampled_loop(plant, gain, period)
+    theirs = control.feedback(
+        control.c2d(plant, period, method="zoh"), control.ss([], [], [], gain, dt=period), sign=1
+    )
+    assert mine.dt == period
+    assert_allclose(np.sort(np.abs(mine.poles())), np.sort(np.abs(theirs.poles())), rtol=1e-9)
+    assert_allclose(mine.A, theirs.A, rtol=1e-9, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def case1_loop(plant_fmu2):
+    scenario = builtin_scenario("case1")
+    eta0 = pl.operating_point(scenario)
+    thrust0, _ = pl.controller_gain(scenario, eta0)
+    plant = pl.linearize_scenario_plant(scenario, eta0, thrust0, fmu_path=plant_fmu2)
+    return pl.ScenarioLoop(scenario, plant, eta0)
+
+
+def test_modes_split_evenly_between_the_axis_groups(case1_loop):
+    values, groups = pl.mode_groups(case1_loop.loop(None, 0.01).A)
+    assert sorted(groups) == ["rotation"] * 6 + ["translation"] * 6
+    translation = [abs(v) for v, g in zip(values, groups, strict=True) if g == "translation"]
+    assert max(translation) < 1.0
+
+
+def test_sampled_critical_factor_tends_to_the_continuous_one(case1_loop):
+    scenario = case1_loop.scenario.with_overrides(control_period_s=1e-3)
+    sampled = case1_loop.critical_factor(scenario, "rotation")
+    continuous = la.critical_model_factor(
+        [4.0, 4.0, 4.0, 100.0, 100.0, 100.0], [4.0, 4.0, 4.0, 20.0, 20.0, 20.0]
+    )
+    assert_allclose(sampled, np.min(continuous[ROTATION]), rtol=5e-3)
+    assert math.isinf(case1_loop.critical_factor(scenario, "translation"))
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda p, k: pl.group_spectral_radius(p, k, 0.0), "control period must be"),
+        (lambda p, k: pl.group_spectral_radius(p, k, 0.01, "heave"), "group must be one of"),
+        (lambda p, k: pl.critical_model_factor(p, lambda _: k, 0.01, cap=1.0), "cap"),
+        (lambda p, k: pl.max_stable_period(p, -k), "unstable even at h"),
+    ],
+)
+def test_plant_loop_rejects_bad_input(call, match):
+    plant, alloc = _double_integrator_plant()
+    gain = alloc @ np.hstack([-4.0 * np.eye(6), -4.0 * np.eye(6)])
+    with pytest.raises(ConfigurationError, match=match):
+        call(plant, gain)
+
+
+# --------------------------------------------------------------------------- confirmation runs
+
+
+def _result(norms: np.ndarray, status: str = "completed") -> RunResult:
+    """A fake run whose x error follows ``norms`` (the vehicle at rest)."""
+    n = len(norms)
+    eta = np.zeros((n, 6))
+    eta[:, 0] = norms
+    arrays = {
+        "t": np.arange(n) * 0.1,
+        "eta_true": eta,
+        "nu_true": np.zeros((n, 6)),
+        "x_d": np.zeros((n, 6)),
+        "x_d_dot": np.zeros((n, 6)),
+    }
+    return RunResult(status=status, steps=n, wall_time_s=0.0, arrays=arrays)
+
+
+@pytest.mark.parametrize(
+    ("norms", "status", "verdict"),
+    [
+        (0.01 * 0.8 ** np.arange(40), "completed", "stable"),
+        (0.01 * 1.2 ** np.arange(40), "completed", "unstable"),
+        (np.full(40, 0.01), "completed", "undecided"),
+        (0.01 * 0.8 ** np.arange(10), "controller_error: pitch", "unstable"),
+        (0.01 * np.r_[np.ones(5), 9.0, 0.1 * np.ones(34)], "completed", "stable"),
+        (0.01 * np.r_[np.ones(5), 10.5, 0.1 * np.ones(34)], "completed", "unstable"),
+    ],
+)
+def test_run_verdict_follows_the_stated_rule(norms, status, verdict):
+    out = cf.run_verdict(_result(norms, status), (0, 1, 2), [2.0] * 6)
+    assert out["verdict"] == verdict
+    assert_allclose(out["peak_ratio"], np.max(norms) / norms[0], rtol=1e-12)
+
+
+def test_confirmation_scenario_isolates_the_linear_question():
+    base = builtin_scenario("case2")
+    run = cf.confirmation_scenario(base, "rotation", period=0.4, hydro_scale=1.3, steps=25)
+    assert run.trajectory.kind == "hold"
+    assert run.trajectory.attitude_deg == base.trajectory.attitude_deg
+    assert run.faults == []
+    assert run.noise.position_std_m == 0.0 and run.noise.attitude_mean_deg == 0.0
+    assert run.plant_parameters().thrust_max == cf.CONFIRMATION_THRUST_MAX_N
+    assert run.controller.hydro_scale == 1.3 and run.controller.thrust_limit_N is None
+    assert run.initial.eta_offset == [0.0, 0.0, 0.0, 0.2, 0.2, 0.2]
+    assert run.steps == 25 and run.control_period_s == 0.4
+
+
+@pytest.mark.parametrize(
+    ("kind", "value", "inside", "outside"),
+    [("max_period_no_delay", 0.5, 0.4, 0.625), ("critical_model_factor", 1.4, 1.32, 1.5)],
+)
+def test_probes_are_0p8_and_1p25_of_the_bound(kind, value, inside, outside):
+    assert_allclose(cf.probe_values(kind, value, cf.INSIDE_FACTOR), inside, rtol=1e-12)
+    assert_allclose(cf.probe_values(kind, value, cf.OUTSIDE_FACTOR), outside, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- the CLI
+
+
+@pytest.fixture(scope="module")
+def analysis_run(fmu_env, tmp_path_factory):
+    """``ftc-cosim analyze case1 --out DIR`` as a user runs it (FMU plant)."""
+    out = tmp_path_factory.mktemp("analysis") / "case1"
+    code = main(["analyze", "case1", "--out", str(out)])
+    analysis = json.loads((out / "analysis.json").read_text())
+    return code, analysis, out
+
+
+def _confirmation(analysis, bound, group, model):
+    matches = [
+        c
+        for c in analysis["confirmations"]
+        if (c["bound"], c["group"], c["model"]) == (bound, group, model)
+    ]
+    assert len(matches) == 1
+    return matches[0]
+
+
+@pytest.mark.slow
+def test_cli_writes_every_file_with_the_required_keys(analysis_run):
+    code, analysis, out = analysis_run
+    assert code == 0
+    for name in OUTPUT_FILES:
+        assert (out / name).is_file(), name
+        if name.endswith(".png"):
+            assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(analysis["gains"]["Kp"]) == 6 and len(analysis["gains"]["Kv"]) == 6
+    assert_allclose(analysis["gains"]["Kp"], [4, 4, 4, 100, 100, 100], rtol=1e-12)
+    for axis in la.TASK_AXES:
+        assert np.asarray(analysis["error_poles"][axis]).shape == (2, 2)
+        for delay in ("no_delay", "one_step_delay"):
+            assert analysis["max_period_s"][delay][axis] > 0.0
+        assert axis in analysis["critical_model_factor"]
+        for key in ("gain_margin", "phase_margin_deg", "crossover_rad_s"):
+            assert analysis["margins"][axis][key] > 0.0
+    assert len(analysis["confirmations"]) == 6
+    for c in analysis["confirmations"]:
+        for key in (
+            "bound",
+            "value",
+            "inside_stable",
+            "outside_stable",
+            "inside_run",
+            "outside_run",
+        ):
+            assert key in c
+    report = (out / "report.md").read_text()
+    for heading in (
+        "## Summary",
+        "## Sampled data",
+        "## Model error",
+        "## Loop margins",
+        "## Confirmation by co-simulation",
+    ):
+        assert heading in report
+    assert "| max_period_no_delay | rotation |" in report
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("bound", "group", "model"),
+    [
+        ("max_period_no_delay", "translation", "double_integrator"),
+        ("max_period_no_delay", "translation", "linearised_plant"),
+        ("max_period_no_delay", "rotation", "linearised_plant"),
+        ("critical_model_factor", "rotation", "continuous_linearisation"),
+        ("critical_model_factor", "rotation", "linearised_plant_sampled"),
+    ],
+)
+def test_cosimulation_confirms_each_bound(analysis_run, bound, group, model):
+    c = _confirmation(analysis_run[1], bound, group, model)
+    assert c["inside_stable"] is True
+    assert c["outside_stable"] is False and c["outside_unstable"] is True
+    assert c["confirmed"] is True
+    assert c["inside_run"]["final_ratio"] <= cf.DECAY_LIMIT
+    assert c["outside_run"]["peak_ratio"] >= cf.GROWTH_LIMIT
+    assert c["isolation_check"]["spectral_radius"] < 1.0
+    assert_allclose(c["inside_value"], cf.probe_values(bound, c["value"], 0.8), rtol=1e-12)
+    assert_allclose(c["outside_value"], cf.probe_values(bound, c["value"], 1.25), rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_double_integrator_rotation_bound_is_conservative_in_cosimulation(analysis_run):
+    # The hold interval lets ODIN's angular damping (I / d2 = 0.02 s) act on
+    # the velocity between samples: 1.25 x the double-integrator bound is
+    # still stable, as the linearised sampled loop predicts.
+    c = _confirmation(analysis_run[1], "max_period_no_delay", "rotation", "double_integrator")
+    assert_allclose(c["value"], 0.1, rtol=1e-6)
+    assert c["inside_stable"] is True and c["outside_stable"] is True
+    assert c["confirmed"] is False
+    assert c["outside_run"]["predicted_stable"] is True
+
+
+@pytest.mark.slow
+def test_every_run_behaves_as_the_linearised_sampled_loop_predicts(analysis_run):
+    runs = [
+        c[key] for c in analysis_run[1]["confirmations"] for key in ("inside_run", "outside_run")
+    ]
+    assert len(runs) == 12
+    for run in runs:
+        assert run["agrees_with_linearised_plant"] is True, run["value"]
+        assert run["status"] == "completed"
+
+
+@pytest.mark.slow
+def test_bounds_match_the_closed_forms(analysis_run):
+    analysis = analysis_run[1]
+    bounds = {(b["kind"], b["group"], b["model"]): b["value"] for b in analysis["bounds"]}
+    assert_allclose(
+        bounds["max_period_no_delay", "translation", "double_integrator"], 0.5, rtol=1e-6
+    )
+    # The linearised plant's translational bound lies inside the 1.25x probe
+    # of the ideal one, its rotational bound an order of magnitude beyond.
+    real_t = bounds["max_period_no_delay", "translation", "linearised_plant"]
+    assert 0.5 < real_t < 0.625
+    assert bounds["max_period_no_delay", "rotation", "linearised_plant"] > 1.0
+    params = OdinParameters()
+    closed_form = 1.0 + params.inertia * 20.0 / params.d2  # SPEC sec. 5
+    continuous = bounds["critical_model_factor", "rotation", "continuous_linearisation"]
+    assert_allclose(continuous, closed_form, rtol=2e-2)
+    assert_allclose(
+        bounds["critical_model_factor", "rotation", "linearised_plant_sampled"],
+        continuous,
+        rtol=1e-2,
+    )
+    assert bounds["critical_model_factor", "translation", "continuous_linearisation"] is None
+    agreement = analysis["plant_linearization"]["python_agreement"]
+    assert agreement["A_max_abs_diff_over_max_abs"] < 1e-6
+    assert agreement["B_max_abs_diff_over_max_abs"] < 1e-6
+
+
+@pytest.mark.slow
+def test_cli_refuses_to_overwrite(analysis_run, capsys):
+    _, _, out = analysis_run
+    before = (out / "analysis.json").read_bytes()
+    assert main(["analyze", "case1", "--out", str(out), "--no-confirm"]) == 2
+    assert "already holds" in capsys.readouterr().err
+    assert (out / "analysis.json").read_bytes() == before
+
+
+def test_python_plant_gives_the_same_bounds_as_the_fmu(plant_fmu2):
+    kw = {"confirm_bounds": False}
+    scenario = builtin_scenario("case2")
+    by_python = analyze_scenario(scenario, plant="python", **kw)
+    by_fmu = analyze_scenario(scenario, plant="fmu", fmu_path=plant_fmu2, **kw)
+    assert (
+        by_python["confirmations"] == []
+        and "python_agreement" not in (by_python["plant_linearization"])
+    )
+    for a, b in zip(by_python["bounds"], by_fmu["bounds"], strict=True):
+        assert (a["kind"], a["group"], a["model"]) == (b["kind"], b["group"], b["model"])
+        if a["value"] is None:
+            assert b["value"] is None
+        else:
+            assert_allclose(a["value"], b["value"], rtol=1e-5)
+    # Case 2's k = 1.25 lies inside the rotational bound of the default gains.
+    assert by_fmu["model_error"]["stable"] is True
+    assert by_fmu["linearised_plant_loop"]["stable"] is True
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--kp", "4", "4", "4", "0", "100", "100"], "Kp must be > 0"),
+        (["--kv", "4", "4", "4", "20", "-20", "20"], "Kv must be > 0"),
+        (["--period", "0"], "control period must be"),
+        (["--period", "-0.01"], "control period must be"),
+        (["--period", "nan"], "control period must be"),
+        (["--hydro-scale", "0"], "hydro_scale"),
+        (["--operating-point", "0", "0", "0", "0", "90", "0"], "Euler singularity"),
+        (["--operating-point", "0", "0", "0", "0", "-90", "0"], "Euler singularity"),
+    ],
+)
+def test_cli_rejects_bad_input_with_exit_code_2(tmp_path, capsys, extra, match):
+    out = tmp_path / "out"
+    assert main(["analyze", "case1", "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "ftc-cosim analyze: error:" in err and match in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_cli_rejects_an_unknown_scenario(tmp_path, capsys):
+    assert main(["analyze", "no-such-case", "--out", str(tmp_path / "o")]) == 2
+    assert "neither a built-in" in capsys.readouterr().err
