@@ -21,6 +21,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("co_sim.run_command", "co-simulate scenarios; write summary.json, log.mcap, figures"),
     "replay": ("co_sim.replay_command", "re-run the controller from a log: verify, what-if"),
     "log": ("co_sim.log_command", "inspect, recover and export run logs"),
+    "analyze": ("co_sim.analyze_command", "linear stability bounds, confirmed by co-simulation"),
     "export-controller": ("co_sim.export_command", "export the control block as an FMI 2.0 FMU"),
     "export-system": ("co_sim.export_system_command", "write plant + controller as an OSP system"),
     "campaign": ("co_sim.campaign_command", "every fault set x method: survival table, CSV, grid"),
