@@ -547,3 +547,28 @@ def test_a_missing_extra_is_named(fmu_env, tmp_path, capsys, monkeypatch, module
 def test_native_master_refuses_an_unknown_coupling(plant_fmu2):
     with pytest.raises(UsageError, match="command_delay_steps must be 0 or 1"):
         simulate(builtin_scenario("case1"), fmu_path=plant_fmu2, command_delay_steps=2)
+
+
+@needs_libcosim
+def test_an_fmu_libcosim_rejects_exits_2_with_its_message(
+    plant_fmu2, tmp_path, capsys, monkeypatch
+):
+    """A plant FMU whose model description lost a variable the system connects."""
+    import zipfile
+
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    broken = cache / plant_fmu2.name
+    with zipfile.ZipFile(plant_fmu2) as src, zipfile.ZipFile(broken, "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b'name="thrust_cmd[3]"', b'name="thrust_command[3]"')
+            dst.writestr(info, data)
+    monkeypatch.setenv("ODIN_FTC_CACHE_DIR", str(cache))
+    out = tmp_path / "run"
+    code = main(["run", "case1", "--master", "libcosim", "--duration", "0.1", "--out", str(out)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "libcosim rejected" in err and "No such variable: odin:thrust_cmd[3]" in err
+    assert not (out / "summary.json").exists()
