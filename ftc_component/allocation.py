@@ -488,25 +488,26 @@ def allocate_box_qp(
     -----
     Solver choice, measured by :func:`ftc_component.bench.bench_qp_solvers`
     (``python -m ftc_component.bench``; 200 saturated ODIN problems, half of
-    them attainable; x86_64, Python 3.11, numpy 2.4, one shared core):
+    them attainable; x86_64, Python 3.11, numpy 2.4, a shared 2-core machine,
+    medians per problem):
 
     ============  ==========  ==========  =====================================
     solver        step 2      step 3      robustness
     ============  ==========  ==========  =====================================
-    daqp 0.11     10.7 us     5.5 us      0 failures; ``|mu F - a|`` <= 4e-15;
+    daqp 0.11     6.2 us      5.0 us      0 failures; ``|mu F - a|`` <= 4e-15;
                                           bounds within 1e-9 N (then clipped)
-    quadprog      17.2 us     9.4 us      0 failures; ``|mu F - a|`` <= 5e-15;
+    quadprog      12.5 us     9.3 us      0 failures; ``|mu F - a|`` <= 5e-15;
                                           bounds within 1e-12 N
-    lsq_linear    --          145 us      0 failures (bvls, reference only)
+    lsq_linear    --          141 us      0 failures (bvls, reference only)
     ============  ==========  ==========  =====================================
 
     Both QP solvers agree on attainability in every case and reach the same
     optimum (relative objective gap below 1e-11); daqp takes simple bounds
-    natively (no ``[I, -I]`` constraint matrix to build) and reports an
+    natively (no ``[I, -I]`` constraint matrix to build), reports an
     infeasible equality set by an exit flag instead of an exception, and is
-    about 1.7x faster, so it is the one used. Per call of this function
-    (``bench_allocators``): about 26 us within limits, 60-70 us attainable,
-    85 us unattainable.
+    about twice as fast, so it is the one used. Per call of this function
+    (``bench_allocators``, same run): 23 us within limits, 64 us attainable,
+    86 us unattainable (medians; up to ~1.5x more when the machine is loaded).
     """
     mu, a, weights = _as_problem(mu, demand, psi)
     axes = _as_task_axes(task_axes, mu.shape[0])
