@@ -13,6 +13,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
@@ -22,6 +23,7 @@ from .errors import UsageError
 __all__ = [
     "TaskOutcome",
     "available_cpus",
+    "ram_scratch_dir",
     "InlineExecutor",
     "LocalPoolExecutor",
     "DaskExecutor",
@@ -65,9 +67,38 @@ class InlineExecutor:
             yield task, fn(task), None
 
 
-def _ignore_sigint() -> None:
-    """Pool worker initializer: Ctrl-C is the parent's to handle (it stops the campaign)."""
+_RAM_DIR = "/dev/shm"
+
+
+def ram_scratch_dir() -> str | None:
+    """A RAM-backed directory for the pool workers' temporary files, or None.
+
+    Every run extracts the plant FMU into a fresh temporary directory and
+    deletes it afterwards (:class:`co_sim.plants.FmuPlant`). On a disk-backed
+    ``/tmp`` those creations and deletions are file-system journal work that
+    does not scale with workers (measured: the 184-run campaign sped up 1.63x
+    on 2 workers with ``/tmp`` on ext4, 1.97x with the files on tmpfs; see
+    :mod:`co_sim.bench_campaign`). ``/dev/shm`` is used when it is a writable
+    directory mounted without ``noexec`` (the FMU's shared library is loaded
+    from there) and the user has not chosen a ``TMPDIR``.
+    """
+    if os.environ.get("TMPDIR"):
+        return None
+    try:
+        flags = os.statvfs(_RAM_DIR).f_flag
+    except (OSError, AttributeError):
+        return None
+    blocked = os.ST_RDONLY | getattr(os, "ST_NOEXEC", 0)
+    if flags & blocked or not os.access(_RAM_DIR, os.W_OK | os.X_OK):
+        return None
+    return _RAM_DIR
+
+
+def _init_worker(scratch: str | None) -> None:
+    """Pool worker initializer: Ctrl-C is the parent's to handle; temporary files in ``scratch``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if scratch is not None:
+        tempfile.tempdir = scratch
 
 
 def _mp_context():
@@ -86,14 +117,19 @@ class LocalPoolExecutor:
     ----------
     workers : int, optional
         Worker processes (default :func:`available_cpus`); never more than tasks.
+    scratch : str or None, optional
+        Directory for the workers' temporary files (the FMU extracted per run);
+        ``"auto"`` (default) picks :func:`ram_scratch_dir`, None keeps the
+        system's temporary directory.
     """
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, *, scratch: str | None = "auto"):
         self.workers = _check_workers(workers)
+        self.scratch = ram_scratch_dir() if scratch == "auto" else scratch
 
     def describe(self) -> dict[str, Any]:
         """The executor as recorded in ``campaign.json``."""
-        return {"kind": "local", "workers": self.workers}
+        return {"kind": "local", "workers": self.workers, "scratch": self.scratch}
 
     def run(self, fn: Callable, tasks: Sequence[dict]) -> Iterator[TaskOutcome]:
         """Yield each task's outcome as it completes (any order)."""
@@ -102,7 +138,8 @@ class LocalPoolExecutor:
         pool = ProcessPoolExecutor(
             max_workers=min(self.workers, len(tasks)),
             mp_context=_mp_context(),
-            initializer=_ignore_sigint,
+            initializer=_init_worker,
+            initargs=(self.scratch,),
         )
         futures = {}
         try:

@@ -1,0 +1,245 @@
+"""Benchmark: speed-up of the fault campaign on a local pool of N workers versus 1.
+
+Each repeat runs the whole campaign (by default the 92 fault sets of
+``--max-faults 3`` x the ``paper`` and ``best`` methods, 184 runs of Case 2)
+once per worker count, side by side, each into a fresh temporary directory, and
+times :func:`co_sim.campaign.run_campaign` from the pool's start to the last
+row (pool start-up and the rows file included; the figure is not drawn). The
+worker counts alternate within a repeat, so a load change on a shared machine
+hits both. It reports, per worker count, the median and spread of the wall
+time, and the speed-up both as the ratio of medians and as the median of the
+per-repeat ratios.
+
+Next to each campaign it times a reference job on the same pool sizes: pure
+Python arithmetic in equal chunks, no I/O, no shared state, so its speed-up is
+what the machine itself gives at that moment (on a shared or virtual machine
+it falls below the pool size). The campaign's speed-up divided by the
+reference's is the campaign's own parallel efficiency.
+
+Run ``python -m co_sim.bench_campaign`` (options ``--max-faults``,
+``--repeats``, ``--workers``, ``--methods``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from .campaign import DEFAULT_METHODS, METHODS, plan_campaign, run_campaign
+from .campaign_executors import LocalPoolExecutor, available_cpus
+from .cosim import file_sha256
+from .fmu_build import ensure_fmu
+from .scenario import builtin_scenario
+
+__all__ = ["bench_campaign", "format_report", "main"]
+
+
+_REFERENCE_CHUNKS = 16
+
+
+def _reference_chunk(n: int) -> int:
+    """CPU-only work: ``n`` iterations of integer arithmetic."""
+    total = 0
+    for i in range(n):
+        total += i * i % 7
+    return total
+
+
+def _reference_job(workers: int, iterations: int) -> float:
+    """Wall time (s) of the reference job on a pool of ``workers`` processes."""
+    start = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        list(pool.map(_reference_chunk, [iterations // _REFERENCE_CHUNKS] * _REFERENCE_CHUNKS))
+    return time.perf_counter() - start
+
+
+def _speedups(samples: dict[int, list[float]], base: int) -> dict[int, dict[str, object]]:
+    out = {}
+    for n, values in samples.items():
+        ratios = [b / s for b, s in zip(samples[base], values, strict=True)]
+        out[n] = {
+            "ratio_of_medians": statistics.median(samples[base]) / statistics.median(values),
+            "median_of_ratios": statistics.median(ratios),
+            "ratios": ratios,
+        }
+    return out
+
+
+def _spread(values: list[float]) -> dict[str, float]:
+    ordered = sorted(values)
+    return {"median": statistics.median(ordered), "min": ordered[0], "max": ordered[-1]}
+
+
+def bench_campaign(
+    *,
+    max_faults: int = 3,
+    repeats: int = 3,
+    workers: tuple[int, ...] = (1, 2),
+    methods: tuple[str, ...] = DEFAULT_METHODS,
+    fmi_version: int = 2,
+    reference_iterations: int = 60_000_000,
+) -> dict[str, object]:
+    """Time the campaign on local pools of each size in ``workers``.
+
+    Parameters
+    ----------
+    max_faults : int
+        Largest fault set (3: 92 sets).
+    repeats : int
+        Repeats per worker count; the statistics are over repeats.
+    workers : tuple of int
+        Pool sizes; the first is the baseline of the speed-ups.
+    methods : tuple of str
+        Campaign methods.
+    fmi_version : {2, 3}
+        Plant FMU version.
+    reference_iterations : int
+        Size of the CPU-only reference job (about 3 s on one core); 0 skips it.
+
+    Returns
+    -------
+    dict
+        ``wall_s`` per worker count (median, min, max, and every sample in
+        ``samples``), ``speedup`` per worker count (ratio of medians and the
+        median of the per-repeat ratios), the same for the reference job
+        (``reference_wall_s``, ``reference_speedup``), the number of runs, and
+        the survivors per method of the last repeat (a check that every repeat
+        did the work).
+    """
+    fmu_path = ensure_fmu(fmi_version)
+    plan = plan_campaign(
+        builtin_scenario("case2"),
+        max_faults=max_faults,
+        methods=methods,
+        fmu_path=fmu_path,
+        fmi_version=fmi_version,
+        fmu_sha256=file_sha256(fmu_path),
+    )
+    samples: dict[int, list[float]] = {n: [] for n in workers}
+    reference: dict[int, list[float]] = {n: [] for n in workers}
+    survived: dict[str, int] = {}
+    with tempfile.TemporaryDirectory(prefix="odin-bench-campaign-") as tmp:
+        for repeat in range(repeats):
+            order = workers if repeat % 2 == 0 else tuple(reversed(workers))
+            for n in order:
+                out = Path(tmp) / f"r{repeat}-w{n}"
+                start = time.perf_counter()
+                result = run_campaign(plan, out, executor=LocalPoolExecutor(n), figure=False)
+                samples[n].append(time.perf_counter() - start)
+                survived = {m: t["survived"] for m, t in result.totals.items()}
+                if reference_iterations > 0:
+                    reference[n].append(_reference_job(n, reference_iterations))
+    result = {
+        "runs": len(plan.tasks),
+        "max_faults": max_faults,
+        "methods": list(methods),
+        "repeats": repeats,
+        "wall_s": {n: {**_spread(v), "samples": v} for n, v in samples.items()},
+        "speedup": _speedups(samples, workers[0]),
+        "survived": survived,
+    }
+    if reference_iterations > 0:
+        result["reference_wall_s"] = {
+            n: {**_spread(v), "samples": v} for n, v in reference.items()
+        }
+        result["reference_speedup"] = _speedups(reference, workers[0])
+    return result
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def format_report(result: dict[str, object], command: str) -> str:
+    """A human-readable report of :func:`bench_campaign`'s result."""
+    lines = [
+        f"machine: {_cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs "
+        f"({available_cpus()} usable), {platform.system()} {platform.release()}, "
+        f"python {platform.python_version()}",
+        f"command: {command}",
+        f"campaign: {result['runs']} runs (--max-faults {result['max_faults']}, methods "
+        f"{' '.join(result['methods'])}), {result['repeats']} repeats per pool size, "
+        "alternating",
+        f"survived (last repeat): {result['survived']}",
+    ]
+    for label, wall, speed in (
+        ("campaign", "wall_s", "speedup"),
+        ("reference (CPU only)", "reference_wall_s", "reference_speedup"),
+    ):
+        if wall not in result:
+            continue
+        lines.append(f"{label}:")
+        for n, s in result[wall].items():
+            sp = result[speed][n]
+            lines.append(
+                f"  {n} worker{'s' if n != 1 else ''}: median {s['median']:.2f} s "
+                f"(min {s['min']:.2f}, max {s['max']:.2f}; "
+                f"{', '.join(f'{x:.2f}' for x in s['samples'])})  speed-up "
+                f"{sp['ratio_of_medians']:.2f}x (median of paired ratios "
+                f"{sp['median_of_ratios']:.2f}x; {', '.join(f'{x:.2f}' for x in sp['ratios'])})"
+            )
+    if "reference_speedup" in result:
+        for n in result["wall_s"]:
+            own = result["speedup"][n]["median_of_ratios"]
+            machine = result["reference_speedup"][n]["median_of_ratios"]
+            lines.append(
+                f"  {n} worker{'s' if n != 1 else ''}: campaign / reference speed-up "
+                f"{own / machine:.2f} (the campaign's parallel efficiency on this machine)"
+            )
+    return "\n".join(lines)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        msg = f"expected an integer >= 1, got {value}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark and print the report."""
+    parser = argparse.ArgumentParser(
+        prog="python -m co_sim.bench_campaign",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--max-faults", type=_positive_int, default=3)
+    parser.add_argument("--repeats", type=_positive_int, default=3)
+    parser.add_argument("--workers", type=_positive_int, nargs="+", default=[1, 2])
+    parser.add_argument(
+        "--methods", nargs="+", choices=tuple(METHODS), default=list(DEFAULT_METHODS)
+    )
+    parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
+    parser.add_argument("--reference-iterations", type=int, default=60_000_000,
+                        help="size of the CPU-only reference job (0: skip it)")
+    args = parser.parse_args(argv)
+    given = sys.argv[1:] if argv is None else argv
+    command = " ".join(["python -m co_sim.bench_campaign", *given])
+    result = bench_campaign(
+        max_faults=args.max_faults,
+        repeats=args.repeats,
+        workers=tuple(args.workers),
+        methods=tuple(args.methods),
+        fmi_version=args.fmi_version,
+        reference_iterations=args.reference_iterations,
+    )
+    print(format_report(result, command))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
