@@ -1,0 +1,545 @@
+"""The fault campaign: survival over every fault set, executors, failures, resume."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from co_sim.campaign import (
+    CSV_COLUMNS,
+    ROWS_FILE,
+    SURVIVAL_POSITION_M,
+    SURVIVAL_YAW_DEG,
+    fault_sets,
+    plan_campaign,
+    read_rows,
+    row_key,
+    run_campaign,
+    run_task,
+)
+from co_sim.campaign_executors import InlineExecutor, LocalPoolExecutor
+from co_sim.cli import main
+from co_sim.cosim import RunResult, file_sha256
+from co_sim.errors import UsageError
+from co_sim.scenario import builtin_scenario
+from ftc_component.allocation import tolerable_fault_sets
+
+_REPO = Path(__file__).resolve().parents[1]
+_THRUST_LIMIT_N = 40.0
+
+
+@pytest.fixture(scope="module")
+def fmu_env(fmu_cache, plant_fmu2):
+    """Point the CLI's FMU cache at the session's freshly built FMU."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+        yield fmu_cache
+
+
+@pytest.fixture(scope="module")
+def full_campaign(fmu_env, tmp_path_factory):
+    """``ftc-cosim campaign --max-faults 3`` on a local pool of 2 workers, as a user runs it.
+
+    184 runs, about 40 s on 2 cores: the tests using it are marked slow.
+    """
+    out = tmp_path_factory.mktemp("campaign") / "full"
+    code = main(["campaign", "--max-faults", "3", "--workers", "2", "--out", str(out)])
+    summary = json.loads((out / "campaign.json").read_text())
+    return code, summary, out
+
+
+def _rows(summary, method, n_faults=None):
+    return [
+        r
+        for r in summary["rows"]
+        if r["method"] == method and (n_faults is None or r["n_faults"] == n_faults)
+    ]
+
+
+def _survivors(summary, method):
+    return {tuple(r["faults"]) for r in _rows(summary, method) if r["survived"]}
+
+
+# --- the full campaign --------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_full_campaign_files(full_campaign):
+    code, summary, out = full_campaign
+    assert code == 0
+    assert summary["complete"] is True
+    assert summary["runs"] == 184
+    assert summary["executed"] == 184
+    assert summary["config"]["fault_sets"] == 92
+    assert summary["config"]["methods_run"] == ["paper", "best"]
+    keys = [r["key"] for r in summary["rows"]]
+    expected = [row_key(s, m, 2) for s in fault_sets(3) for m in ("paper", "best")]
+    assert keys == expected
+    with open(out / "campaign.csv", newline="") as f:
+        table = list(csv.DictReader(f))
+    assert tuple(table[0]) == CSV_COLUMNS
+    assert len(table) == 184
+    assert [(r["faults"], r["method"]) for r in table[:2]] == [("1", "paper"), ("1", "best")]
+    by_csv = {(r["faults"], r["method"]): r for r in table}
+    assert by_csv[("1 8", "best")]["survived"] == "true"
+    assert by_csv[("1 2 3", "paper")]["status"].startswith("controller_error")
+    header, rows = read_rows(out / ROWS_FILE)
+    assert header["fault_time_s"] == 12.0
+    assert {k: rows[k] for k in keys} == {r["key"]: r for r in summary["rows"]}
+    assert (out / "campaign.png").stat().st_size > 20_000
+
+
+@pytest.mark.slow
+def test_totals_match_rows(full_campaign):
+    _, summary, _ = full_campaign
+    for method in ("paper", "best"):
+        total = summary["totals"][method]
+        assert total["runs"] == 92
+        assert total["survived"] == len(_survivors(summary, method))
+        for n, runs in (("1", 8), ("2", 28), ("3", 56)):
+            group = _rows(summary, method, int(n))
+            assert total["by_fault_count"][n] == {
+                "runs": runs,
+                "survived": sum(r["survived"] for r in group),
+            }
+
+
+@pytest.mark.slow
+def test_survival_is_the_stated_criterion(full_campaign):
+    _, summary, _ = full_campaign
+    for row in summary["rows"]:
+        expected = (
+            row["status"] == "completed"
+            and row["position_error_max_m"] < SURVIVAL_POSITION_M
+            and row["yaw_error_max_deg"] < SURVIVAL_YAW_DEG
+        )
+        assert row["survived"] == expected, row["key"]
+        assert (row["reason"] == "") == row["survived"], row["key"]
+
+
+@pytest.mark.slow
+def test_paper_survives_exactly_the_tolerable_sets_within_thrust_limits(full_campaign):
+    _, summary, _ = full_campaign
+    tolerable = set(tolerable_fault_sets(3))
+    # SPEC sec. 4: every single fault, and a pair of one horizontal and one vertical
+    assert len(tolerable) == 8 + 4 * 4
+    rows = {tuple(r["faults"]): r for r in _rows(summary, "paper")}
+    within = {s for s in tolerable if rows[s]["thrust_cmd_peak_N"] <= _THRUST_LIMIT_N}
+    survivors = _survivors(summary, "paper")
+    assert survivors == within
+    assert survivors <= tolerable
+    assert len(survivors) <= 24
+    for faults in tolerable - survivors:
+        assert rows[faults]["thrust_cmd_peak_N"] > _THRUST_LIMIT_N, faults
+    for faults, row in rows.items():
+        if faults not in tolerable:
+            assert row["status"].startswith("controller_error: failed thrusters"), faults
+            assert row["steps"] == 1200  # the controller refuses at the 12 s fault
+
+
+@pytest.mark.slow
+def test_best_method_survives_at_least_58(full_campaign):
+    _, summary, _ = full_campaign
+    survivors = _survivors(summary, "best")
+    assert len(survivors) >= 58
+    assert _survivors(summary, "paper") <= survivors
+    for row in _rows(summary, "best"):
+        assert row["status"] == "completed", row["key"]
+        assert row["false_alarms"] == [], row["key"]
+        for t in row["detected_at_s"]:
+            assert t is not None and 12.0 < t < 12.5, row["key"]
+        if row["survived"]:
+            assert {"x", "y", "psi"} <= set(row["held_dofs"]), row["key"]
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_the_local_pool_rows(full_campaign, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    _, summary, _ = full_campaign
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        out = tmp_path / "dask"
+        code = main(
+            ["campaign", "--max-faults", "1", "--dask", cluster.scheduler_address,
+             "--out", str(out), "--no-figure"]
+        )
+    assert code == 0
+    dask_summary = json.loads((out / "campaign.json").read_text())
+    assert dask_summary["executor"]["kind"] == "dask"
+    single = [r for r in summary["rows"] if r["n_faults"] == 1]
+    assert len(single) == 16
+    assert dask_summary["rows"] == single
+
+
+def test_dask_local_cluster(fmu_env, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    out = tmp_path / "dask-local"
+    code = main(
+        ["campaign", "--max-faults", "1", "--methods", "paper", "--dask", "local",
+         "--workers", "2", "--out", str(out), "--no-figure"]
+    )
+    assert code == 0
+    summary = json.loads((out / "campaign.json").read_text())
+    assert summary["executor"] == {"kind": "dask", "address": "local", "workers": 2}
+    assert summary["totals"]["paper"]["survived"] == 8
+    assert "paper: survived 8/8" in capsys.readouterr().out
+
+
+def test_missing_dask_names_the_extra(fmu_env, tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    code = main(["campaign", "--max-faults", "1", "--dask", "local", "--out", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "odin-ftc-cosim[dask]" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / ROWS_FILE).exists()
+
+
+# --- resume, refusal, force ---------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_killed_campaign_resumes_to_the_same_rows(full_campaign, fmu_env, tmp_path, capsys):
+    """SIGKILL a campaign mid-way (pool and all), then resume it in the same directory."""
+    _, summary, _ = full_campaign
+    out = tmp_path / "killed"
+    args = ["campaign", "--max-faults", "2", "--methods", "paper", "--workers", "1",
+            "--out", str(out), "--no-figure"]
+    env = {**os.environ, "ODIN_FTC_CACHE_DIR": str(fmu_env)}
+    env["PYTHONPATH"] = os.pathsep.join([str(_REPO), env.get("PYTHONPATH", "")])
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "co_sim.cli", *args],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    rows_file = out / ROWS_FILE
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            if rows_file.exists() and rows_file.read_text().count("\n") >= 6:
+                break
+            assert proc.poll() is None, "the campaign ended before it could be killed"
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    _, partial = read_rows(rows_file)
+    assert 5 <= len(partial) < 36
+    assert not (out / "campaign.json").exists()
+    code = main(args)
+    assert code == 0
+    report = capsys.readouterr().out
+    assert f"{36 - len(partial)} run now, {len(partial)} resumed" in report
+    resumed = json.loads((out / "campaign.json").read_text())
+    expected = [r for r in summary["rows"] if r["method"] == "paper" and r["n_faults"] <= 2]
+    assert resumed["rows"] == expected
+    assert resumed["resumed"] == len(partial)
+
+
+@pytest.fixture(scope="module")
+def small_campaign(fmu_env, tmp_path_factory):
+    """8 single-fault ``paper`` runs in this process: the reference for file surgery."""
+    out = tmp_path_factory.mktemp("small") / "campaign"
+    code = main(["campaign", "--max-faults", "1", "--methods", "paper", "--workers", "1",
+                 "--out", str(out), "--no-figure"])
+    assert code == 0
+    return out, json.loads((out / "campaign.json").read_text())
+
+
+def test_partial_rows_file_resumes(small_campaign, tmp_path, capsys):
+    ref_dir, reference = small_campaign
+    out = tmp_path / "partial"
+    out.mkdir()
+    lines = (ref_dir / ROWS_FILE).read_text().splitlines(keepends=True)
+    # the header, three rows, and a fourth row cut short by a kill
+    (out / ROWS_FILE).write_text("".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
+    capsys.readouterr()
+    code = main(["campaign", "--max-faults", "1", "--methods", "paper", "--workers", "1",
+                 "--out", str(out), "--no-figure"])
+    assert code == 0
+    assert "5 run now, 3 resumed" in capsys.readouterr().out
+    assert json.loads((out / "campaign.json").read_text())["rows"] == reference["rows"]
+    header, rows = read_rows(out / ROWS_FILE)
+    assert len(rows) == 8
+    assert (out / ROWS_FILE).read_text().count("\n") == 9
+
+
+def test_finished_campaign_needs_force(small_campaign, tmp_path, capsys):
+    ref_dir, reference = small_campaign
+    out = tmp_path / "again"
+    out.mkdir()
+    for name in (ROWS_FILE, "campaign.json", "campaign.csv"):
+        (out / name).write_bytes((ref_dir / name).read_bytes())
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    args = ["campaign", "--max-faults", "1", "--methods", "paper", "--workers", "1",
+            "--out", str(out), "--no-figure"]
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "finished campaign" in err and "--force" in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert main([*args, "--force"]) == 0
+    assert "8 run now, 0 resumed" in capsys.readouterr().out
+    assert json.loads((out / "campaign.json").read_text())["rows"] == reference["rows"]
+
+
+def test_rows_of_another_campaign_are_not_resumed(small_campaign, tmp_path, capsys):
+    ref_dir, _ = small_campaign
+    out = tmp_path / "other"
+    out.mkdir()
+    (out / ROWS_FILE).write_bytes((ref_dir / ROWS_FILE).read_bytes())
+    capsys.readouterr()
+    code = main(["campaign", "--max-faults", "1", "--methods", "paper", "--fault-time", "10",
+                 "--out", str(out), "--no-figure"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "different campaign" in err
+    assert "fault_time_s" in err
+
+
+# --- failed runs and lost tasks (simulator replaced: fast and exact) ----------------
+
+
+def _fake_result(scenario, *, error=0.0, nan_at=None, status="completed"):
+    """A run that tracks the reference with a constant position error after the fault."""
+    n = scenario.steps
+    t = np.arange(n) * scenario.control_period_s
+    x_d = np.zeros((n, 6))
+    x_d[:, 0] = np.cos(t)
+    eta = x_d.copy()
+    eta[t >= 12.0 - 1e-9, 1] += error
+    if nan_at is not None:
+        eta[t >= nan_at, 2] = np.nan
+    arrays = {
+        "t": t,
+        "eta_true": eta,
+        "x_d": x_d,
+        "thrust_cmd": np.full((n, 8), 3.0),
+        "saturated": np.zeros(n, dtype=bool),
+        "held_dofs": np.ones((n, 6), dtype=np.int64),
+    }
+    summary = {"fault_detected_at_s": [12.05] + [None] * 7}
+    return RunResult(status=status, steps=n, wall_time_s=0.0, arrays=arrays, summary=summary)
+
+
+def _fake_simulate(scenario, plant, fmu_path):
+    faults = tuple(e.thruster for e in scenario.faults)
+    if faults == (1,):
+        raise RuntimeError("the FMU went away")
+    if faults == (2,):
+        return _fake_result(scenario, nan_at=20.0)
+    if faults == (3,):
+        return _fake_result(scenario, error=0.06)
+    if faults == (4,):
+        return _fake_result(scenario, error=0.0, status="plant_error: step discarded")
+    return _fake_result(scenario, error=0.01)
+
+
+@pytest.fixture
+def fake_plan(monkeypatch, tmp_path):
+    monkeypatch.setattr("co_sim.campaign._simulate", _fake_simulate)
+    return plan_campaign(
+        builtin_scenario("case2"), max_faults=1, methods=["best"], fmu_path=tmp_path / "x.fmu"
+    )
+
+
+@pytest.mark.parametrize(
+    ("faults", "survived", "status", "reason"),
+    [
+        ((1,), False, "error: RuntimeError: the FMU went away", "FMU went away"),
+        ((2,), False, "non_finite: the state or a thrust command is not finite at t = 20 s",
+         "not finite"),
+        ((3,), False, "completed", r"position error 0\.06 m >= 0\.05 m"),
+        ((4,), False, "plant_error: step discarded", "plant_error"),
+        ((5,), True, "completed", "^$"),
+    ],
+)
+def test_failed_runs_are_rows_with_reasons(fake_plan, tmp_path, faults, survived, status, reason):
+    result = run_campaign(fake_plan, tmp_path / "out", executor=InlineExecutor(), figure=False)
+    assert result.complete
+    assert len(result.rows) == 8
+    row = {tuple(r["faults"]): r for r in result.rows}[faults]
+    assert row["survived"] is survived
+    assert row["status"] == status
+    assert re.search(reason, row["reason"])
+    if faults == (5,):
+        np.testing.assert_allclose(row["position_error_max_m"], 0.01, rtol=1e-12)
+        assert row["detected_at_s"] == [None]
+        assert row["false_alarms"] == [1]
+    if faults == (1,):
+        assert row["position_error_max_m"] is None
+
+
+class _LosingExecutor:
+    """Loses the task of fault set (6,) as a dead worker would, runs the rest inline."""
+
+    def describe(self):
+        return {"kind": "test"}
+
+    def run(self, fn, tasks):
+        for task in tasks:
+            if task["faults"] == [6]:
+                yield task, None, "lost: BrokenProcessPool: a worker died"
+            else:
+                yield task, fn(task), None
+
+
+def test_lost_task_is_retried_on_rerun(fake_plan, tmp_path):
+    out = tmp_path / "lost"
+    first = run_campaign(fake_plan, out, executor=_LosingExecutor(), figure=False)
+    assert not first.complete
+    assert first.lost == [row_key((6,), "best", 2)]
+    lost_row = {tuple(r["faults"]): r for r in first.rows}[(6,)]
+    assert lost_row["survived"] is False
+    assert lost_row["status"].startswith("lost: BrokenProcessPool")
+    assert json.loads((out / "campaign.json").read_text())["complete"] is False
+    second = run_campaign(fake_plan, out, executor=InlineExecutor(), figure=False)
+    assert second.complete
+    assert (second.executed, second.resumed) == (1, 7)
+    assert {tuple(r["faults"]): r for r in second.rows}[(6,)]["survived"] is True
+
+
+def test_lost_exit_code(fake_plan, tmp_path, monkeypatch, fmu_env):
+    monkeypatch.setattr("co_sim.campaign_executors.LocalPoolExecutor.run", _LosingExecutor.run)
+    code = main(["campaign", "--max-faults", "1", "--methods", "best", "--out",
+                 str(tmp_path / "c"), "--no-figure"])
+    assert code == 1
+
+
+# --- the real task function -------------------------------------------------------
+
+
+def test_run_task_missing_fmu_is_a_failed_row(tmp_path):
+    plan = plan_campaign(builtin_scenario("case2"), max_faults=1, methods=["paper"],
+                         fmu_path=tmp_path / "missing.fmu")
+    row = run_task(plan.tasks[0])
+    assert row["survived"] is False
+    assert row["status"].startswith("error: ")
+    assert row["key"] == "1|paper|2"
+
+
+def test_jammed_thrusters_are_isolated(plant_fmu2, tmp_path):
+    plan = plan_campaign(builtin_scenario("case2"), max_faults=1, methods=["best"],
+                         fault_mode="jammed", fmu_path=plant_fmu2,
+                         fmu_sha256=file_sha256(plant_fmu2))
+    result = run_campaign(plan, tmp_path / "jam", executor=LocalPoolExecutor(2), figure=False)
+    assert [r["survived"] for r in result.rows] == [True] * 8
+    for row in result.rows:
+        # a jam takes exactly the detector's 3-sample window
+        np.testing.assert_allclose(row["detected_at_s"], [12.03], rtol=0, atol=1e-9)
+
+
+# --- the plan -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("max_faults", "count"), [(1, 8), (2, 36), (3, 92), (8, 255)])
+def test_fault_set_counts(max_faults, count):
+    sets = fault_sets(max_faults)
+    assert len(sets) == count
+    assert len(set(sets)) == count
+    assert sets == sorted(sets, key=lambda s: (len(s), s))
+
+
+def test_plan_tasks_carry_the_method(tmp_path):
+    plan = plan_campaign(builtin_scenario("case2"), max_faults=2, seeds=2,
+                         methods=["paper", "best"], fmu_path=tmp_path / "p.fmu")
+    assert len(plan.tasks) == 36 * 2 * 2
+    task = next(t for t in plan.tasks if t["key"] == "1-8|best|3")
+    scenario = task["scenario"]
+    assert scenario["seed"] == 3
+    assert [(e["thruster"], e["time_s"], e["mode"]) for e in scenario["faults"]] == [
+        (1, 12.0, "lost_propeller"), (8, 12.0, "lost_propeller")]
+    assert scenario["controller"]["allocator"] == "box_qp"
+    assert scenario["controller"]["degrade"] is True
+    assert scenario["controller"]["fault_belief"] == "detector"
+    assert scenario["controller"]["hydro_scale"] == 1.25  # Case 2's model error kept
+    paper = next(t for t in plan.tasks if t["key"] == "1-8|paper|2")["scenario"]["controller"]
+    assert (paper["allocator"], paper["degrade"], paper["fault_belief"]) == (
+        "pinv_fast", False, "oracle")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"methods": ["nope"]}, "unknown or no method"),
+        ({"methods": []}, "unknown or no method"),
+        ({"seeds": 0}, "seeds must be"),
+        ({"max_faults": 9}, "max_faults <= 8"),
+        ({"fault_time_s": 30.0}, r"fault time 30\.0 s must lie in"),
+        ({"fault_mode": "healthy"}, "fault mode must be"),
+        ({"fmu_path": None}, "needs the FMU's path"),
+    ],
+)
+def test_plan_rejects_bad_input(kwargs, match, tmp_path):
+    options = {"fmu_path": tmp_path / "p.fmu", **kwargs}
+    with pytest.raises(UsageError, match=match):
+        plan_campaign(builtin_scenario("case2"), **options)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--max-faults", "9"], "--max-faults must be <= 8"),
+        (["--max-faults", "0"], "--max-faults must be >= 1"),
+        (["--seeds", "x"], "is not an integer"),
+        (["--methods", "magic"], "invalid choice"),
+        (["--workers", "0"], "--workers must be >= 1"),
+    ],
+)
+def test_cli_rejects_bad_arguments(argv, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["campaign", *argv])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_cli_workers_with_a_scheduler_address_is_an_error(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    code = main(["campaign", "--dask", "tcp://127.0.0.1:1", "--workers", "2",
+                 "--out", str(tmp_path)])
+    assert code == 2
+    assert "--workers applies to the local pool" in capsys.readouterr().err
+
+
+# --- executor details and the benchmark harness -------------------------------------
+
+
+def test_ram_scratch_dir_respects_tmpdir_and_noexec(monkeypatch, tmp_path):
+    from co_sim import campaign_executors
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    assert campaign_executors.ram_scratch_dir() is None
+    monkeypatch.delenv("TMPDIR")
+
+    class _Flags:
+        f_flag = getattr(os, "ST_NOEXEC", os.ST_RDONLY)
+
+    monkeypatch.setattr(campaign_executors.os, "statvfs", lambda path: _Flags())
+    assert campaign_executors.ram_scratch_dir() is None
+    assert LocalPoolExecutor(1, scratch=None).describe() == {
+        "kind": "local", "workers": 1, "scratch": None}
+
+
+def test_bench_campaign_harness_reports(fmu_env, capsys):
+    from co_sim.bench_campaign import main as bench_main
+
+    code = bench_main(["--max-faults", "1", "--repeats", "1", "--methods", "paper",
+                       "--reference-iterations", "16000"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "survived (last repeat): {'paper': 8}" in out
+    assert re.search(r"2 workers: median \d+\.\d\d s", out)
+    assert "parallel efficiency" in out
