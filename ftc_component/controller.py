@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -93,7 +94,6 @@ class Gains:
         return cls.from_natural_frequency([2.0, 2.0, 2.0, 10.0, 10.0, 10.0], 1.0)
 
 
-@dataclass
 class ControlOutput:
     """One control step's command and diagnostics.
 
@@ -114,14 +114,53 @@ class ControlOutput:
         Some ``|thrust_cmd|`` would exceed the limit under Eq. 16: the
         saturation-aware allocators then depart from it; with ``pinv`` and
         ``pinv_fast`` it flags that the plant will clip.
+
+    Notes
+    -----
+    The fast path does not need ``beta`` and ``mu`` to compute the command, so
+    it hands over a function that computes them on first access (a co-simulation
+    master that never reads them does not pay for them); the values are those
+    the direct path computes (tested to 1e-12).
     """
 
-    thrust_cmd: np.ndarray
-    held_dofs: tuple[int, ...]
-    beta: np.ndarray
-    mu: np.ndarray
-    unallocated: np.ndarray
-    saturated: bool
+    __slots__ = ("thrust_cmd", "held_dofs", "unallocated", "saturated", "_beta", "_mu", "_lazy")
+
+    def __init__(self, thrust_cmd, held_dofs, beta, mu, unallocated, saturated, lazy=None):
+        self.thrust_cmd = thrust_cmd
+        self.held_dofs = held_dofs
+        self.unallocated = unallocated
+        self.saturated = saturated
+        self._beta = beta
+        self._mu = mu
+        self._lazy = lazy
+
+    def _resolve(self) -> None:
+        self._beta, self._mu = self._lazy()
+        self._lazy = None
+
+    @property
+    def beta(self) -> np.ndarray:
+        """``beta`` of Eq. 10 (6,), m/s^2 and rad/s^2."""
+        if self._beta is None:
+            self._resolve()
+        return self._beta
+
+    @property
+    def mu(self) -> np.ndarray:
+        """``mu`` of Eq. 10 (6, 8)."""
+        if self._mu is None:
+            self._resolve()
+        return self._mu
+
+    def __repr__(self) -> str:
+        return (
+            f"ControlOutput(thrust_cmd={self.thrust_cmd!r}, held_dofs={self.held_dofs!r}, "
+            f"unallocated={self.unallocated!r}, saturated={self.saturated!r})"
+        )
+
+
+_ZERO_WRENCH = np.zeros(N_DOF)
+_ZERO_WRENCH.flags.writeable = False
 
 
 class _FastModel:
@@ -302,7 +341,6 @@ class TaskSpaceController:
         self._minv_e = self._mass_inv @ self._config
         self._kp = tuple(float(k) for k in self.gains.kp)
         self._kv = tuple(float(k) for k in self.gains.kv)
-        self._b = np.zeros((N_DOF, N_DOF))
         self._minv_blocks = _mass_inverse_blocks(self._mass_inv)
         self._pinv = _WeightedPseudoinverse(self._config)
         self.reset()
@@ -412,6 +450,18 @@ class TaskSpaceController:
             ]
         )
         thrust = self._pinv_matrix @ tau
+        saturated = max(map(abs, thrust.tolist())) > self.thrust_limit
+        diagnostics = partial(self._fast_diagnostics, cf, sf, ct, st, j1, bdn, zeta)
+        if saturated and self.allocator != "pinv_fast":
+            beta, mu = diagnostics()
+            res = self._saturating(mu, np.array(cmd) - beta, FULL_TASK)
+            return ControlOutput(res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated)
+        return ControlOutput(thrust, FULL_TASK, None, None, _ZERO_WRENCH, saturated, diagnostics)
+
+    def _fast_diagnostics(self, cf, sf, ct, st, j1, bdn, zeta):
+        """``(beta, mu)`` of Eq. 10 from the fast path's floats."""
+        r11, r12, r13, r21, r22, r23, r31, r32, r33 = j1
+        z0, z1, z2, z3, z4, z5 = zeta
         # beta = B_dot nu - B M^-1 zeta, with M^-1 in its coupled 2x2 blocks.
         iuu, iuq, iqq, ivv, ivp, ipp, iww, irr = self._minv_blocks
         nu_u, nu_q = iuu * z0 + iuq * z4, iuq * z0 + iqq * z4
@@ -430,15 +480,9 @@ class TaskSpaceController:
                 b5 - (j2_21 * nu_q + j2_22 * nu_r),
             ]
         )
-        b = self._b
+        b = np.zeros((N_DOF, N_DOF))
         b.flat[_B_FLAT] = (*j1, 1.0, j2_01, j2_02, cf, -sf, j2_21, j2_22)
-        mu = b @ self._minv_e
-        saturated = max(map(abs, thrust.tolist())) > self.thrust_limit
-        unallocated = np.zeros(N_DOF)
-        if saturated and self.allocator != "pinv_fast":
-            res = self._saturating(mu, np.array(cmd) - beta, FULL_TASK)
-            thrust, unallocated, saturated = res.thrust, res.unallocated, res.saturated
-        return ControlOutput(thrust, FULL_TASK, beta, mu, unallocated, saturated)
+        return beta, b @ self._minv_e
 
     def _saturating(self, mu, demand, axes):
         if self.allocator == "box_qp":

@@ -143,6 +143,27 @@ class CircleTrajectory(Trajectory):
         return x_d, x_d_dot, x_d_ddot
 
 
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`reference` at each of ``times`` (s), vectorised: arrays of shape (n, 6)."""
+        t = np.asarray(times, dtype=float).reshape(-1)
+        rate = self.angular_rate
+        angle = self.phase + rate * t
+        ca, sa = np.cos(angle), np.sin(angle)
+        r = self.radius
+        x_d = np.empty((t.size, N_DOF))
+        x_d[:, 0] = self.center[0] + r * ca
+        x_d[:, 1] = self.center[1] + r * sa
+        x_d[:, 2] = self.depth
+        x_d[:, 3:] = self.attitude
+        x_d_dot = np.zeros((t.size, N_DOF))
+        x_d_dot[:, 0] = -r * rate * sa
+        x_d_dot[:, 1] = r * rate * ca
+        x_d_ddot = np.zeros((t.size, N_DOF))
+        x_d_ddot[:, 0] = -r * rate * rate * ca
+        x_d_ddot[:, 1] = -r * rate * rate * sa
+        return x_d, x_d_dot, x_d_ddot
+
+
 class HoldTrajectory(Trajectory):
     """Station keeping: a constant pose with zero velocity and acceleration.
 
@@ -159,3 +180,8 @@ class HoldTrajectory(Trajectory):
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(pose, 0, 0)`` at any ``t`` (s)."""
         return self.pose.copy(), np.zeros(N_DOF), np.zeros(N_DOF)
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`reference` at each of ``times`` (s): arrays of shape (n, 6)."""
+        n = np.asarray(times).size
+        return np.tile(self.pose, (n, 1)), np.zeros((n, N_DOF)), np.zeros((n, N_DOF))

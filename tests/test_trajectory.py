@@ -143,3 +143,17 @@ def test_reference_at_the_pitch_singularity_is_refused(make):
 def test_hold_rejects_a_short_pose():
     with pytest.raises(ConfigurationError, match="pose must hold 6"):
         HoldTrajectory((0.0, 1.0))
+
+
+@pytest.mark.parametrize(
+    "trajectory",
+    [CircleTrajectory(), CircleTrajectory(diameter=3.0, period=20.0, direction=-1, phase=0.3),
+     HoldTrajectory((1.0, -2.0, 3.0, 0.1, -0.2, 0.3))],
+    ids=["circle", "circle-reversed", "hold"],
+)
+def test_vectorised_sample_equals_reference(trajectory):
+    times = np.arange(500) * 0.01
+    sampled = trajectory.sample(times)
+    for k in (0, 1, 137, 499):
+        for got, want in zip((s[k] for s in sampled), trajectory.reference(times[k]), strict=True):
+            assert_allclose(got, want, rtol=0, atol=1e-15)
