@@ -52,10 +52,8 @@ def plant_derivative(
     """
     params = model.params
     eta, nu = state[:6], state[6:12]
-    if params.thrust_tau > 0.0:
-        effort = state[12:]
-    else:
-        effort = saturate(thrust_cmd, params.thrust_max)
+    lagged = params.thrust_tau > 0.0
+    effort = state[12:] if lagged else saturate(thrust_cmd, params.thrust_max)
     tau = model.thruster_config @ delivered_thrust(effort, fault, efficiency)
     check_pitch(float(eta[4]))
     eta_dot = kinematics_matrix(eta) @ nu

@@ -69,8 +69,14 @@ def test_toml_file_loads_with_name_from_stem(tmp_path):
         ("duration_s = 'long'\n", r"duration_s: Input should be a valid number"),
         ("control_period_s = 0.0\n", r"control_period_s: Input should be greater than 0"),
         ("control_period_s = -0.01\n", r"control_period_s: Input should be greater than 0"),
-        ("[[faults]]\nthruster = 9\ntime_s = 1.0\n", r"faults\.0\.thruster: .*less than or equal to 8"),
-        ("[[faults]]\nthruster = 0\ntime_s = 1.0\n", r"faults\.0\.thruster: .*greater than or equal to 1"),
+        (
+            "[[faults]]\nthruster = 9\ntime_s = 1.0\n",
+            r"faults\.0\.thruster: .*less than or equal to 8",
+        ),
+        (
+            "[[faults]]\nthruster = 0\ntime_s = 1.0\n",
+            r"faults\.0\.thruster: .*greater than or equal to 1",
+        ),
         ("[[faults]]\nthruster = 2\ntime_s = 1.0\nmode = 'broken'\n", r"faults\.0\.mode"),
         ("[controller]\nallocator = 'magic'\n", r"controller\.allocator"),
         ("[noise]\nposition_std_m = -1.0\n", r"noise\.position_std_m"),
