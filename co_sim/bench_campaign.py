@@ -85,6 +85,7 @@ def bench_campaign(
     methods: tuple[str, ...] = DEFAULT_METHODS,
     fmi_version: int = 2,
     reference_iterations: int = 60_000_000,
+    scratch: str | None = "auto",
 ) -> dict[str, object]:
     """Time the campaign on local pools of each size in ``workers``.
 
@@ -102,6 +103,9 @@ def bench_campaign(
         Plant FMU version.
     reference_iterations : int
         Size of the CPU-only reference job (about 3 s on one core); 0 skips it.
+    scratch : str or None
+        The pool workers' temporary directory (:class:`LocalPoolExecutor`):
+        ``"auto"`` (tmpfs when usable) or None (the system's).
 
     Returns
     -------
@@ -130,27 +134,29 @@ def bench_campaign(
             order = workers if repeat % 2 == 0 else tuple(reversed(workers))
             for n in order:
                 out = Path(tmp) / f"r{repeat}-w{n}"
+                pool = LocalPoolExecutor(n, scratch=scratch)
                 start = time.perf_counter()
-                result = run_campaign(plan, out, executor=LocalPoolExecutor(n), figure=False)
+                campaign = run_campaign(plan, out, executor=pool, figure=False)
                 samples[n].append(time.perf_counter() - start)
-                survived = {m: t["survived"] for m, t in result.totals.items()}
+                survived = {m: t["survived"] for m, t in campaign.totals.items()}
                 if reference_iterations > 0:
                     reference[n].append(_reference_job(n, reference_iterations))
-    result = {
+    report = {
         "runs": len(plan.tasks),
         "max_faults": max_faults,
         "methods": list(methods),
         "repeats": repeats,
+        "scratch": LocalPoolExecutor(1, scratch=scratch).scratch,
         "wall_s": {n: {**_spread(v), "samples": v} for n, v in samples.items()},
         "speedup": _speedups(samples, workers[0]),
         "survived": survived,
     }
     if reference_iterations > 0:
-        result["reference_wall_s"] = {
+        report["reference_wall_s"] = {
             n: {**_spread(v), "samples": v} for n, v in reference.items()
         }
-        result["reference_speedup"] = _speedups(reference, workers[0])
-    return result
+        report["reference_speedup"] = _speedups(reference, workers[0])
+    return report
 
 
 def _cpu_model() -> str:
@@ -172,7 +178,7 @@ def format_report(result: dict[str, object], command: str) -> str:
         f"command: {command}",
         f"campaign: {result['runs']} runs (--max-faults {result['max_faults']}, methods "
         f"{' '.join(result['methods'])}), {result['repeats']} repeats per pool size, "
-        "alternating",
+        f"alternating; workers' temporary files in {result['scratch'] or 'the system default'}",
         f"survived (last repeat): {result['survived']}",
     ]
     for label, wall, speed in (
@@ -224,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
         "--methods", nargs="+", choices=tuple(METHODS), default=list(DEFAULT_METHODS)
     )
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
+    parser.add_argument("--scratch", choices=("auto", "system"), default="auto",
+                        help="workers' temporary files: tmpfs when usable (auto) or the system's")
     parser.add_argument("--reference-iterations", type=int, default=60_000_000,
                         help="size of the CPU-only reference job (0: skip it)")
     args = parser.parse_args(argv)
@@ -236,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
         methods=tuple(args.methods),
         fmi_version=args.fmi_version,
         reference_iterations=args.reference_iterations,
+        scratch=None if args.scratch == "system" else "auto",
     )
     print(format_report(result, command))
     return 0

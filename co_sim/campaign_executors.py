@@ -76,9 +76,11 @@ def ram_scratch_dir() -> str | None:
     Every run extracts the plant FMU into a fresh temporary directory and
     deletes it afterwards (:class:`co_sim.plants.FmuPlant`). On a disk-backed
     ``/tmp`` those creations and deletions are file-system journal work that
-    does not scale with workers (measured: the 184-run campaign sped up 1.63x
-    on 2 workers with ``/tmp`` on ext4, 1.97x with the files on tmpfs; see
-    :mod:`co_sim.bench_campaign`). ``/dev/shm`` is used when it is a writable
+    does not scale with workers: the 184-run campaign's speed-up on 2 workers
+    versus 1 was 1.44x with ``/tmp`` on ext4 and 2.11x with the files on tmpfs
+    (medians of 3 paired ratios, ``python -m co_sim.bench_campaign --repeats 3``
+    with ``--scratch system`` and without, 2-CPU shared VM; the CPU-only reference
+    job gave 1.93x and 1.88x). ``/dev/shm`` is used when it is a writable
     directory mounted without ``noexec`` (the FMU's shared library is loaded
     from there) and the user has not chosen a ``TMPDIR``.
     """
