@@ -50,7 +50,7 @@ def fmu_env(fmu_cache, plant_fmu2):
 def full_campaign(fmu_env, tmp_path_factory):
     """``ftc-cosim campaign --max-faults 3`` on a local pool of 2 workers, as a user runs it.
 
-    184 runs, about 40 s on 2 cores: the tests using it are marked slow.
+    184 runs: 20-45 s on 2 shared cores (under the ~60 s at which it would be marked slow).
     """
     out = tmp_path_factory.mktemp("campaign") / "full"
     code = main(["campaign", "--max-faults", "3", "--workers", "2", "--out", str(out)])
@@ -73,7 +73,6 @@ def _survivors(summary, method):
 # --- the full campaign --------------------------------------------------------------
 
 
-@pytest.mark.slow
 def test_full_campaign_files(full_campaign):
     code, summary, out = full_campaign
     assert code == 0
@@ -99,7 +98,6 @@ def test_full_campaign_files(full_campaign):
     assert (out / "campaign.png").stat().st_size > 20_000
 
 
-@pytest.mark.slow
 def test_totals_match_rows(full_campaign):
     _, summary, _ = full_campaign
     for method in ("paper", "best"):
@@ -114,7 +112,6 @@ def test_totals_match_rows(full_campaign):
             }
 
 
-@pytest.mark.slow
 def test_survival_is_the_stated_criterion(full_campaign):
     _, summary, _ = full_campaign
     for row in summary["rows"]:
@@ -127,7 +124,6 @@ def test_survival_is_the_stated_criterion(full_campaign):
         assert (row["reason"] == "") == row["survived"], row["key"]
 
 
-@pytest.mark.slow
 def test_paper_survives_exactly_the_tolerable_sets_within_thrust_limits(full_campaign):
     _, summary, _ = full_campaign
     tolerable = set(tolerable_fault_sets(3))
@@ -147,7 +143,6 @@ def test_paper_survives_exactly_the_tolerable_sets_within_thrust_limits(full_cam
             assert row["steps"] == 1200  # the controller refuses at the 12 s fault
 
 
-@pytest.mark.slow
 def test_best_method_survives_at_least_58(full_campaign):
     _, summary, _ = full_campaign
     survivors = _survivors(summary, "best")
@@ -162,7 +157,6 @@ def test_best_method_survives_at_least_58(full_campaign):
             assert {"x", "y", "psi"} <= set(row["held_dofs"]), row["key"]
 
 
-@pytest.mark.slow
 def test_dask_cluster_gives_the_local_pool_rows(full_campaign, tmp_path):
     distributed = pytest.importorskip("distributed")
     _, summary, _ = full_campaign
@@ -209,7 +203,6 @@ def test_missing_dask_names_the_extra(fmu_env, tmp_path, monkeypatch, capsys):
 # --- resume, refusal, force ---------------------------------------------------------
 
 
-@pytest.mark.slow
 def test_killed_campaign_resumes_to_the_same_rows(full_campaign, fmu_env, tmp_path, capsys):
     """SIGKILL a campaign mid-way (pool and all), then resume it in the same directory."""
     _, summary, _ = full_campaign

@@ -22,7 +22,6 @@ def _with_detector(scenario, **changes):
     return scenario.with_overrides(controller=controller, **changes)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["circle", "hold"])
 def test_nominal_1000_s_with_current_noise_has_no_false_alarm(plant_fmu2, kind):
     base = builtin_scenario("case1")
