@@ -128,11 +128,13 @@ METHODS: dict[str, MethodSpec] = {
 }
 """The campaign's methods by name.
 
-``best`` uses the box-constrained QP: on the 92-set Case 2 campaign it and the
-redistributed pseudoinverse survive the same 58 sets (both allocators return
-Eq. 15 unchanged whenever it is within the limits, which it nearly always is
-there), and the QP is the exact solution when a limit binds; ``redistributed``
-is kept so the comparison can be rerun.
+``best`` uses the box-constrained QP. Measured on the 92-set Case 2 campaign
+(``ftc-cosim campaign --methods paper best redistributed``): it and the
+redistributed pseudoinverse survive the same 58 sets with identical rows, since
+no step of any run saturates (the largest command is 32.1 N of 40 N) and both
+return Eq. 15 unchanged within the limits; a run costs the same with either
+(median 0.29 s). The QP is kept as ``best`` because it is the exact solution
+when a limit does bind; ``redistributed`` stays so the comparison can be rerun.
 """
 
 DEFAULT_METHODS = ("paper", "best")
