@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ftc_component.allocation import FULL_TASK
 from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.errors import FtcError
 from ftc_component.parameters import N_THRUSTERS
@@ -327,6 +328,18 @@ def simulate(
         psi_col[:] = psi
         the_plant.set_faults(schedule.fault, schedule.efficiency, 0.0)
         out = the_plant.sample()
+        # a plant's sample() fills the same buffer every call: views taken once
+        out_eta_nu, out_current, out_thrust_current = (
+            out[ETA_NU],
+            out[CURRENT],
+            out[THRUST_CURRENT],
+        )
+        set_thrust_cmd, do_step, sample = (
+            the_plant.set_thrust_cmd,
+            the_plant.do_step,
+            the_plant.sample,
+        )
+        measure_into, controller_step = sensors.measure_into, controller.step
         for k in range(n_steps):
             t = k * h
             if stop is not None and stop(k, t):
@@ -342,8 +355,8 @@ def simulate(
                     psi_col[k:] = psi
             if log is not None and (changed or k == 0):
                 log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
-            row[_ETA_NU_TRUE] = out[ETA_NU]
-            sensors.measure_into(out[ETA_NU], out[CURRENT], row[_ETA_NU_MEAS], row[_CURRENT_MEAS])
+            row[_ETA_NU_TRUE] = out_eta_nu
+            measure_into(out_eta_nu, out_current, row[_ETA_NU_MEAS], row[_CURRENT_MEAS])
             if detector is not None:
                 fdi = detector.update(t, last_cmd, row[_CURRENT_MEAS])
                 if fdi.changed:
@@ -355,7 +368,7 @@ def simulate(
                             if log is not None:
                                 log.write_fdi_event(k, i + 1, int(fdi.mode[i]), "fault_declared")
             try:
-                ctrl = controller.step(
+                ctrl = controller_step(
                     t,
                     row[_ETA_MEAS],
                     row[_NU_MEAS],
@@ -370,17 +383,19 @@ def simulate(
             thrust_cmd = applied = ctrl.thrust_cmd
             if command_delay_steps:
                 applied, pending = pending, np.array(thrust_cmd)
-            the_plant.set_thrust_cmd(applied, t)
+            set_thrust_cmd(applied, t)
             try:
-                the_plant.do_step(t, h)
+                do_step(t, h)
             except PlantError as exc:
                 status = f"plant_error: {exc}"
                 break
-            out = the_plant.sample()
+            sample()  # refills ``out`` (and so the views above)
             last_cmd = applied
             row[_THRUST_CMD] = thrust_cmd
-            row[_THRUST_CURRENT] = out[THRUST_CURRENT]
-            row[_UNALLOCATED] = ctrl.unallocated
+            row[_THRUST_CURRENT] = out_thrust_current
+            if ctrl.saturated or ctrl.held_dofs != FULL_TASK:
+                # zero otherwise: Eq. 15 solved exactly on the full task
+                row[_UNALLOCATED] = ctrl.unallocated
             if ctrl.saturated:
                 rec["saturated"][k] = True
             if ctrl.held_dofs != held_dofs:

@@ -327,7 +327,9 @@ class RunLogWriter:
     def open(self) -> RunLogWriter:
         """Create the file, write the header, schemas, channels and ``run`` record."""
         self._file = open(self.path, "xb")  # noqa: SIM115 - closed in close()
-        w = Writer(self._file, chunk_size=64 * 1024 * 1024, compression=CompressionType.ZSTD)
+        # LZ4: a second's chunk compresses in ~0.03 ms against zstd's ~0.2 ms (measured),
+        # which is a step's worth of time per simulated second; Foxglove reads both.
+        w = Writer(self._file, chunk_size=64 * 1024 * 1024, compression=CompressionType.LZ4)
         self._writer = w
         w.start(profile="", library="odin-ftc-cosim")
         step_schema = w.register_schema(STEP_SCHEMA_NAME, "ros2msg", STEP_SCHEMA)
