@@ -1,23 +1,27 @@
 """Benchmark: speed-up of the fault campaign on a local pool of N workers versus 1.
 
-Each repeat runs the whole campaign (by default the 92 fault sets of
+Each repeat runs every task of the campaign (by default the 92 fault sets of
 ``--max-faults 3`` x the ``paper`` and ``best`` methods, 184 runs of Case 2)
-once per worker count, side by side, each into a fresh temporary directory, and
-times :func:`co_sim.campaign.run_campaign` from the pool's start to the last
-row (pool start-up and the rows file included; the figure is not drawn). The
-worker counts alternate within a repeat, so a load change on a shared machine
-hits both. It reports, per worker count, the median and spread of the wall
-time, and the speed-up both as the ratio of medians and as the median of the
+once per worker count through :class:`co_sim.campaign_executors.LocalPoolExecutor`,
+timed from the pool's start to the last row (pool start-up included; the rows
+file and the final outputs, a few milliseconds of the parent's time, are not).
+The worker counts alternate within a repeat, so a load change on a shared
+machine hits both. It reports, per worker count, the median and spread of the
+wall time and the speed-up, as the ratio of medians and as the median of the
 per-repeat ratios.
 
-Next to each campaign it times a reference job on the same pool sizes: pure
-Python arithmetic in equal chunks, no I/O, no shared state, so its speed-up is
-what the machine itself gives at that moment (on a shared or virtual machine
-it falls below the pool size). The campaign's speed-up divided by the
-reference's is the campaign's own parallel efficiency.
+Two diagnostics separate the pool from the machine. Each task is timed inside
+its worker (wall and CPU time): the *pool efficiency*, the summed task wall
+time over ``workers x`` the campaign's wall time, is 1 for a pool that loses no
+time to start-up, scheduling or an uneven tail; the summed task CPU time shows
+how much the machine's speed drifted between runs. And next to each campaign
+a reference job runs on the same pool sizes: pure Python arithmetic in equal
+chunks, no I/O, so its speed-up is what the machine itself gives at that
+moment (on a shared or virtual machine it falls below the pool size).
 
 Run ``python -m co_sim.bench_campaign`` (options ``--max-faults``,
-``--repeats``, ``--workers``, ``--methods``).
+``--repeats``, ``--workers``, ``--methods``, ``--scratch``,
+``--reference-iterations``).
 """
 
 from __future__ import annotations
@@ -27,12 +31,11 @@ import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from .campaign import DEFAULT_METHODS, METHODS, plan_campaign, run_campaign
+from .campaign import DEFAULT_METHODS, METHODS, campaign_totals, plan_campaign, run_task
 from .campaign_executors import LocalPoolExecutor, available_cpus
 from .cosim import file_sha256
 from .fmu_build import ensure_fmu
@@ -42,6 +45,13 @@ __all__ = ["bench_campaign", "format_report", "main"]
 
 
 _REFERENCE_CHUNKS = 16
+
+
+def _timed_task(task: dict) -> tuple[dict, float, float]:
+    """:func:`co_sim.campaign.run_task` with its wall and CPU time in the worker (s)."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    row = run_task(task)
+    return row, time.perf_counter() - wall, time.process_time() - cpu
 
 
 def _reference_chunk(n: int) -> int:
@@ -112,7 +122,8 @@ def bench_campaign(
     dict
         ``wall_s`` per worker count (median, min, max, and every sample in
         ``samples``), ``speedup`` per worker count (ratio of medians and the
-        median of the per-repeat ratios), the same for the reference job
+        median of the per-repeat ratios), ``pool_efficiency`` and
+        ``task_cpu_s`` (summed CPU time of the tasks), the same for the reference job
         (``reference_wall_s``, ``reference_speedup``), the number of runs, and
         the survivors per method of the last repeat (a check that every repeat
         did the work).
@@ -127,20 +138,27 @@ def bench_campaign(
         fmu_sha256=file_sha256(fmu_path),
     )
     samples: dict[int, list[float]] = {n: [] for n in workers}
+    efficiency: dict[int, list[float]] = {n: [] for n in workers}
+    task_cpu: dict[int, list[float]] = {n: [] for n in workers}
     reference: dict[int, list[float]] = {n: [] for n in workers}
     survived: dict[str, int] = {}
-    with tempfile.TemporaryDirectory(prefix="odin-bench-campaign-") as tmp:
-        for repeat in range(repeats):
-            order = workers if repeat % 2 == 0 else tuple(reversed(workers))
-            for n in order:
-                out = Path(tmp) / f"r{repeat}-w{n}"
-                pool = LocalPoolExecutor(n, scratch=scratch)
-                start = time.perf_counter()
-                campaign = run_campaign(plan, out, executor=pool, figure=False)
-                samples[n].append(time.perf_counter() - start)
-                survived = {m: t["survived"] for m, t in campaign.totals.items()}
-                if reference_iterations > 0:
-                    reference[n].append(_reference_job(n, reference_iterations))
+    for repeat in range(repeats):
+        order = workers if repeat % 2 == 0 else tuple(reversed(workers))
+        for n in order:
+            pool = LocalPoolExecutor(n, scratch=scratch)
+            start = time.perf_counter()
+            outcomes = [value for _, value, _ in pool.run(_timed_task, plan.tasks)]
+            wall = time.perf_counter() - start
+            if len(outcomes) != len(plan.tasks) or None in outcomes:
+                msg = f"the pool of {n} lost tasks; the timing is void"
+                raise RuntimeError(msg)
+            samples[n].append(wall)
+            efficiency[n].append(sum(o[1] for o in outcomes) / (n * wall))
+            task_cpu[n].append(sum(o[2] for o in outcomes))
+            totals = campaign_totals([o[0] for o in outcomes], methods)
+            survived = {m: t["survived"] for m, t in totals.items()}
+            if reference_iterations > 0:
+                reference[n].append(_reference_job(n, reference_iterations))
     report = {
         "runs": len(plan.tasks),
         "max_faults": max_faults,
@@ -149,6 +167,8 @@ def bench_campaign(
         "scratch": LocalPoolExecutor(1, scratch=scratch).scratch,
         "wall_s": {n: {**_spread(v), "samples": v} for n, v in samples.items()},
         "speedup": _speedups(samples, workers[0]),
+        "pool_efficiency": {n: _spread(v) for n, v in efficiency.items()},
+        "task_cpu_s": {n: _spread(v) for n, v in task_cpu.items()},
         "survived": survived,
     }
     if reference_iterations > 0:
@@ -197,14 +217,14 @@ def format_report(result: dict[str, object], command: str) -> str:
                 f"{sp['ratio_of_medians']:.2f}x (median of paired ratios "
                 f"{sp['median_of_ratios']:.2f}x; {', '.join(f'{x:.2f}' for x in sp['ratios'])})"
             )
-    if "reference_speedup" in result:
-        for n in result["wall_s"]:
-            own = result["speedup"][n]["median_of_ratios"]
-            machine = result["reference_speedup"][n]["median_of_ratios"]
-            lines.append(
-                f"  {n} worker{'s' if n != 1 else ''}: campaign / reference speed-up "
-                f"{own / machine:.2f} (the campaign's parallel efficiency on this machine)"
-            )
+        if label == "campaign":
+            for n, eff in result["pool_efficiency"].items():
+                cpu = result["task_cpu_s"][n]
+                lines.append(
+                    f"    {n} worker{'s' if n != 1 else ''}: pool efficiency median "
+                    f"{eff['median']:.3f} (min {eff['min']:.3f}); summed task CPU time median "
+                    f"{cpu['median']:.2f} s (min {cpu['min']:.2f}, max {cpu['max']:.2f})"
+                )
     return "\n".join(lines)
 
 

@@ -535,4 +535,5 @@ def test_bench_campaign_harness_reports(fmu_env, capsys):
     out = capsys.readouterr().out
     assert "survived (last repeat): {'paper': 8}" in out
     assert re.search(r"2 workers: median \d+\.\d\d s", out)
-    assert "parallel efficiency" in out
+    assert re.search(r"2 workers: pool efficiency median \d\.\d{3}", out)
+    assert "reference (CPU only):" in out
