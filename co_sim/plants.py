@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import hashlib
 import itertools
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -64,6 +66,55 @@ def _fmi2_callbacks(plant: FmuPlant):
     return callbacks
 
 
+# FMUs are unpacked once into the user cache, keyed by their SHA-256, and the
+# directory is shared by every instance and process (each instance has its own
+# FMI component): a campaign or a test session does not unzip per run, and
+# nothing is left to clean up at exit. Unpacking goes to a temporary directory
+# renamed into place, so concurrent processes never see half an FMU.
+_EXTRACTED: dict[tuple[str, int, int], tuple[str, object]] = {}
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _extracted(fmu_path: Path) -> tuple[str, object]:
+    """``(unzip directory, model description)`` of an FMU, unpacked once."""
+    from .fmu_build import cache_dir
+
+    try:
+        stat = fmu_path.stat()
+    except OSError as exc:
+        msg = f"cannot read FMU {str(fmu_path)!r}: {exc}"
+        raise PlantError(msg) from None
+    key = (str(fmu_path.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key in _EXTRACTED:
+        return _EXTRACTED[key]
+    target = cache_dir() / "unpacked" / _sha256(fmu_path)[:32]
+    try:
+        if not (target / "modelDescription.xml").is_file():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            staging = tempfile.mkdtemp(prefix=".unpacking-", dir=target.parent)
+            try:
+                extract(str(fmu_path), staging)
+                os.rename(staging, target)
+            except OSError:
+                if not (target / "modelDescription.xml").is_file():
+                    raise
+            finally:  # another process may have won the rename: drop ours
+                shutil.rmtree(staging, ignore_errors=True)
+        md = read_model_description(str(target))
+    except Exception as exc:
+        msg = f"{str(fmu_path)!r} is not a readable FMU: {exc}"
+        raise PlantError(msg) from None
+    _EXTRACTED[key] = (str(target), md)
+    return _EXTRACTED[key]
+
+
 N_OUTPUTS = 2 * N_DOF + 2 * N_THRUSTERS
 """Length of a plant sample: ``eta`` (6), ``nu`` (6), ``thrust`` (8), ``current`` (8)."""
 
@@ -103,16 +154,10 @@ class FmuPlant:
     ):
         self.fmu_path = Path(fmu_path)
         self.messages: list[str] = []
-        self._unzipdir = tempfile.mkdtemp(prefix="odin-fmu-")
-        try:
-            extract(str(self.fmu_path), self._unzipdir)
-            md = read_model_description(self._unzipdir)
-            self.fmi_version = int(md.fmiVersion[0])
-            vrs = {v.name: v.valueReference for v in md.modelVariables}
-            self._open(md, vrs, params, eta0, nu0, internal_step, start_time)
-        except BaseException:
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
-            raise
+        self._unzipdir, md = _extracted(self.fmu_path)
+        self.fmi_version = int(md.fmiVersion[0])
+        vrs = {v.name: v.valueReference for v in md.modelVariables}
+        self._open(md, vrs, params, eta0, nu0, internal_step, start_time)
 
     # --- set-up ---------------------------------------------------------------
     def _log(self, status: int, message: bytes | str) -> None:
@@ -304,7 +349,6 @@ class FmuPlant:
             with contextlib.suppress(Exception):
                 fmu.freeInstance()
         _FMI2_ROUTES.pop(getattr(self, "_route_key", 0), None)
-        shutil.rmtree(self._unzipdir, ignore_errors=True)
 
 
 class PythonPlant:
