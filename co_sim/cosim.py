@@ -185,13 +185,13 @@ _SLICES = _float_slices()
 _N_FLOATS = sum(count for _, ros_type, count in STEP_FIELDS if ros_type == "float64")
 _ETA_TRUE = _SLICES["eta_true"]
 _ETA_NU_TRUE = slice(_SLICES["eta_true"].start, _SLICES["nu_true"].stop)
-_ETA_MEAS = _SLICES["eta_meas"]
-_NU_MEAS = _SLICES["nu_meas"]
 _ETA_NU_MEAS = slice(_SLICES["eta_meas"].start, _SLICES["nu_meas"].stop)
 _THRUST_CMD = _SLICES["thrust_cmd"]
 _THRUST_CURRENT = slice(_SLICES["thrust"].start, _SLICES["current"].stop)
 _CURRENT_MEAS = _SLICES["current_meas"]
 _UNALLOCATED = _SLICES["unallocated"]
+# eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot are contiguous: the controller's inputs
+_CONTROLLER_INPUTS = slice(_SLICES["eta_meas"].start, _SLICES["x_d_ddot"].stop)
 assert (
     _SLICES["nu_true"].start == _ETA_TRUE.stop
     and _SLICES["current"].start == _SLICES["thrust"].stop
@@ -339,7 +339,7 @@ def simulate(
             the_plant.do_step,
             the_plant.sample,
         )
-        measure_into, controller_step = sensors.measure_into, controller.step
+        measure_into, controller_step = sensors.measure_into, controller.step_packed
         for k in range(n_steps):
             t = k * h
             if stop is not None and stop(k, t):
@@ -368,15 +368,7 @@ def simulate(
                             if log is not None:
                                 log.write_fdi_event(k, i + 1, int(fdi.mode[i]), "fault_declared")
             try:
-                ctrl = controller_step(
-                    t,
-                    row[_ETA_MEAS],
-                    row[_NU_MEAS],
-                    x_d_all[k],
-                    x_d_dot_all[k],
-                    x_d_ddot_all[k],
-                    psi,
-                )
+                ctrl = controller_step(t, row[_CONTROLLER_INPUTS], psi)
             except FtcError as exc:
                 status = f"controller_error: {exc}"
                 break
@@ -410,15 +402,18 @@ def simulate(
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
+        # SPEC sec. 7: the loop's time, plus finishing the log (its summary and
+        # index); shutting the plant down and the run statistics are not loop work
+        wall = time.perf_counter() - wall_start
         the_plant.close()
         arrays = _arrays(rec[:done])
         stats = _summarize(scenario, arrays, done)
         if log is not None:
+            close_start = time.perf_counter()
             log.close(
                 {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
             )
-        # the loop's wall time includes finishing the log (its summary and index)
-        wall = time.perf_counter() - wall_start
+            wall += time.perf_counter() - close_start
     summary = {
         "scenario": scenario.name,
         "seed": scenario.seed,

@@ -269,8 +269,7 @@ static unsigned settable_states(VarKind kind) {
 
 static FmuStatus check_settable(FmuInstance *inst, const char *fn, unsigned vr,
                                 VarType type) {
-    char name[64];
-    model_var_name(vr, name, sizeof(name));
+    char name[64]; /* formatted only for a message: this runs for every value set */
     const VarKind kind = model_var_kind(vr);
     if (kind == VAR_NONE || model_var_type(vr) != type ||
         (kind == VAR_INDEPENDENT && inst->fmi_version == 2)) {
@@ -280,12 +279,14 @@ static FmuStatus check_settable(FmuInstance *inst, const char *fn, unsigned vr,
     }
     const unsigned allowed = settable_states(kind);
     if (allowed == 0) {
+        model_var_name(vr, name, sizeof(name));
         fmu_log(inst, FMU_ERROR, LOG_STATUS_ERROR,
                 "%s: %s (value reference %u) cannot be set: it is not an input or parameter",
                 fn, name, vr);
         return FMU_ERROR;
     }
     if (!(inst->state & allowed)) {
+        model_var_name(vr, name, sizeof(name));
         fmu_log(inst, FMU_ERROR, LOG_STATUS_ERROR, "%s: %s (value reference %u) cannot be set "
                 "in %s", fn, name, vr, state_name(inst->state));
         return FMU_ERROR;

@@ -235,13 +235,13 @@ static int set_parameter(ModelData *md, unsigned index, double value, char *msg,
 }
 
 int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n) {
-    char name[48];
-    model_var_name(vr, name, sizeof(name));
+    char name[48]; /* formatted only for a message: this runs for every value set */
     if (model_var_type(vr) != VT_REAL || model_var_kind(vr) == VAR_INDEPENDENT) {
         snprintf(msg, n, "value reference %u is not a Real variable that can be set", vr);
         return MODEL_ERROR;
     }
     if (!isfinite(value)) {
+        model_var_name(vr, name, sizeof(name));
         snprintf(msg, n, "%s must be finite, got %g", name, value);
         return MODEL_ERROR;
     }
@@ -249,12 +249,14 @@ int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n
         md->thrust_cmd[vr - VR_THRUST_CMD] = value;
     } else if (in_block(vr, VR_EFFICIENCY, ODIN_N_THRUSTERS)) {
         if (value < 0.0 || value > 1.0) {
+            model_var_name(vr, name, sizeof(name));
             snprintf(msg, n, "%s must lie in [0, 1], got %.17g", name, value);
             return MODEL_ERROR;
         }
         md->efficiency[vr - VR_EFFICIENCY] = value;
     } else if (in_block(vr, VR_ETA0, ODIN_N_DOF)) {
         if (vr == VR_ETA0 + 4 && !odin_pitch_ok(value)) {
+            model_var_name(vr, name, sizeof(name));
             snprintf(msg, n, "%s = %.9g rad reaches the Euler singularity "
                              "(|theta| must stay below %.1f deg)",
                      name, value, ODIN_PITCH_LIMIT_DEG);

@@ -405,30 +405,68 @@ class TaskSpaceController:
         if self.allocator == "pinv" or self._held != FULL_TASK:
             out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
         else:
-            out = self._step_fast(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
+            out = self._step_fast(
+                np.asarray(eta_meas, dtype=float).tolist(),
+                np.asarray(nu_meas, dtype=float).tolist(),
+                np.asarray(x_d, dtype=float).tolist(),
+                np.asarray(x_d_dot, dtype=float).tolist(),
+                np.asarray(x_d_ddot, dtype=float).tolist(),
+            )
         self.last_output = out
         return out
 
-    def _command(self, x_d, x_d_dot, x_d_ddot, eta, x_dot):
-        """``v = x_ddot_d + Kv (x_dot_d - x_dot) + Kp (x_d - x)``, angles wrapped."""
-        kp, kv = self._kp, self._kv
-        xd, xdd, xddd = x_d.tolist(), x_d_dot.tolist(), x_d_ddot.tolist()
-        cmd = []
-        for i in range(N_DOF):
-            err = xd[i] - eta[i]
-            if i >= 3:
-                err = wrap_angle(err)
-            cmd.append(xddd[i] + kv[i] * (xdd[i] - x_dot[i]) + kp[i] * err)
-        return cmd
+    def step_packed(self, t: float, packed: np.ndarray, psi: np.ndarray) -> ControlOutput:
+        """:meth:`step` with its five vector inputs in one contiguous (30,) array.
 
-    def _step_fast(self, eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot) -> ControlOutput:
-        eta = np.asarray(eta_meas, dtype=float).tolist()
-        nu = np.asarray(nu_meas, dtype=float).tolist()
+        ``packed = [eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot]`` (the layout of
+        the co-simulation log's step record), read in one call: a master's fast
+        path. Gives exactly what :meth:`step` gives (tested bit for bit).
+        """
+        v = np.asarray(packed, dtype=float)
+        if v.shape != (5 * N_DOF,):
+            msg = f"packed must hold 30 values (eta, nu, x_d, x_d_dot, x_d_ddot), got {v.shape}"
+            raise ConfigurationError(msg)
+        psi = np.asarray(psi, dtype=float)
+        if psi.tobytes() != self._psi_key:
+            self._update_fault_belief(psi)
+        if self.allocator == "pinv" or self._held != FULL_TASK:
+            out = self._step_direct(v[0:6], v[6:12], v[12:18], v[18:24], v[24:30])
+        else:
+            f = v.tolist()
+            out = self._step_fast(f[0:6], f[6:12], f[12:18], f[18:24], f[24:30])
+        self.last_output = out
+        return out
+
+    def _command(self, xd, xdd, xddd, eta, x_dot):
+        """``v = x_ddot_d + Kv (x_dot_d - x_dot) + Kp (x_d - x)``, angles wrapped.
+
+        All arguments are sequences of 6 floats (lists on the hot path).
+        """
+        kp, kv = self._kp, self._kv
+        # unrolled over the six axes (a per-step hot path); angle errors wrapped
+        pi, two_pi = math.pi, _TWO_PI
+        return [
+            xddd[0] + kv[0] * (xdd[0] - x_dot[0]) + kp[0] * (xd[0] - eta[0]),
+            xddd[1] + kv[1] * (xdd[1] - x_dot[1]) + kp[1] * (xd[1] - eta[1]),
+            xddd[2] + kv[2] * (xdd[2] - x_dot[2]) + kp[2] * (xd[2] - eta[2]),
+            xddd[3] + kv[3] * (xdd[3] - x_dot[3]) + kp[3] * (pi - (pi - (xd[3] - eta[3])) % two_pi),
+            xddd[4] + kv[4] * (xdd[4] - x_dot[4]) + kp[4] * (pi - (pi - (xd[4] - eta[4])) % two_pi),
+            xddd[5] + kv[5] * (xdd[5] - x_dot[5]) + kp[5] * (pi - (pi - (xd[5] - eta[5])) % two_pi),
+        ]
+
+    def _step_fast(self, eta, nu, x_d, x_d_dot, x_d_ddot) -> ControlOutput:
+        """The m = 6 fast path on lists of floats (pose, velocity, reference)."""
         fm = self._fm
         (cf, sf, ct, st), j1, x_dot, bdn, zeta = _fast_terms(fm, eta, nu)
-        cmd = self._command(np.asarray(x_d), np.asarray(x_d_dot), np.asarray(x_d_ddot),
-                            eta, x_dot)
-        w0, w1, w2, w3, w4, w5 = (c - b for c, b in zip(cmd, bdn, strict=True))
+        cmd = self._command(x_d, x_d_dot, x_d_ddot, eta, x_dot)
+        w0, w1, w2, w3, w4, w5 = (
+            cmd[0] - bdn[0],
+            cmd[1] - bdn[1],
+            cmd[2] - bdn[2],
+            cmd[3] - bdn[3],
+            cmd[4] - bdn[4],
+            cmd[5] - bdn[5],
+        )
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = j1
         # nu_dot_des = B^-1 (v - B_dot nu), B^-1 = blockdiag(J1^T, J2^-1).
         ud = r11 * w0 + r21 * w1 + r31 * w2
@@ -497,8 +535,15 @@ class TaskSpaceController:
         zeta = self.model.nonlinear_forces(eta, nu)
         mu = b @ self._minv_e
         beta = b_dot @ nu - b @ (self._mass_inv @ zeta)
-        cmd = np.array(self._command(np.asarray(x_d), np.asarray(x_d_dot),
-                                     np.asarray(x_d_ddot), eta.tolist(), (b @ nu).tolist()))
+        cmd = np.array(
+            self._command(
+                np.asarray(x_d, dtype=float).tolist(),
+                np.asarray(x_d_dot, dtype=float).tolist(),
+                np.asarray(x_d_ddot, dtype=float).tolist(),
+                eta.tolist(),
+                (b @ nu).tolist(),
+            )
+        )
         demand = cmd - beta
         axes = self._held
         rows = list(axes)

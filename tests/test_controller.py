@@ -363,3 +363,30 @@ def test_outputs_do_not_alias_internal_state():
     mu = first.mu.copy()
     ctl.step(0.0, *STATES[2], *reference(), np.ones(8))
     assert_allclose(first.mu, mu, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("allocator", ["pinv", "pinv_fast", "redistributed", "box_qp"])
+@pytest.mark.parametrize("failed", [(), (0, 7), (4, 5, 6)])
+def test_step_packed_equals_step_bit_for_bit(allocator, failed):
+    rng = np.random.default_rng(11)
+    traj = CircleTrajectory()
+    psi = np.ones(8)
+    psi[list(failed)] = 0.0
+    a = TaskSpaceController(allocator=allocator, degrade=True)
+    b = TaskSpaceController(allocator=allocator, degrade=True)
+    for k in range(20):
+        t = 0.37 * k
+        eta, nu = traj.initial_state(t)
+        eta = eta + rng.normal(0.0, 0.05, 6)
+        nu = nu + rng.normal(0.0, 0.05, 6)
+        ref = traj.reference(t)
+        packed = np.concatenate([eta, nu, *ref])
+        out_a = a.step(t, eta, nu, *ref, psi)
+        out_b = b.step_packed(t, packed, psi)
+        assert out_a.thrust_cmd.tobytes() == out_b.thrust_cmd.tobytes()
+        assert out_a.held_dofs == out_b.held_dofs
+
+
+def test_step_packed_rejects_a_wrong_length():
+    with pytest.raises(ConfigurationError, match="packed must hold 30 values"):
+        TaskSpaceController().step_packed(0.0, np.zeros(29), np.ones(8))
