@@ -23,6 +23,7 @@ __all__ = [
     "bench_logging",
     "bench_sensors",
     "bench_cosim_step",
+    "bench_step_ratio",
     "bench_replay",
     "run_benchmarks",
     "configure",
@@ -150,6 +151,22 @@ def bench_cosim_step(
     return stats
 
 
+def bench_step_ratio(fmu_path: Path, repeat: int = 7) -> dict[str, float]:
+    """Whole Case 2 step over the bare small-FMU exchange, measured in alternation.
+
+    Each repeat times a batch of bare exchanges and then a Case 2 run, so both
+    see the same state of a shared machine; the ratio of each pair is taken and
+    the median and quartiles of those ratios are reported.
+    """
+    ratios = []
+    for _ in range(repeat):
+        bare = bench_bare_exchange(fmu_path, internal_step=0.01, n_outputs=12, repeat=1)
+        whole = bench_cosim_step(fmu_path, repeat=1)
+        ratios.append(whole["median_us"] / bare["median_us"])
+    q25, med, q75 = np.percentile(ratios, [25, 50, 75])
+    return {"median": float(med), "q25": float(q25), "q75": float(q75), "n": len(ratios)}
+
+
 def bench_replay(fmu_path: Path, repeat: int = 5) -> dict[str, float]:
     """``replay --verify`` of a fresh 30 s, 10 ms Case 2 log against the run that wrote it."""
     from .cosim import simulate
@@ -187,6 +204,7 @@ def run_benchmarks(quick: bool = False) -> dict:
     controller = bench_controller_step(("pinv_fast",), number=2000, repeat=repeat)["pinv_fast"]
     whole = bench_cosim_step(fmu, repeat=3 if quick else 7)
     whole_1ms = bench_cosim_step(fmu, period=0.001, repeat=1 if quick else 3)
+    ratio = bench_step_ratio(fmu, repeat=3 if quick else 9)
     return {
         "machine": {
             "processor": platform.processor() or platform.machine(),
@@ -203,7 +221,8 @@ def run_benchmarks(quick: bool = False) -> dict:
         "logging_per_step_us": bench_logging(repeat=repeat),
         "cosim_step_us": whole,
         "cosim_step_1ms_us": whole_1ms,
-        "ratio_step_to_small_exchange": whole["median_us"] / small["median_us"],
+        "ratio_step_to_small_exchange": ratio["median"],
+        "ratio_step_to_small_exchange_paired": ratio,
         "real_time_factor_10ms": whole["real_time_factor"],
         "real_time_factor_1ms": whole_1ms["real_time_factor"],
         "replay": bench_replay(fmu, repeat=2 if quick else 5),
@@ -241,7 +260,11 @@ def run(args: argparse.Namespace) -> int:
     ]
     for label, stats in rows:
         print(f"  {label:48s} {_fmt(stats)}")
-    print(f"ratio whole step / small-FMU exchange: {result['ratio_step_to_small_exchange']:.1f}")
+    r = result["ratio_step_to_small_exchange_paired"]
+    print(
+        f"ratio whole step / small-FMU exchange, measured in alternation: {r['median']:.1f} "
+        f"(IQR {r['q25']:.1f}-{r['q75']:.1f}, {r['n']} pairs)"
+    )
     print(
         f"real-time factor with logging: {result['real_time_factor_10ms']:.0f} at 10 ms, "
         f"{result['real_time_factor_1ms']:.0f} at 1 ms"

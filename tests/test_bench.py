@@ -33,9 +33,10 @@ def test_bench_json_reports_every_figure(fmu_env, capsys):
     assert {"pinv", "pinv_fast_cached", "redistributed_within", "box_qp_within"} <= set(
         result["allocators_us"]
     )
-    assert result["ratio_step_to_small_exchange"] == pytest.approx(
-        result["cosim_step_us"]["median_us"] / result["bare_exchange_small_fmu_us"]["median_us"]
-    )
+    paired = result["ratio_step_to_small_exchange_paired"]
+    assert result["ratio_step_to_small_exchange"] == paired["median"]
+    assert 1.0 < paired["q25"] <= paired["median"] <= paired["q75"]
+    assert paired["n"] >= 3
     assert result["real_time_factor_10ms"] > 0 and result["real_time_factor_1ms"] > 0
     assert result["replay"]["replay_verify_s"] > 0
     assert result["machine"]["python"]
