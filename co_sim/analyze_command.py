@@ -20,6 +20,7 @@ from . import __version__
 from . import fmu_variables as fv
 from .confirmations import METHOD, Bound, confirm, isolate
 from .errors import UsageError
+from .outputs import fresh_dir, prepare_output_dir
 from .plant_loop import (
     AXIS_GROUPS,
     ScenarioLoop,
@@ -184,33 +185,6 @@ def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.nd
     return resolved, eta0
 
 
-def _fresh_dir(base: Path) -> Path:
-    if not base.exists() or not any(base.iterdir()):
-        return base
-    n = 2
-    while True:
-        candidate = base.with_name(f"{base.name}-{n}")
-        if not candidate.exists():
-            return candidate
-        n += 1
-
-
-def _prepare_dir(out_dir: Path, force: bool) -> None:
-    if out_dir.exists() and not out_dir.is_dir():
-        msg = f"output path {str(out_dir)!r} exists and is not a directory"
-        raise UsageError(msg)
-    existing = [name for name in OUTPUT_FILES if (out_dir / name).exists()]
-    if existing and not force:
-        msg = (
-            f"{str(out_dir)!r} already holds {', '.join(existing)} of an earlier analysis; "
-            "choose another --out or pass --force to replace them"
-        )
-        raise UsageError(msg)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name in existing:
-        (out_dir / name).unlink()
-
-
 def _fmt(value: Any, digits: int = 4) -> str:
     if value is None:
         return "inf"
@@ -243,9 +217,9 @@ def run(args: argparse.Namespace) -> int:
     """
     scenario, eta0 = resolve_analysis_scenario(args)
     out_dir = (
-        args.out if args.out is not None else _fresh_dir(Path("runs") / f"analyze-{scenario.name}")
+        args.out if args.out is not None else fresh_dir(Path("runs") / f"analyze-{scenario.name}")
     )
-    _prepare_dir(out_dir, args.force)
+    prepare_output_dir(out_dir, OUTPUT_FILES, args.force, "analysis")
     analysis = analyze_scenario(
         scenario,
         eta0,

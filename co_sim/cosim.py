@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time
 from collections.abc import Callable
@@ -26,7 +25,7 @@ from .mcap_log import (
     new_step_records,
     thruster_positions,
 )
-from .plants import CURRENT, ETA_NU, THRUST_CURRENT, FmuPlant, PythonPlant
+from .plants import CURRENT, ETA_NU, THRUST_CURRENT, FmuPlant, PythonPlant, file_sha256
 from .scenario import FAULT_MODES, Scenario
 from .sensors import SensorModel
 
@@ -42,15 +41,6 @@ __all__ = [
 ]
 
 _DEG = 180.0 / math.pi
-
-
-def file_sha256(path: Path) -> str:
-    """Hex SHA-256 of a file."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 class FaultSchedule:

@@ -20,7 +20,7 @@ from ftc_component.reference_plant import ReferencePlant
 
 from .errors import PlantError
 
-__all__ = ["N_OUTPUTS", "FmuPlant", "PythonPlant", "indexed_names"]
+__all__ = ["N_OUTPUTS", "FmuPlant", "PythonPlant", "indexed_names", "file_sha256"]
 
 _STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
@@ -74,7 +74,8 @@ def _fmi2_callbacks(plant: FmuPlant):
 _EXTRACTED: dict[tuple[str, int, int], tuple[str, object]] = {}
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """Hex SHA-256 of a file (the FMU identity in logs and the unpack cache)."""
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -94,7 +95,7 @@ def _extracted(fmu_path: Path) -> tuple[str, object]:
     key = (str(fmu_path.resolve()), stat.st_size, stat.st_mtime_ns)
     if key in _EXTRACTED:
         return _EXTRACTED[key]
-    target = cache_dir() / "unpacked" / _sha256(fmu_path)[:32]
+    target = cache_dir() / "unpacked" / file_sha256(fmu_path)[:32]
     try:
         if not (target / "modelDescription.xml").is_file():
             target.parent.mkdir(parents=True, exist_ok=True)

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import UsageError
+from .outputs import fresh_dir, prepare_output_dir
 from .scenario import Scenario, load_scenario
 
 __all__ = ["configure", "run", "resolve_scenario", "run_to_directory", "OUTPUT_FILES"]
@@ -107,33 +108,6 @@ def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
     return scenario.with_overrides(**changes) if changes else scenario
 
 
-def _fresh_dir(base: Path) -> Path:
-    if not base.exists() or not any(base.iterdir()):
-        return base
-    n = 2
-    while True:
-        candidate = base.with_name(f"{base.name}-{n}")
-        if not candidate.exists():
-            return candidate
-        n += 1
-
-
-def _prepare_dir(out_dir: Path, force: bool) -> None:
-    if out_dir.exists() and not out_dir.is_dir():
-        msg = f"output path {str(out_dir)!r} exists and is not a directory"
-        raise UsageError(msg)
-    existing = [name for name in OUTPUT_FILES if (out_dir / name).exists()]
-    if existing and not force:
-        msg = (
-            f"{str(out_dir)!r} already holds {', '.join(existing)} of an earlier run; "
-            "choose another --out or pass --force to replace them"
-        )
-        raise UsageError(msg)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name in existing:
-        (out_dir / name).unlink()
-
-
 def _progress_bar(total: int, label: str):
     from tqdm import tqdm
 
@@ -175,7 +149,7 @@ def run_to_directory(
     if master == "libcosim" and (plant != "fmu" or fmi_version != 2):
         msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
         raise UsageError(msg)
-    _prepare_dir(out_dir, force)
+    prepare_output_dir(out_dir, OUTPUT_FILES, force, "run")
     fmu_path = None
     if plant == "fmu":
         from .fmu_build import ensure_fmu
@@ -247,9 +221,9 @@ def run(args: argparse.Namespace) -> int:
     code = 0
     for scenario in scenarios:
         if len(scenarios) == 1:
-            out_dir = args.out if args.out is not None else _fresh_dir(Path("runs") / scenario.name)
+            out_dir = args.out if args.out is not None else fresh_dir(Path("runs") / scenario.name)
         else:
-            base = args.out if args.out is not None else _fresh_dir(Path("runs") / "-".join(names))
+            base = args.out if args.out is not None else fresh_dir(Path("runs") / "-".join(names))
             out_dir = base / scenario.name
         result = run_to_directory(
             scenario,

@@ -34,3 +34,15 @@ def plant_fmu(request: pytest.FixtureRequest) -> Path:
     Select one version with ``@pytest.mark.parametrize("plant_fmu", [3], indirect=True)``.
     """
     return request.getfixturevalue(f"plant_fmu{request.param}")
+
+
+@pytest.fixture(scope="session")
+def fmu_env(fmu_cache: Path, plant_fmu2: Path, plant_fmu3: Path):
+    """Point the CLI's FMU cache (``ODIN_FTC_CACHE_DIR``) at the session's built FMUs.
+
+    Commands run in-process or as subprocesses then find the FMUs instead of
+    building them again; the variable is restored when the session ends.
+    """
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
+        yield fmu_cache

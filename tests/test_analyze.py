@@ -25,12 +25,6 @@ from ftc_component.parameters import OdinParameters
 ROTATION = slice(3, 6)
 
 
-@pytest.fixture(scope="module")
-def fmu_env(fmu_cache, plant_fmu2, plant_fmu3):
-    """Point the CLI's FMU cache at the session's freshly built FMUs."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-        yield fmu_cache
 
 
 # --------------------------------------------------------------------------- FMU linearisation

@@ -2,17 +2,11 @@
 
 import json
 
-import pytest
-
 from co_sim.cli import main
 
 _STATS = ("median_us", "q25_us", "q75_us")
 
 
-@pytest.fixture()
-def fmu_env(fmu_cache, plant_fmu2, monkeypatch):
-    monkeypatch.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-    return fmu_cache
 
 
 def test_bench_json_reports_every_figure(fmu_env, capsys):

@@ -38,12 +38,6 @@ _REPO = Path(__file__).resolve().parents[1]
 _THRUST_LIMIT_N = 40.0
 
 
-@pytest.fixture(scope="module")
-def fmu_env(fmu_cache, plant_fmu2):
-    """Point the CLI's FMU cache at the session's freshly built FMU."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-        yield fmu_cache
 
 
 @pytest.fixture(scope="module")

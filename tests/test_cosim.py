@@ -20,14 +20,6 @@ from ftc_component.reference_plant import plant_derivative
 
 
 @pytest.fixture(scope="module")
-def fmu_env(fmu_cache, plant_fmu2, plant_fmu3):
-    """Point the CLI's FMU cache at the session's freshly built FMUs."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-        yield fmu_cache
-
-
-@pytest.fixture(scope="module")
 def case_runs(fmu_env, tmp_path_factory):
     """``ftc-cosim run case1`` and ``case2`` through the CLI, as a user runs them."""
     out = tmp_path_factory.mktemp("cases")

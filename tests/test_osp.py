@@ -67,12 +67,6 @@ def _with_controller(scenario, **changes):
     return scenario.with_overrides(controller=spec)
 
 
-@pytest.fixture(scope="module")
-def fmu_env(fmu_cache, plant_fmu2):
-    """Point the CLI's FMU cache at the session's freshly built FMUs."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-        yield fmu_cache
 
 
 # --- parameters and the block, without any FMU ---------------------------------

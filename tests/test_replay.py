@@ -23,13 +23,6 @@ from co_sim.scenario import scenario_from_dict
 
 
 @pytest.fixture(scope="module")
-def fmu_env(fmu_cache, plant_fmu2):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-        yield fmu_cache
-
-
-@pytest.fixture(scope="module")
 def logs(fmu_env, tmp_path_factory):
     out = tmp_path_factory.mktemp("logs")
     paths = {}
