@@ -109,9 +109,11 @@ class StepRecord:
     """One control step as logged (arrays as numpy; see :data:`STEP_FIELDS`).
 
     ``eta_true``/``nu_true`` are the true state at ``t``; ``thrust_cmd`` is computed
-    at ``t`` and applied over ``[t, t+h)``; ``thrust`` and ``current`` are what the
-    plant delivered and drew over that interval; ``current_meas`` is the noisy
-    current the controller saw at ``t`` (drawn over ``[t-h, t)``).
+    at ``t`` and applied over ``[t, t+h)`` (over ``[t+h, t+2h)`` in a log whose
+    ``run`` record has ``command_delay_steps: 1``, the coupling of a Jacobi master
+    such as libcosim); ``thrust`` and ``current`` are what the plant delivered and
+    drew over ``[t, t+h)``; ``current_meas`` is the noisy current the controller
+    saw at ``t`` (drawn over ``[t-h, t)``).
     """
 
     step: int
