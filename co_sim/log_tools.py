@@ -13,33 +13,18 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from .errors import LogError
-from .mcap_log import STEP_FIELDS, STEP_TOPIC, decode_step, read_run_log
+from .mcap_log import STEP_FIELDS, STEP_TOPIC, check_mcap_file, decode_step, read_run_log
 
 __all__ = ["log_info", "recover_log", "export_csv", "topic_file_name"]
-
-_MAGIC = b"\x89MCAP0\r\n"
-
-
-def _check_mcap(path: Path) -> None:
-    if not path.is_file():
-        msg = f"log file {str(path)!r} does not exist"
-        raise LogError(msg)
-    with open(path, "rb") as f:
-        head = f.read(len(_MAGIC))
-    if head != _MAGIC:
-        msg = f"{str(path)!r} is not an MCAP file (no MCAP magic at its start)"
-        raise LogError(msg)
 
 
 def log_info(path: Path) -> dict[str, Any]:
     """Topics with message counts, duration, scenario and status of a run log."""
-    path = Path(path)
-    _check_mcap(path)
-    log = read_run_log(path)
+    log = read_run_log(Path(path))
     t = log.steps["t"]
     scenario = log.run.get("scenario", {})
     return {
-        "file": str(path),
+        "file": str(Path(path)),
         "scenario": scenario.get("name"),
         "seed": log.run.get("seed"),
         "plant": log.run.get("plant"),
@@ -68,7 +53,7 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
         Counts of what was recovered and why the scan stopped.
     """
     path, out = Path(path), Path(out)
-    _check_mcap(path)
+    check_mcap_file(path)
     if out.exists():
         msg = f"output {str(out)!r} exists; recover never overwrites a file"
         raise LogError(msg)
@@ -158,8 +143,7 @@ def export_csv(path: Path, out_dir: Path) -> list[Path]:
     from mcap.reader import make_reader
 
     path, out_dir = Path(path), Path(out_dir)
-    _check_mcap(path)
-    read_run_log(path)  # validates the run record and format version
+    read_run_log(path)  # validates the file, its run record and format version
     out_dir.mkdir(parents=True, exist_ok=True)
     step_columns = []
     for name, _, count in STEP_FIELDS:

@@ -31,6 +31,7 @@ __all__ = [
     "encode_step",
     "decode_step",
     "read_run_log",
+    "check_mcap_file",
     "RunLog",
 ]
 
@@ -489,6 +490,22 @@ def _decode_metadata(record) -> dict[str, Any]:
     return {k: json.loads(v) for k, v in record.metadata.items()}
 
 
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def check_mcap_file(path: Path) -> None:
+    """Raise :class:`LogError` unless ``path`` is a file that starts with MCAP's magic."""
+    path = Path(path)
+    if not path.is_file():
+        msg = f"log file {str(path)!r} does not exist"
+        raise LogError(msg)
+    with open(path, "rb") as f:
+        head = f.read(len(_MCAP_MAGIC))
+    if head != _MCAP_MAGIC:
+        msg = f"{str(path)!r} is not an MCAP file (no MCAP magic at its start)"
+        raise LogError(msg)
+
+
 def read_run_log(path: Path) -> RunLog:
     """Read a finished ``log.mcap`` through ``mcap``'s indexed reader.
 
@@ -502,9 +519,7 @@ def read_run_log(path: Path) -> RunLog:
     from mcap.reader import make_reader
 
     path = Path(path)
-    if not path.is_file():
-        msg = f"log file {str(path)!r} does not exist"
-        raise LogError(msg)
+    check_mcap_file(path)
     try:
         with open(path, "rb") as f:
             reader = make_reader(f)

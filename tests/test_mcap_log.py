@@ -134,7 +134,7 @@ def test_tf_messages_are_valid_json_frame_transforms(tmp_path):
 @pytest.mark.parametrize(
     ("content", "match"),
     [
-        (b"not an mcap file at all", r"not a readable MCAP file"),
+        (b"not an mcap file at all", r"is not an MCAP file \(no MCAP magic"),
         (None, r"does not exist"),
     ],
 )

@@ -210,7 +210,7 @@ def test_bad_logs_exit_2_with_a_clear_message(logs, tmp_path, capsys, kind):
     path = tmp_path / "bad.mcap"
     if kind == "not_mcap":
         path.write_text("hello")
-        expected = "not a readable MCAP file"
+        expected = "is not an MCAP file (no MCAP magic at its start)"
     elif kind == "truncated":
         data = logs["case1"].read_bytes()
         path.write_bytes(data[: len(data) // 2])
