@@ -198,7 +198,8 @@ def run_to_directory(
 
 def _report(result, out_dir: Path) -> None:
     s = result.summary
-    line = f"{s['scenario']}: {result.status}, {result.steps} steps"
+    # the status's first word here; a stopped run's full reason goes to stderr
+    line = f"{s['scenario']}: {result.status.split(':')[0]}, {result.steps} steps"
     if "position_error_rms_m" in s:
         line += (
             f", position error RMS {s['position_error_rms_m'] * 1e3:.2f} mm"
