@@ -36,6 +36,7 @@ __all__ = [
     "build_trajectory",
     "build_detector",
     "run_record",
+    "run_summary",
     "simulate",
     "file_sha256",
 ]
@@ -222,6 +223,42 @@ def _initial_state(scenario: Scenario, trajectory) -> tuple[np.ndarray, np.ndarr
     return eta0 + eta_offset, nu0 + nu_offset
 
 
+def run_summary(
+    scenario: Scenario,
+    *,
+    done: int,
+    plant: str,
+    fmi_version: int | None,
+    fmu_sha256: str | None,
+    stats: dict[str, Any],
+    schedule: FaultSchedule,
+    detected_at: list[float | None],
+    wall: float,
+    status: str,
+    command_delay_steps: int,
+) -> dict[str, Any]:
+    """The ``summary.json`` content of a run, whichever master ran it."""
+    h = scenario.control_period_s
+    return {
+        "scenario": scenario.name,
+        "seed": scenario.seed,
+        "steps": done,
+        "control_period_s": h,
+        "simulated_time_s": done * h,
+        "plant": plant,
+        "fmi_version": fmi_version,
+        "fmu_sha256": fmu_sha256,
+        **stats,
+        "fault_onsets_s": {str(k): v for k, v in sorted(schedule.onsets.items())},
+        "fault_detected_at_s": detected_at,
+        "wall_time_s": wall,
+        "real_time_factor": (done * h / wall) if wall > 0 else None,
+        "status": status,
+        "package_version": __version__,
+        "command_delay_steps": command_delay_steps,
+    }
+
+
 def _open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0):
     params = scenario.plant_parameters()
     if plant == "python":
@@ -404,22 +441,17 @@ def simulate(
                 {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
             )
             wall += time.perf_counter() - close_start
-    summary = {
-        "scenario": scenario.name,
-        "seed": scenario.seed,
-        "steps": done,
-        "control_period_s": h,
-        "simulated_time_s": done * h,
-        "plant": plant,
-        "fmi_version": record["fmi_version"],
-        "fmu_sha256": fmu_sha,
-        **stats,
-        "fault_onsets_s": {str(k): v for k, v in sorted(schedule.onsets.items())},
-        "fault_detected_at_s": detected_at,
-        "wall_time_s": wall,
-        "real_time_factor": (done * h / wall) if wall > 0 else None,
-        "status": status,
-        "package_version": __version__,
-        "command_delay_steps": command_delay_steps,
-    }
+    summary = run_summary(
+        scenario,
+        done=done,
+        plant=plant,
+        fmi_version=record["fmi_version"],
+        fmu_sha256=fmu_sha,
+        stats=stats,
+        schedule=schedule,
+        detected_at=detected_at,
+        wall=wall,
+        status=status,
+        command_delay_steps=command_delay_steps,
+    )
     return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)

@@ -12,9 +12,16 @@ import numpy as np
 from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.parameters import N_DOF, N_THRUSTERS
 
-from . import __version__
 from .controller_fmu import COMMAND_DELAY, recent_messages
-from .cosim import FaultSchedule, RunResult, _arrays, _summarize, file_sha256, run_record
+from .cosim import (
+    FaultSchedule,
+    RunResult,
+    _arrays,
+    _summarize,
+    file_sha256,
+    run_record,
+    run_summary,
+)
 from .mcap_log import RunLogWriter, new_step_records, thruster_positions
 from .osp_errors import MissingExtraError, OspError, require_extra
 from .osp_system import (
@@ -294,24 +301,19 @@ def simulate_libcosim(
                 {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
             )
         wall = time.perf_counter() - wall_start
-    summary = {
-        "scenario": scenario.name,
-        "seed": scenario.seed,
-        "steps": done,
-        "control_period_s": h,
-        "simulated_time_s": done * h,
-        "plant": "fmu",
-        "fmi_version": 2,
-        "fmu_sha256": plant_sha,
-        **stats,
-        "fault_onsets_s": {str(k): v for k, v in sorted(schedule.onsets.items())},
-        "fault_detected_at_s": detected_at,
-        "wall_time_s": wall,
-        "real_time_factor": (done * h / wall) if wall > 0 else None,
-        "status": status,
-        "package_version": __version__,
-        "master": "libcosim",
-        "command_delay_steps": COMMAND_DELAY_STEPS,
-        "controller_fmu_sha256": record["controller_fmu_sha256"],
-    }
+    summary = run_summary(
+        scenario,
+        done=done,
+        plant="fmu",
+        fmi_version=2,
+        fmu_sha256=plant_sha,
+        stats=stats,
+        schedule=schedule,
+        detected_at=detected_at,
+        wall=wall,
+        status=status,
+        command_delay_steps=COMMAND_DELAY_STEPS,
+    )
+    summary["master"] = "libcosim"
+    summary["controller_fmu_sha256"] = record["controller_fmu_sha256"]
     return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)

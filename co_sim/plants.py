@@ -226,23 +226,15 @@ class FmuPlant:
         self._call_fmi(fmu.enterInitializationMode)
         self._call_fmi(fmu.exitInitializationMode)
         dll = fmu.dll
-        comp = fmu.component
-        set_real, set_int, get_real = dll.fmi2SetReal, dll.fmi2SetInteger, dll.fmi2GetReal
-        do_step = dll.fmi2DoStep
-        n8, nout = N_THRUSTERS, self._n_out
-        cmd_vr, cmd_buf, eff_vr, eff_buf = self._cmd_vr, self._cmd_buf, self._eff_vr, self._eff_buf
-        fault_vr, fault_buf, out_vr, out_buf = (
-            self._fault_vr,
-            self._fault_buf,
-            self._out_vr,
-            self._out_buf,
+        self._bind_exchange(
+            fmu.component,
+            dll.fmi2SetReal,
+            dll.fmi2SetInteger,
+            dll.fmi2GetReal,
+            dll.fmi2DoStep,
+            sized=False,
+            step_tail=(1,),
         )
-        self._raw_set_cmd = lambda: set_real(comp, cmd_vr, n8, cmd_buf)
-        self._raw_set_faults = lambda: (
-            set_real(comp, eff_vr, n8, eff_buf) or set_int(comp, fault_vr, n8, fault_buf)
-        )
-        self._raw_step = lambda t, h: do_step(comp, t, h, 1)
-        self._raw_get = lambda: get_real(comp, out_vr, nout, out_buf)
 
     def _open_fmi3(self, md, par_vrs, par_values, start_time) -> None:
         from fmpy import fmi3
@@ -261,34 +253,39 @@ class FmuPlant:
         self._call_fmi(lambda: fmu.setFloat64(par_vrs, par_values))
         self._call_fmi(lambda: fmu.enterInitializationMode(startTime=start_time))
         self._call_fmi(fmu.exitInitializationMode)
+        # doStep's four output arguments, allocated once
+        outs = (fmi3.fmi3Boolean(), fmi3.fmi3Boolean(), fmi3.fmi3Boolean(), fmi3.fmi3Float64())
+        self._fmi3_step_outputs = outs
         dll = fmu.dll
-        comp = fmu.component
-        set_f64, set_i32, get_f64 = dll.fmi3SetFloat64, dll.fmi3SetInt32, dll.fmi3GetFloat64
-        do_step = dll.fmi3DoStep
+        self._bind_exchange(
+            fmu.component,
+            dll.fmi3SetFloat64,
+            dll.fmi3SetInt32,
+            dll.fmi3GetFloat64,
+            dll.fmi3DoStep,
+            sized=True,
+            step_tail=(True, *(ctypes.byref(o) for o in outs)),
+        )
+
+    def _bind_exchange(self, comp, set_real, set_int, get_real, do_step, *, sized, step_tail):
+        """Bind the per-step FMU calls to the buffers allocated once.
+
+        FMI 2 and 3 differ only in names, in FMI 3's value-count argument
+        (``sized``) and in what follows ``doStep``'s step size (``step_tail``).
+        """
         n8, nout = N_THRUSTERS, self._n_out
-        cmd_vr, cmd_buf, eff_vr, eff_buf = self._cmd_vr, self._cmd_buf, self._eff_vr, self._eff_buf
-        fault_vr, fault_buf, out_vr, out_buf = (
-            self._fault_vr,
-            self._fault_buf,
-            self._out_vr,
-            self._out_buf,
-        )
-        event = fmi3.fmi3Boolean()
-        terminate = fmi3.fmi3Boolean()
-        early = fmi3.fmi3Boolean()
-        last_time = fmi3.fmi3Float64()
-        refs = (
-            ctypes.byref(event),
-            ctypes.byref(terminate),
-            ctypes.byref(early),
-            ctypes.byref(last_time),
-        )
-        self._raw_set_cmd = lambda: set_f64(comp, cmd_vr, n8, cmd_buf, n8)
-        self._raw_set_faults = lambda: (
-            set_f64(comp, eff_vr, n8, eff_buf, n8) or set_i32(comp, fault_vr, n8, fault_buf, n8)
-        )
-        self._raw_step = lambda t, h: do_step(comp, t, h, True, *refs)
-        self._raw_get = lambda: get_f64(comp, out_vr, nout, out_buf, nout)
+
+        def sized_args(vr, n, buf):
+            return (comp, vr, n, buf, n) if sized else (comp, vr, n, buf)
+
+        cmd = sized_args(self._cmd_vr, n8, self._cmd_buf)
+        eff = sized_args(self._eff_vr, n8, self._eff_buf)
+        fault = sized_args(self._fault_vr, n8, self._fault_buf)
+        out = sized_args(self._out_vr, nout, self._out_buf)
+        self._raw_set_cmd = lambda: set_real(*cmd)
+        self._raw_set_faults = lambda: set_real(*eff) or set_int(*fault)
+        self._raw_step = lambda t, h: do_step(comp, t, h, *step_tail)
+        self._raw_get = lambda: get_real(*out)
 
     def _call_fmi(self, call) -> None:
         from fmpy.fmi1 import FMICallException
