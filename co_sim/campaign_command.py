@@ -19,6 +19,7 @@ from .campaign import (
     plan_campaign,
     run_campaign,
 )
+from .cli_types import int_at_least, seconds
 from .errors import UsageError
 from .scenario import load_scenario
 
@@ -28,37 +29,10 @@ DEFAULT_OUT = Path("runs") / "campaign"
 """Default output directory (fixed, so that running the command again resumes)."""
 
 
-def _int_at_least(low: int, what: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            msg = f"{text!r} is not an integer"
-            raise argparse.ArgumentTypeError(msg) from None
-        if value < low:
-            msg = f"{what} must be >= {low}, got {value}"
-            raise argparse.ArgumentTypeError(msg)
-        return value
-
-    return parse
-
-
 def _max_faults(text: str) -> int:
-    value = _int_at_least(1, "--max-faults")(text)
+    value = int_at_least(1, "--max-faults")(text)
     if value > N_THRUSTERS:
         msg = f"--max-faults must be <= {N_THRUSTERS} (ODIN has {N_THRUSTERS} thrusters)"
-        raise argparse.ArgumentTypeError(msg)
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        msg = f"{text!r} is not a number of seconds"
-        raise argparse.ArgumentTypeError(msg) from None
-    if not (0.0 <= value < float("inf")):
-        msg = f"{text!r} must be a time >= 0 s"
         raise argparse.ArgumentTypeError(msg)
     return value
 
@@ -87,7 +61,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--seeds",
-        type=_int_at_least(1, "--seeds"),
+        type=int_at_least(1, "--seeds"),
         default=1,
         metavar="N",
         help="noise seeds per fault set and method: the scenario's seed + 0..N-1 (default 1)",
@@ -102,7 +76,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=_int_at_least(1, "--workers"),
+        type=int_at_least(1, "--workers"),
         metavar="N",
         help="local worker processes (default: all CPUs); with --dask local, the cluster's",
     )
@@ -113,12 +87,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "needs the dask extra",
     )
     parser.add_argument(
-        "--out", type=Path, metavar="DIR", default=DEFAULT_OUT,
+        "--out",
+        type=Path,
+        metavar="DIR",
+        default=DEFAULT_OUT,
         help=f"output directory (default {DEFAULT_OUT})",
     )
     parser.add_argument(
         "--fault-time",
-        type=_seconds,
+        type=seconds(allow_zero=True),
         default=DEFAULT_FAULT_TIME_S,
         metavar="S",
         help=f"fault onset (default {DEFAULT_FAULT_TIME_S:g} s)",

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from .cli_types import int_at_least, seconds
 from .errors import UsageError
 from .outputs import fresh_dir, prepare_output_dir
 from .scenario import Scenario, load_scenario
@@ -17,40 +18,22 @@ OUTPUT_FILES = ("summary.json", "log.mcap")
 """Files a run writes besides its figures; an existing one is never overwritten silently."""
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        msg = f"{text!r} is not a number"
-        raise argparse.ArgumentTypeError(msg) from None
-    if not value > 0.0 or value != value or value == float("inf"):
-        msg = f"{text!r} must be a positive number of seconds"
-        raise argparse.ArgumentTypeError(msg)
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        msg = f"{text!r} is not an integer seed"
-        raise argparse.ArgumentTypeError(msg) from None
-    if value < 0:
-        msg = f"seed must be >= 0, got {value}"
-        raise argparse.ArgumentTypeError(msg)
-    return value
-
-
 def add_scenario_options(parser: argparse.ArgumentParser) -> None:
     """The scenario overrides shared by ``run`` and other commands."""
-    parser.add_argument("--seed", type=_seed, help="noise seed (overrides the scenario's)")
+    parser.add_argument(
+        "--seed", type=int_at_least(0, "seed"), help="noise seed (overrides the scenario's)"
+    )
     parser.add_argument(
         "--allocator",
         choices=("pinv", "pinv_fast", "redistributed", "box_qp"),
         help="thrust allocator (overrides the scenario's)",
     )
-    parser.add_argument("--duration", type=_positive_float, metavar="S", help="duration (s)")
-    parser.add_argument("--period", type=_positive_float, metavar="S", help="control period (s)")
+    parser.add_argument(
+        "--duration", type=seconds(allow_zero=False), metavar="S", help="duration (s)"
+    )
+    parser.add_argument(
+        "--period", type=seconds(allow_zero=False), metavar="S", help="control period (s)"
+    )
     parser.add_argument(
         "--fault-belief",
         choices=("oracle", "detector"),

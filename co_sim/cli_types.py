@@ -1,0 +1,45 @@
+"""Argument types for the ``ftc-cosim`` commands: numbers checked at parse time."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+__all__ = ["int_at_least", "seconds"]
+
+
+def int_at_least(low: int, what: str) -> Callable[[str], int]:
+    """An argparse type: an integer ``>= low``; ``what`` names it in messages."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            msg = f"{text!r} is not an integer"
+            raise argparse.ArgumentTypeError(msg) from None
+        if value < low:
+            msg = f"{what} must be >= {low}, got {value}"
+            raise argparse.ArgumentTypeError(msg)
+        return value
+
+    return parse
+
+
+def seconds(*, allow_zero: bool) -> Callable[[str], float]:
+    """An argparse type: a finite time (s), > 0, or >= 0 with ``allow_zero``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            msg = f"{text!r} is not a number of seconds"
+            raise argparse.ArgumentTypeError(msg) from None
+        ok = value >= 0.0 if allow_zero else value > 0.0
+        if not (ok and math.isfinite(value)):
+            bound = ">= 0" if allow_zero else "> 0"
+            msg = f"{text!r} must be a time {bound} s"
+            raise argparse.ArgumentTypeError(msg)
+        return value
+
+    return parse
