@@ -16,6 +16,7 @@ import numpy as np
 from ftc_component.bench import bench_allocators, bench_controller_step, time_call
 from ftc_component.parameters import N_THRUSTERS
 
+from .bench_fmu import cpu_model
 from .scenario import builtin_scenario
 
 __all__ = [
@@ -207,7 +208,7 @@ def run_benchmarks(quick: bool = False) -> dict:
     ratio = bench_step_ratio(fmu, repeat=3 if quick else 9)
     return {
         "machine": {
-            "processor": platform.processor() or platform.machine(),
+            "processor": cpu_model(),
             "python": platform.python_version(),
             "numpy": np.__version__,
             "system": f"{platform.system()} {platform.release()}",

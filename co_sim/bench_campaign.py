@@ -33,8 +33,8 @@ import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
+from .bench_fmu import cpu_model
 from .campaign import DEFAULT_METHODS, METHODS, campaign_totals, plan_campaign, run_task
 from .campaign_executors import LocalPoolExecutor, available_cpus
 from .cosim import file_sha256
@@ -172,27 +172,15 @@ def bench_campaign(
         "survived": survived,
     }
     if reference_iterations > 0:
-        report["reference_wall_s"] = {
-            n: {**_spread(v), "samples": v} for n, v in reference.items()
-        }
+        report["reference_wall_s"] = {n: {**_spread(v), "samples": v} for n, v in reference.items()}
         report["reference_speedup"] = _speedups(reference, workers[0])
     return report
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def format_report(result: dict[str, object], command: str) -> str:
     """A human-readable report of :func:`bench_campaign`'s result."""
     lines = [
-        f"machine: {_cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs "
+        f"machine: {cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs "
         f"({available_cpus()} usable), {platform.system()} {platform.release()}, "
         f"python {platform.python_version()}",
         f"command: {command}",
@@ -250,10 +238,18 @@ def main(argv: list[str] | None = None) -> int:
         "--methods", nargs="+", choices=tuple(METHODS), default=list(DEFAULT_METHODS)
     )
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
-    parser.add_argument("--scratch", choices=("auto", "system"), default="auto",
-                        help="workers' temporary files: tmpfs when usable (auto) or the system's")
-    parser.add_argument("--reference-iterations", type=int, default=60_000_000,
-                        help="size of the CPU-only reference job (0: skip it)")
+    parser.add_argument(
+        "--scratch",
+        choices=("auto", "system"),
+        default="auto",
+        help="workers' temporary files: tmpfs when usable (auto) or the system's",
+    )
+    parser.add_argument(
+        "--reference-iterations",
+        type=int,
+        default=60_000_000,
+        help="size of the CPU-only reference job (0: skip it)",
+    )
     args = parser.parse_args(argv)
     given = sys.argv[1:] if argv is None else argv
     command = " ".join(["python -m co_sim.bench_campaign", *given])

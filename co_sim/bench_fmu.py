@@ -219,7 +219,8 @@ def bench_do_step(
     }
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one), for benchmark reports."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
@@ -237,7 +238,7 @@ def format_report(result: dict[str, object], command: str | None = None) -> str:
     if command is None:
         command = " ".join([Path(sys.executable).name, *sys.argv])
     lines = [
-        f"machine: {_cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs, "
+        f"machine: {cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs, "
         f"{platform.system()} {platform.release()}, "
         f"python {platform.python_version()}",
         f"command: {command}",

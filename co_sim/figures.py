@@ -65,49 +65,46 @@ def plot_paths(runs: Mapping[str, Mapping[str, np.ndarray]], path: Path) -> Path
     return path
 
 
-def plot_task_trajectories(name: str, arr: Mapping[str, np.ndarray], path: Path) -> Path:
-    """Fig. 2/4: the six task-space coordinates, desired and actual, against time."""
+def _task_grid(path: Path, title: str, t: np.ndarray, series, labels, legend: bool = True) -> Path:
+    """Six task axes in a 3x2 grid against time; ``series`` is ``[(values (n, 6), style,
+    line width, label), ...]``."""
     plt = _pyplot()
-    t = arr["t"]
-    desired, actual = _to_display(arr["x_d"]), _to_display(arr["eta_true"])
     fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True)
     for i, ax in enumerate(axes.T.ravel()):
-        ax.plot(t, desired[:, i], "k--", lw=1.2, label="desired")
-        ax.plot(t, actual[:, i], "C0", lw=1.0, label="actual")
-        ax.set_ylabel(_AXIS_LABELS[i])
+        for values, style, width, label in series:
+            ax.plot(t, values[:, i], style, lw=width, label=label)
+        ax.set_ylabel(labels[i])
         ax.grid(True, alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
-    axes[0, 0].legend(loc="best")
-    fig.suptitle(f"{name}: task-space trajectories (cf. paper Fig. 2 / 4)")
+    if legend:
+        axes[0, 0].legend(loc="best")
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
 
 
+def plot_task_trajectories(name: str, arr: Mapping[str, np.ndarray], path: Path) -> Path:
+    """Fig. 2/4: the six task-space coordinates, desired and actual, against time."""
+    series = [
+        (_to_display(arr["x_d"]), "k--", 1.2, "desired"),
+        (_to_display(arr["eta_true"]), "C0", 1.0, "actual"),
+    ]
+    title = f"{name}: task-space trajectories (cf. paper Fig. 2 / 4)"
+    return _task_grid(path, title, arr["t"], series, _AXIS_LABELS)
+
+
 def plot_task_errors(name: str, arr: Mapping[str, np.ndarray], path: Path) -> Path:
     """Fig. 3/5: task-space errors ``x_d - x`` (mm and deg), angle errors wrapped."""
-    plt = _pyplot()
-    t = arr["t"]
     err = arr["x_d"] - arr["eta_true"]
     err[:, 3:] = np.mod(err[:, 3:] + np.pi, 2 * np.pi) - np.pi
     err[:, :3] *= 1e3
     err[:, 3:] *= _DEG
     labels = ("e_x (mm)", "e_y (mm)", "e_z (mm)", "e_roll (deg)", "e_pitch (deg)", "e_yaw (deg)")
-    fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True)
-    for i, ax in enumerate(axes.T.ravel()):
-        ax.plot(t, err[:, i], "C3", lw=0.8, label="true error")
-        ax.set_ylabel(labels[i])
-        ax.grid(True, alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
-    axes[0, 0].legend(loc="best")
-    fig.suptitle(f"{name}: task-space errors of the true state (cf. paper Fig. 3 / 5)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    title = f"{name}: task-space errors of the true state (cf. paper Fig. 3 / 5)"
+    return _task_grid(path, title, arr["t"], [(err, "C3", 0.8, "true error")], labels)
 
 
 def plot_thruster_forces(
