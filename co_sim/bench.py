@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ftc_component.bench import bench_allocators, bench_controller_step, time_call
+from ftc_component.bench import bench_allocators, bench_controller_step
 from ftc_component.parameters import N_THRUSTERS
 
 from .bench_fmu import cpu_model
@@ -94,13 +94,17 @@ def bench_bare_exchange(
 
 
 def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
-    """MCAP logging per step: the step message, ``/tf`` at 20 Hz, chunk flush each second."""
+    """MCAP logging per step: the step message, ``/tf`` at 20 Hz, a chunk each second.
+
+    Logs as the co-simulation loop does: the finished rows of the step records
+    handed over once per simulated second, the file finished at the end.
+    """
     from .mcap_log import RunLogWriter, new_step_records
 
     records = new_step_records(steps)
+    records["step"] = np.arange(steps)
     records["t"] = np.arange(steps) * 0.01
-    flat = records.view(np.uint8).reshape(steps, records.dtype.itemsize)
-    eta = np.array([1.0, 0.5, 0.0, 0.01, -0.01, 1.57])
+    records["eta_true"] = [1.0, 0.5, 0.0, 0.01, -0.01, 1.57]
     per_step = []
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):
@@ -108,24 +112,36 @@ def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
             start = time.perf_counter()
             log.open()
             try:
-                for k in range(steps):
-                    log.write_step(k, flat[k].tobytes(), eta)
+                for done in range(log.flush_every, steps + 1, log.flush_every):
+                    log.write_steps(records, done)
             finally:
-                log.close({"status": "completed"})
+                log.close({"status": "completed"}, records=records, stop=steps)
             per_step.append((time.perf_counter() - start) / steps * 1e6)
     return _spread(per_step)
 
 
-def bench_sensors(number: int = 5000, repeat: int = 9) -> dict[str, float]:
-    """Seeded sensor noise per step (pose, velocity, current)."""
+def bench_sensors(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
+    """Seeded sensor noise per step (pose, velocity, current), as the loop applies it.
+
+    The noise of the whole run is written into the measurement rows at once and
+    each step adds the truth in place; the figure is that total over the steps.
+    """
     from .sensors import SensorModel
 
-    sensors = SensorModel(builtin_scenario("case2").noise, seed=1)
     truth, current = np.zeros(12), np.zeros(N_THRUSTERS)
-    out12, out8 = np.zeros(12), np.zeros(N_THRUSTERS)
-    return time_call(
-        lambda: sensors.measure_into(truth, current, out12, out8), number=number, repeat=repeat
-    )
+    per_step = []
+    for r in range(repeat):
+        sensors = SensorModel(builtin_scenario("case2").noise, seed=r)
+        meas, current_meas = np.zeros((steps, 12)), np.zeros((steps, N_THRUSTERS))
+        start = time.perf_counter()
+        sensors.noise_into(meas, current_meas)
+        for k in range(steps):
+            row = meas[k]
+            row += truth
+            row = current_meas[k]
+            row += current
+        per_step.append((time.perf_counter() - start) / steps * 1e6)
+    return _spread(per_step)
 
 
 def bench_cosim_step(

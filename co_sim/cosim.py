@@ -58,6 +58,8 @@ class FaultSchedule:
         self._events: dict[int, list] = {}
         for event in scenario.faults:
             self._events.setdefault(scenario.fault_step(event), []).append(event)
+        self.event_steps = frozenset(self._events)
+        """The steps at which :meth:`apply` changes something."""
         self.onsets: dict[int, float] = {
             e.thruster: scenario.fault_step(e) * scenario.control_period_s
             for e in scenario.faults
@@ -338,6 +340,8 @@ def simulate(
     last_cmd = np.zeros(N_THRUSTERS)
     pending = np.zeros(N_THRUSTERS)  # command_delay_steps = 1: the next interval's command
     progress_every = max(1, n_steps // 100)
+    # the log takes the finished rows a simulated second at a time (n_steps + 1: never)
+    log_every = log.flush_every if log is not None else n_steps + 1
     held_dofs: tuple[int, ...] | None = None
     wall_start = time.perf_counter()
     try:
@@ -361,19 +365,18 @@ def simulate(
             out[CURRENT],
             out[THRUST_CURRENT],
         )
-        set_thrust_cmd, do_step, sample = (
-            the_plant.set_thrust_cmd,
-            the_plant.do_step,
-            the_plant.sample,
-        )
-        measure_into, controller_step = sensors.measure_into, controller.step_packed
+        # the sensor noise of every step, written into the measurement fields at once
+        # (the same draws in the same order); each step then adds the truth in place
+        sensors.noise_into(f64[:, _ETA_NU_MEAS], f64[:, _CURRENT_MEAS])
+        exchange, controller_step = the_plant.exchange, controller.step_packed
+        event_steps = schedule.event_steps
         for k in range(n_steps):
             t = k * h
             if stop is not None and stop(k, t):
                 status = "stopped"
                 break
             row = f64[k]
-            changed = schedule.apply(k)
+            changed = k in event_steps and schedule.apply(k)
             if changed:
                 the_plant.set_faults(schedule.fault, schedule.efficiency, t)
                 fault_col[k:] = schedule.fault
@@ -383,9 +386,12 @@ def simulate(
             if log is not None and (changed or k == 0):
                 log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
             row[_ETA_NU_TRUE] = out_eta_nu
-            measure_into(out_eta_nu, out_current, row[_ETA_NU_MEAS], row[_CURRENT_MEAS])
+            meas = row[_ETA_NU_MEAS]
+            meas += out_eta_nu
+            current_meas = row[_CURRENT_MEAS]
+            current_meas += out_current
             if detector is not None:
-                fdi = detector.update(t, last_cmd, row[_CURRENT_MEAS])
+                fdi = detector.update(t, last_cmd, current_meas)
                 if fdi.changed:
                     psi = np.array(fdi.psi, dtype=float)
                     psi_col[k:] = psi
@@ -402,13 +408,11 @@ def simulate(
             thrust_cmd = applied = ctrl.thrust_cmd
             if command_delay_steps:
                 applied, pending = pending, np.array(thrust_cmd)
-            set_thrust_cmd(applied, t)
             try:
-                do_step(t, h)
+                exchange(applied, t, h)  # refills ``out`` (and so the views above)
             except PlantError as exc:
                 status = f"plant_error: {exc}"
                 break
-            sample()  # refills ``out`` (and so the views above)
             last_cmd = applied
             row[_THRUST_CMD] = thrust_cmd
             row[_THRUST_CURRENT] = out_thrust_current
@@ -421,9 +425,9 @@ def simulate(
                 held_dofs = ctrl.held_dofs
                 held_col[k:] = 0
                 held_col[k:, list(held_dofs)] = 1
-            if log is not None:
-                log.write_step(k, flat[k].tobytes(), row[_ETA_TRUE])
             done = k + 1
+            if done % log_every == 0:
+                log.write_steps(rec, done)
             if progress is not None and done % progress_every == 0:
                 progress(done)
     except KeyboardInterrupt:
@@ -438,7 +442,9 @@ def simulate(
         if log is not None:
             close_start = time.perf_counter()
             log.close(
-                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
+                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at},
+                records=rec,
+                stop=done,
             )
             wall += time.perf_counter() - close_start
     summary = run_summary(

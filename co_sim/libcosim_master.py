@@ -285,7 +285,7 @@ def simulate_libcosim(
             row["held_dofs"] = ci_vals["held_dofs"]
             row["saturated"] = saturated
             if log is not None:
-                log.write_step(k, rec[k : k + 1].tobytes(), c["eta"])
+                log.write_steps(rec, k + 1)
             done = k + 1
             if progress is not None and done % progress_every == 0:
                 progress(done)

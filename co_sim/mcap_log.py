@@ -10,9 +10,9 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from .errors import LogError
+from .mcap_chunks import BlockChunkWriter
 
 __all__ = [
     "LOG_FORMAT_VERSION",
@@ -279,9 +279,9 @@ def _quaternion_zyx(phi: float, theta: float, psi: float) -> tuple[float, float,
 
 
 _POSE_TF_TEMPLATE = (
-    '{{"timestamp":{{"sec":{},"nsec":{}}},"parent_frame_id":"ned","child_frame_id":"odin",'
-    '"translation":{{"x":{!r},"y":{!r},"z":{!r}}},'
-    '"rotation":{{"x":{!r},"y":{!r},"z":{!r},"w":{!r}}}}}'
+    '{"timestamp":{"sec":%d,"nsec":%d},"parent_frame_id":"ned","child_frame_id":"odin",'
+    '"translation":{"x":%r,"y":%r,"z":%r},'
+    '"rotation":{"x":%r,"y":%r,"z":%r,"w":%r}}'
 )
 
 
@@ -294,9 +294,12 @@ class RunLogWriter:
 
     Schemas and channels are registered once in :meth:`open`; every message's
     ``log_time`` is simulation time in integer nanoseconds (``k * period_ns``), so
-    two runs with one seed give byte-identical files. The writer flushes a chunk
-    about once per simulated second (a killed run loses at most that) and must be
-    closed with :meth:`close` (call it in a ``finally``).
+    two runs with one seed give byte-identical files. Steps are taken as rows of
+    the run's step-record array (:func:`new_step_records`) and written a
+    simulated second at a time, one chunk each (a killed run loses at most
+    that); within a chunk the messages are in time order: step ``k``'s scene and
+    FDI events, its ``/odin/step`` message, then its ``/tf`` pose. The writer must
+    be closed with :meth:`close` (call it in a ``finally``).
 
     Parameters
     ----------
@@ -323,8 +326,9 @@ class RunLogWriter:
         self.flush_every = max(1, round(1_000_000_000 / self.period_ns))
         self.tf_every = max(1, round(tf_period_ns / self.period_ns))
         self._file: IO[bytes] | None = None
-        self._writer: Writer | None = None
+        self._writer: BlockChunkWriter | None = None
         self._run_record = run_record
+        self._events: list[tuple[int, int, bytes]] = []  # (step, channel, data)
         self.steps_written = 0
 
     def open(self) -> RunLogWriter:
@@ -332,7 +336,7 @@ class RunLogWriter:
         self._file = open(self.path, "xb")  # noqa: SIM115 - closed in close()
         # LZ4: a second's chunk compresses in ~0.03 ms against zstd's ~0.2 ms (measured),
         # which is a step's worth of time per simulated second; Foxglove reads both.
-        w = Writer(self._file, chunk_size=64 * 1024 * 1024, compression=CompressionType.LZ4)
+        w = BlockChunkWriter(self._file)
         self._writer = w
         w.start(profile="", library="odin-ftc-cosim")
         step_schema = w.register_schema(STEP_SCHEMA_NAME, "ros2msg", STEP_SCHEMA)
@@ -353,35 +357,74 @@ class RunLogWriter:
             "run", {k: json.dumps(v, sort_keys=True) for k, v in self._run_record.items()}
         )
         # a fixed transform turning NED (z down) into Foxglove's z-up world view
-        self._add_tf(0, "world", "ned", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+        msg = {
+            "timestamp": _stamp(0),
+            "parent_frame_id": "world",
+            "child_frame_id": "ned",
+            "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
+            "rotation": {"x": 1.0, "y": 0.0, "z": 0.0, "w": 0.0},
+        }
+        w.add_message(self._tf_channel, 0, json.dumps(msg, separators=(",", ":")).encode())
         return self
 
-    def _add_tf(self, t_ns, parent, child, translation, rotation) -> None:
-        msg = {
-            "timestamp": _stamp(t_ns),
-            "parent_frame_id": parent,
-            "child_frame_id": child,
-            "translation": dict(zip("xyz", translation, strict=True)),
-            "rotation": dict(zip("xyzw", rotation, strict=True)),
-        }
-        data = json.dumps(msg, separators=(",", ":")).encode()
-        self._writer.add_message(self._tf_channel, t_ns, data, t_ns)
+    def _pose_tf(self, k: int, eta_true: list[float]) -> bytes:
+        x, y, z, phi, theta, psi = eta_true
+        sec, nsec = divmod(k * self.period_ns, 1_000_000_000)
+        # formatted directly (the same JSON json.dumps gives, a test checks): cheaper
+        values = (sec, nsec, x, y, z, *_quaternion_zyx(phi, theta, psi))
+        return (_POSE_TF_TEMPLATE % values).encode()
 
-    def write_step(self, k: int, payload: bytes, eta_true: np.ndarray) -> None:
-        """Add step ``k`` (an :func:`encode_step` payload) and, at the tf rate, ``/tf``."""
-        t_ns = k * self.period_ns
-        w = self._writer
-        w.add_message(self._step_channel, t_ns, payload, t_ns, k)
-        if k % self.tf_every == 0:
-            x, y, z, phi, theta, psi = eta_true.tolist()
-            qx, qy, qz, qw = _quaternion_zyx(phi, theta, psi)
-            sec, nsec = divmod(t_ns, 1_000_000_000)
-            # formatted directly (the same JSON json.dumps gives, a test checks): cheaper
-            data = _POSE_TF_TEMPLATE.format(sec, nsec, x, y, z, qx, qy, qz, qw).encode()
-            w.add_message(self._tf_channel, t_ns, data, t_ns)
-        self.steps_written += 1
-        if self.steps_written % self.flush_every == 0:
-            w.flush()
+    def write_steps(self, records: np.ndarray, stop: int) -> None:
+        """Log the steps ``steps_written .. stop - 1``, rows of the run's step records.
+
+        Each simulated second of steps becomes one chunk, written as soon as it
+        is complete; the rest waits for the next call or :meth:`close`. Scene
+        and FDI events of those steps must have been added before.
+
+        Parameters
+        ----------
+        records : numpy.ndarray of :data:`STEP_DTYPE`
+            The run's step records, row ``k`` holding step ``k`` (rows before
+            ``steps_written`` are not read again).
+        stop : int
+            One past the last step to log; rows up to it must be final.
+        """
+        w, period_ns, tf_every = self._writer, self.period_ns, self.tf_every
+        while self.steps_written < stop:
+            first = self.steps_written
+            last = min(stop, first + self.flush_every - first % self.flush_every)
+            rows = records[first:last]
+            # /tf after its step's message: position (k - first + 1) in the block
+            offset = -first % tf_every
+            poses = rows["eta_true"][offset::tf_every].tolist()
+            inserts = [
+                (k - first + 1, self._tf_channel, k * period_ns, self._pose_tf(k, pose))
+                for k, pose in zip(range(first + offset, last, tf_every), poses, strict=True)
+            ]
+            if self._events and self._events[0][0] < last:
+                inserts = self._with_events(inserts, first, last)
+            steps = np.arange(first, last, dtype=np.uint64)
+            w.add_message_block(self._step_channel, steps * period_ns, steps, rows, inserts)
+            self.steps_written = last
+            if last % self.flush_every == 0:
+                w.flush()
+
+    def _with_events(self, inserts: list, first: int, last: int) -> list:
+        """Merge the queued events of steps ``first .. last - 1`` into ``inserts``:
+        step k's events go before its message, after step k - 1's ``/tf``."""
+        events = []
+        while self._events and self._events[0][0] < last:
+            k, ch, data = self._events.pop(0)
+            events.append((k - first, 1, len(events), (k - first, ch, k * self.period_ns, data)))
+        tf = [(pos, 0, j, insert) for j, insert in enumerate(inserts) for pos in [insert[0]]]
+        return [insert for *_, insert in sorted(tf + events)]
+
+    def _add_event(self, k: int, channel: int, data: bytes) -> None:
+        if k < self.steps_written:
+            msg = f"an event at step {k} comes after step {self.steps_written - 1} was logged"
+            raise LogError(msg)
+        self._events.append((k, channel, data))
+        self._events.sort(key=lambda e: e[0])
 
     def write_scene(
         self,
@@ -393,8 +436,9 @@ class RunLogWriter:
     ) -> None:
         """Draw ODIN for Foxglove's 3D panel: the hull and the eight thrusters by fault state.
 
-        Call it at the first step and whenever the fault state changes; the entity
-        is locked to the ``odin`` frame and lives until replaced.
+        Call it at the first step and whenever the fault state changes, before
+        that step is logged; the entity is locked to the ``odin`` frame and lives
+        until replaced.
         """
         t_ns = k * self.period_ns
         identity = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
@@ -446,19 +490,41 @@ class RunLogWriter:
             "texts": texts,
         }
         data = json.dumps({"deletions": [], "entities": [entity]}, separators=(",", ":")).encode()
-        self._writer.add_message(self._scene_channel, t_ns, data, t_ns)
+        self._add_event(k, self._scene_channel, data)
 
     def write_fdi_event(self, k: int, thruster: int, mode: int, kind: str) -> None:
-        """Log a fault-detection event (declared fault, or observability change)."""
+        """Log a fault-detection event (declared fault, or observability change)
+        of step ``k``, before that step is logged."""
         t_ns = k * self.period_ns
         msg = {"t": t_ns / 1e9, "thruster": int(thruster), "mode": int(mode), "kind": kind}
         data = json.dumps(msg, separators=(",", ":"), sort_keys=True).encode()
-        self._writer.add_message(self._fdi_channel, t_ns, data, t_ns)
+        self._add_event(k, self._fdi_channel, data)
 
-    def close(self, result: dict[str, Any] | None = None) -> None:
-        """Write the ``result`` metadata, the summary and index, and close the file."""
+    def close(
+        self,
+        result: dict[str, Any] | None = None,
+        *,
+        records: np.ndarray | None = None,
+        stop: int = 0,
+    ) -> None:
+        """Log the remaining steps, write the ``result`` metadata, the summary and
+        index, and close the file.
+
+        Parameters
+        ----------
+        result : dict, optional
+            The ``result`` metadata.
+        records : numpy.ndarray of :data:`STEP_DTYPE`, optional
+            The run's step records: steps ``steps_written .. stop - 1`` are
+            logged first (as :meth:`write_steps`). Events of steps that are not
+            logged are dropped.
+        stop : int
+            One past the run's last step.
+        """
         if self._writer is not None:
             try:
+                if records is not None:
+                    self.write_steps(records, stop)
                 if result is not None:
                     self._writer.add_metadata(
                         "result", {k: json.dumps(v, sort_keys=True) for k, v in result.items()}

@@ -9,6 +9,7 @@ import itertools
 import os
 import shutil
 import tempfile
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -282,10 +283,12 @@ class FmuPlant:
         eff = sized_args(self._eff_vr, n8, self._eff_buf)
         fault = sized_args(self._fault_vr, n8, self._fault_buf)
         out = sized_args(self._out_vr, nout, self._out_buf)
-        self._raw_set_cmd = lambda: set_real(*cmd)
+        # partials of the ctypes functions: called without a Python frame of their own
+        self._raw_set_cmd = partial(set_real, *cmd)
         self._raw_set_faults = lambda: set_real(*eff) or set_int(*fault)
-        self._raw_step = lambda t, h: do_step(comp, t, h, *step_tail)
-        self._raw_get = lambda: get_real(*out)
+        self._raw_step = partial(do_step, comp)
+        self._step_tail = step_tail
+        self._raw_get = partial(get_real, *out)
 
     def _call_fmi(self, call) -> None:
         from fmpy.fmi1 import FMICallException
@@ -321,9 +324,26 @@ class FmuPlant:
 
     def do_step(self, t: float, h: float) -> None:
         """One communication step ``[t, t+h)``; raises :class:`PlantError` on Discard/Error."""
-        status = self._raw_step(t, h)
+        status = self._raw_step(t, h, *self._step_tail)
         if status > 1:
             self._check(status, "doStep", t)
+
+    def exchange(self, thrust_cmd: np.ndarray, t: float, h: float) -> None:
+        """:meth:`set_thrust_cmd`, :meth:`do_step` and :meth:`sample` in one call.
+
+        The master's per-step path: the outputs land in the buffer
+        :meth:`sample` returns. Raises :class:`PlantError` as those three do.
+        """
+        self._cmd_view[:] = thrust_cmd
+        status = self._raw_set_cmd()
+        if status > 1:
+            self._check(status, "thrust_cmd input", t)
+        status = self._raw_step(t, h, *self._step_tail)
+        if status > 1:
+            self._check(status, "doStep", t)
+        status = self._raw_get()
+        if status > 1:
+            self._check(status, "get outputs", t + h)
 
     def sample(self) -> np.ndarray:
         """Read the outputs: ``[eta (6), nu (6), thrust (8), current (8)]``.
@@ -376,6 +396,12 @@ class PythonPlant:
     def do_step(self, t: float, h: float) -> None:
         """One step ``[t, t+h)``; raises :class:`PlantError` as the FMU would."""
         self._guard(lambda: self._plant.do_step(h), "doStep", t)
+
+    def exchange(self, thrust_cmd: np.ndarray, t: float, h: float) -> None:
+        """:meth:`set_thrust_cmd`, :meth:`do_step` and :meth:`sample` in one call."""
+        self.set_thrust_cmd(thrust_cmd, t)
+        self.do_step(t, h)
+        self.sample()
 
     def _guard(self, call, what: str, t: float) -> None:
         try:

@@ -50,29 +50,43 @@ class SensorModel:
         self.nu_meas = np.zeros(N_DOF)
         self.current_meas = np.zeros(N_THRUSTERS)
 
+    def _refill(self) -> None:
+        draws = self._rng.standard_normal((_BLOCK_STEPS, _N_DRAWS))
+        self._block = self._mean + self._std * draws
+        self._row = 0
+
     def _next_row(self) -> np.ndarray:
         if self._row >= len(self._block):
-            draws = self._rng.standard_normal((_BLOCK_STEPS, _N_DRAWS))
-            self._block = self._mean + self._std * draws
-            self._row = 0
+            self._refill()
         row = self._block[self._row]
         self._row += 1
         return row
 
-    def measure_into(
-        self,
-        eta_nu: np.ndarray,
-        current: np.ndarray,
-        eta_nu_meas: np.ndarray,
-        current_meas: np.ndarray,
-    ) -> None:
-        """Noisy ``[eta, nu]`` (12,) and ``current`` (8,) written into the given buffers.
+    def noise_into(self, eta_nu_noise: np.ndarray, current_noise: np.ndarray) -> None:
+        """The noise of the next ``n`` steps, written into (n, 12) and (n, 8) arrays.
 
-        Consumes the same draws as :meth:`measure`; the master's fast path.
+        Consumes the same draws as ``n`` calls of :meth:`measure`, so adding a
+        step's truth to its row gives that step's measurement bit for bit (the
+        master's fast path: the noise of a whole run is written into its step
+        records at once, and each step adds the truth in place).
+
+        Parameters
+        ----------
+        eta_nu_noise : ndarray, shape (n, 12)
+            Pose (m, rad) and velocity (m/s, rad/s) noise, written in place.
+        current_noise : ndarray, shape (n, 8)
+            Motor-current noise (A), written in place.
         """
-        row = self._next_row()
-        np.add(eta_nu, row[0:12], out=eta_nu_meas)
-        np.add(current, row[12:20], out=current_meas)
+        n, done = len(eta_nu_noise), 0
+        while done < n:
+            if self._row >= len(self._block):
+                self._refill()
+            take = min(n - done, len(self._block) - self._row)
+            rows = self._block[self._row : self._row + take]
+            eta_nu_noise[done : done + take] = rows[:, 0:12]
+            current_noise[done : done + take] = rows[:, 12:20]
+            self._row += take
+            done += take
 
     def measure(self, eta: np.ndarray, nu: np.ndarray, current: np.ndarray) -> None:
         """Fill :attr:`eta_meas`, :attr:`nu_meas`, :attr:`current_meas` for this step."""

@@ -223,24 +223,18 @@ def _fast_terms(fm: _FastModel, eta, nu):
         -phid * sq_cr,
         phid * cq_sr / ct + thd * st * sq_cr / ct2,
     )
-    m, mzg, inertia, ma = fm.m, fm.mzg, fm.inertia, fm.ma
-    zg = mzg / m
-    au, av, aw, ap, aq, ar = abs(u), abs(v), abs(w), abs(p), abs(q), abs(r)
+    # C(nu) nu + D(nu) nu + G(eta) with the terms that cancel exactly (a sphere:
+    # one moment of inertia, one added mass) removed and the rest collected
+    mt, mzg = fm.m_tot, fm.mzg
+    dt1, dt2, d1, d2 = fm.dt1, fm.dt2, fm.d1, fm.d2
     wb_ct = fm.wb * ct
-    zgw_ct = fm.zgw * ct
     zeta = (
-        mzg * r * p + m * w * q - m * v * r + ma * (w * q - v * r)
-        + (fm.dt1 * au + fm.dt2) * u + fm.wb * st,
-        -m * w * p + mzg * r * q + m * u * r + ma * (u * r - w * p)
-        + (fm.dt1 * av + fm.dt2) * v - wb_ct * sf,
-        m * (v - zg * p) * p - m * (u + zg * q) * q + ma * (v * p - u * q)
-        + (fm.dt1 * aw + fm.dt2) * w - wb_ct * cf,
-        -mzg * r * u + m * w * v - m * (v - zg * p) * w + inertia * r * q - inertia * q * r
-        + ma * (w * v - v * w) + (fm.d1 * ap + fm.d2) * p + zgw_ct * sf,
-        -m * w * u - mzg * r * v + m * (u + zg * q) * w - inertia * r * p + inertia * p * r
-        + ma * (u * w - w * u) + (fm.d1 * aq + fm.d2) * q + fm.zgw * st,
-        m * v * u - m * u * v + inertia * q * p - inertia * p * q
-        + ma * (v * u - u * v) + (fm.d1 * ar + fm.d2) * r,
+        mzg * r * p + mt * (w * q - v * r) + (dt1 * abs(u) + dt2) * u + fm.wb * st,
+        mzg * r * q + mt * (u * r - w * p) + (dt1 * abs(v) + dt2) * v - wb_ct * sf,
+        mt * (v * p - u * q) - mzg * (p * p + q * q) + (dt1 * abs(w) + dt2) * w - wb_ct * cf,
+        mzg * (p * w - r * u) + (d1 * abs(p) + d2) * p + fm.zgw * ct * sf,
+        mzg * (q * w - r * v) + (d1 * abs(q) + d2) * q + fm.zgw * st,
+        (d1 * abs(r) + d2) * r,
     )
     return (cf, sf, ct, st), (r11, r12, r13, r21, r22, r23, r31, r32, r33), x_dot, bdot_nu, zeta
 

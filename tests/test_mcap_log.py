@@ -10,6 +10,7 @@ from numpy.testing import assert_array_equal
 
 from co_sim.errors import LogError
 from co_sim.mcap_log import (
+    STEP_DTYPE,
     STEP_FIELDS,
     STEP_SCHEMA,
     STEP_SCHEMA_NAME,
@@ -70,14 +71,18 @@ def test_decode_rejects_foreign_bytes():
         decode_step(b"\x00\x01\x00\x00" + b"\x00" * 10)
 
 
+def _records(rng, n):
+    """``n`` step records of random values (row ``k`` holds step ``k``)."""
+    payload = b"".join(encode_step(*_values(rng, k)) for k in range(n))
+    return np.frombuffer(payload, dtype=STEP_DTYPE).copy()
+
+
 def _write_log(path, n=250, period_ns=10_000_000):
-    rng = np.random.default_rng(5)
+    records = _records(np.random.default_rng(5), n)
     log = RunLogWriter(path, {"log_format_version": 1, "scenario": {"name": "t"}}, period_ns)
     log.open()
     try:
-        for k in range(n):
-            values = _values(rng, k)
-            log.write_step(k, encode_step(*values), np.zeros(6))
+        log.write_steps(records, n)
     finally:
         log.close({"status": "completed", "steps": n})
 
@@ -150,9 +155,10 @@ def test_formatted_tf_equals_json_dumps(tmp_path):
     """The hand-formatted /tf pose is byte for byte what json.dumps would write."""
     path = tmp_path / "log.mcap"
     log = RunLogWriter(path, {"log_format_version": 1}, 10_000_000).open()
-    eta = np.array([1.5, -0.25, 3e-7, 0.01, -0.02, 1.5707963267948966])
+    records = _records(np.random.default_rng(0), 1)
+    records["eta_true"][0] = [1.5, -0.25, 3e-7, 0.01, -0.02, 1.5707963267948966]
     try:
-        log.write_step(0, encode_step(*_values(np.random.default_rng(0), 0)), eta)
+        log.write_steps(records, 1)
     finally:
         log.close()
     with open(path, "rb") as f:
