@@ -352,7 +352,8 @@ def simulate(
         rec["x_d"], rec["x_d_dot"], rec["x_d_ddot"] = x_d_all, x_d_dot_all, x_d_ddot_all
         # float views of each row: [t, eta_true, nu_true, eta_meas, nu_meas, ...]
         flat = rec.view(np.uint8).reshape(n_steps, rec.dtype.itemsize)
-        f64 = flat[:, 12 : 12 + 8 * _N_FLOATS].view("<f8")
+        first_float = rec.dtype.fields["t"][1]
+        f64 = flat[:, first_float : first_float + 8 * _N_FLOATS].view("<f8")
         fault_col, psi_col, held_col = rec["fault"], rec["psi"], rec["held_dofs"]
         psi = schedule.oracle_psi()
         fault_col[:] = schedule.fault

@@ -13,7 +13,6 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
-    Chunk,
     ChunkIndex,
     DataEnd,
     Footer,
@@ -34,6 +33,10 @@ __all__ = ["BlockChunkWriter"]
 # Message record: opcode, length, channel id, sequence, log time, publish time, data.
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")
 _MESSAGE_FIXED = _MESSAGE_HEADER.size - 9  # the record length counts the fields after it
+# Chunk record: opcode, length, start and end time, uncompressed size and CRC, the
+# compression's name (length-prefixed), the records' length; the records follow.
+_CHUNK_HEADER = struct.Struct("<BQQQQII3sQ")
+_CHUNK_FIXED = _CHUNK_HEADER.size - 9
 # Message index record: opcode, length, channel id, byte length of the entries.
 _INDEX_HEADER = struct.Struct("<BQHI")
 
@@ -177,17 +180,14 @@ class BlockChunkWriter:
             Log (and publish) time of each message (ns).
         sequences : array of int, shape (n,)
             Sequence number of each message.
-        payloads : array, shape (n,)
-            One row per message whose bytes are its data (a structured or 2-D
-            uint8 array, C-contiguous rows).
+        payloads : uint8 array, shape (n, size)
+            The data of each message, one row each (rows may be strided).
         inserts : list of (position, channel_id, log_time, data)
             Single messages placed before block message ``position`` (``n``:
             after the last), in list order among equal positions; positions
             must not decrease.
         """
-        n = len(payloads)
-        rows = np.ascontiguousarray(payloads).view(np.uint8).reshape(n, -1)
-        size = rows.shape[1]
+        n, size = payloads.shape
         stride = _MESSAGE_HEADER.size + size
         block = np.empty(n, dtype=_block_dtype(size))
         block["head"] = _MESSAGE_HEADER.pack(
@@ -197,7 +197,7 @@ class BlockChunkWriter:
         times = np.asarray(log_times, dtype=np.uint64)
         block["log_time"] = times
         block["publish_time"] = times
-        block["data"] = rows.view(f"V{size}")[:, 0]
+        block.view(np.uint8).reshape(n, stride)[:, _MESSAGE_HEADER.size :] = payloads
         data = memoryview(block.view(np.uint8))
 
         positions = [p for p, *_ in inserts]
@@ -263,21 +263,24 @@ class BlockChunkWriter:
             return
         data = b"".join(chunk.pieces)
         compressed = lz4.frame.compress(data)
-        record = _record_bytes(
-            Chunk(
-                compression="lz4",
-                data=compressed,
-                message_start_time=chunk.start_time,
-                message_end_time=chunk.end_time,
-                uncompressed_crc=zlib.crc32(data),
-                uncompressed_size=len(data),
-            )
+        # the Chunk record (what mcap.records.Chunk writes), without copying the data
+        # through a RecordBuilder
+        head = _CHUNK_HEADER.pack(
+            Opcode.CHUNK,
+            _CHUNK_FIXED + len(compressed),
+            chunk.start_time,
+            chunk.end_time,
+            len(data),
+            zlib.crc32(data),
+            len(b"lz4"),
+            b"lz4",
+            len(compressed),
         )
         chunk_start = self._position
-        self._write(record)
-        index_start = self._position
+        chunk_length = len(head) + len(compressed)
+        index_start = chunk_start + chunk_length
         offsets: dict[int, int] = {}
-        index_records = []
+        records = [head, compressed]
         size = 0
         # channels in order of their first message in the chunk
         order = sorted(chunk.entries, key=lambda ch: int(chunk.entries[ch][0][1][0]))
@@ -285,21 +288,29 @@ class BlockChunkWriter:
             parts = chunk.entries[ch]
             times = np.concatenate([t for t, _ in parts])
             offs = np.concatenate([o for _, o in parts])
-            sort = np.argsort(offs, kind="stable")
+            in_order = all(
+                int(later[1][0]) > int(earlier[1][-1])
+                for earlier, later in zip(parts, parts[1:], strict=False)
+            )
+            if not in_order:  # a block's channel also among its inserts
+                sort = np.argsort(offs, kind="stable")
+                times, offs = times[sort], offs[sort]
             table = np.empty((len(times), 2), dtype="<u8")
-            table[:, 0], table[:, 1] = times[sort], offs[sort]
+            table[:, 0], table[:, 1] = times, offs
             entries = table.tobytes()
-            head = _INDEX_HEADER.pack(Opcode.MESSAGE_INDEX, 6 + len(entries), ch, len(entries))
+            index_head = _INDEX_HEADER.pack(
+                Opcode.MESSAGE_INDEX, 6 + len(entries), ch, len(entries)
+            )
             offsets[ch] = index_start + size
-            index_records.append(head + entries)
-            size += len(head) + len(entries)
-        self._write(b"".join(index_records))
+            records += (index_head, entries)
+            size += len(index_head) + len(entries)
+        self._write(b"".join(records))
         self._chunk_indexes.append(
             ChunkIndex(
                 message_start_time=chunk.start_time,
                 message_end_time=chunk.end_time,
                 chunk_start_offset=chunk_start,
-                chunk_length=len(record),
+                chunk_length=chunk_length,
                 message_index_offsets=offsets,
                 message_index_length=size,
                 compression="lz4",

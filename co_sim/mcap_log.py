@@ -26,7 +26,9 @@ __all__ = [
     "STEP_FIELDS",
     "StepRecord",
     "STEP_DTYPE",
+    "STEP_RECORD_DTYPE",
     "new_step_records",
+    "step_messages",
     "RunLogWriter",
     "encode_step",
     "decode_step",
@@ -92,17 +94,40 @@ STEP_DTYPE = np.dtype(
 )
 """A packed numpy record whose bytes are exactly one CDR step message.
 
-The co-simulation loop writes each step into a row of an array of this dtype
-and logs the row's bytes; the reader decodes all steps with ``numpy.frombuffer``.
+The reader decodes all steps of a log with ``numpy.frombuffer``.
 """
 assert STEP_DTYPE.itemsize == _STEP_STRUCT.size
 
+# The loop's record: the message's fields 4 bytes in (so the float64 block starts
+# on an 8-byte boundary) and the row padded to a multiple of 8 bytes. In the packed
+# 739-byte layout every row but the first is misaligned, and numpy's arithmetic on
+# misaligned float64 slices takes about 2.5x as long (measured: an in-place add of
+# 12 values, 1.14 us against 0.45 us).
+_RECORD_OFFSET = 4
+STEP_RECORD_DTYPE = np.dtype(
+    {
+        "names": list(STEP_DTYPE.names),
+        "formats": [STEP_DTYPE.fields[name][0] for name in STEP_DTYPE.names],
+        "offsets": [STEP_DTYPE.fields[name][1] + _RECORD_OFFSET for name in STEP_DTYPE.names],
+        "itemsize": -(-(STEP_DTYPE.itemsize + _RECORD_OFFSET) // 8) * 8,
+    }
+)
+"""One step as the co-simulation loop fills it: the fields of :data:`STEP_DTYPE`
+at 8-byte-aligned offsets; :func:`step_messages` gives the message bytes."""
+assert STEP_RECORD_DTYPE.fields["t"][1] % 8 == 0 and STEP_RECORD_DTYPE.itemsize % 8 == 0
+
 
 def new_step_records(n: int) -> np.ndarray:
-    """``n`` zeroed step records with the CDR header filled in."""
-    records = np.zeros(n, dtype=STEP_DTYPE)
+    """``n`` zeroed step records (:data:`STEP_RECORD_DTYPE`), CDR header filled in."""
+    records = np.zeros(n, dtype=STEP_RECORD_DTYPE)
     records["cdr_header"] = np.void(_CDR_LE_HEADER)
     return records
+
+
+def step_messages(records: np.ndarray) -> np.ndarray:
+    """The CDR message bytes of contiguous step records, a (n, 739) uint8 view."""
+    rows = records.view(np.uint8).reshape(len(records), STEP_RECORD_DTYPE.itemsize)
+    return rows[:, _RECORD_OFFSET : _RECORD_OFFSET + STEP_DTYPE.itemsize]
 
 
 @dataclass
@@ -278,10 +303,13 @@ def _quaternion_zyx(phi: float, theta: float, psi: float) -> tuple[float, float,
     )
 
 
+# The /tf pose's JSON, numbers as 17 significant digits: they read back as exactly
+# the double written, at about half the cost of repr's shortest form (1.9 against
+# 3.6 us for seven values, measured).
 _POSE_TF_TEMPLATE = (
     '{"timestamp":{"sec":%d,"nsec":%d},"parent_frame_id":"ned","child_frame_id":"odin",'
-    '"translation":{"x":%r,"y":%r,"z":%r},'
-    '"rotation":{"x":%r,"y":%r,"z":%r,"w":%r}}'
+    '"translation":{"x":%.17g,"y":%.17g,"z":%.17g},'
+    '"rotation":{"x":%.17g,"y":%.17g,"z":%.17g,"w":%.17g}}'
 )
 
 
@@ -370,7 +398,7 @@ class RunLogWriter:
     def _pose_tf(self, k: int, eta_true: list[float]) -> bytes:
         x, y, z, phi, theta, psi = eta_true
         sec, nsec = divmod(k * self.period_ns, 1_000_000_000)
-        # formatted directly (the same JSON json.dumps gives, a test checks): cheaper
+        # formatted directly: cheaper than json.dumps (a test checks it reads back exact)
         values = (sec, nsec, x, y, z, *_quaternion_zyx(phi, theta, psi))
         return (_POSE_TF_TEMPLATE % values).encode()
 
@@ -383,7 +411,7 @@ class RunLogWriter:
 
         Parameters
         ----------
-        records : numpy.ndarray of :data:`STEP_DTYPE`
+        records : numpy.ndarray of :data:`STEP_RECORD_DTYPE`
             The run's step records, row ``k`` holding step ``k`` (rows before
             ``steps_written`` are not read again).
         stop : int
@@ -404,7 +432,9 @@ class RunLogWriter:
             if self._events and self._events[0][0] < last:
                 inserts = self._with_events(inserts, first, last)
             steps = np.arange(first, last, dtype=np.uint64)
-            w.add_message_block(self._step_channel, steps * period_ns, steps, rows, inserts)
+            w.add_message_block(
+                self._step_channel, steps * period_ns, steps, step_messages(rows), inserts
+            )
             self.steps_written = last
             if last % self.flush_every == 0:
                 w.flush()
@@ -514,7 +544,7 @@ class RunLogWriter:
         ----------
         result : dict, optional
             The ``result`` metadata.
-        records : numpy.ndarray of :data:`STEP_DTYPE`, optional
+        records : numpy.ndarray of :data:`STEP_RECORD_DTYPE`, optional
             The run's step records: steps ``steps_written .. stop - 1`` are
             logged first (as :meth:`write_steps`). Events of steps that are not
             logged are dropped.

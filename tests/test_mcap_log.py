@@ -17,9 +17,12 @@ from co_sim.mcap_log import (
     STEP_TOPIC,
     TF_TOPIC,
     RunLogWriter,
+    _quaternion_zyx,
     decode_step,
     encode_step,
+    new_step_records,
     read_run_log,
+    step_messages,
 )
 
 
@@ -74,7 +77,23 @@ def test_decode_rejects_foreign_bytes():
 def _records(rng, n):
     """``n`` step records of random values (row ``k`` holds step ``k``)."""
     payload = b"".join(encode_step(*_values(rng, k)) for k in range(n))
-    return np.frombuffer(payload, dtype=STEP_DTYPE).copy()
+    messages = np.frombuffer(payload, dtype=STEP_DTYPE)
+    records = new_step_records(n)
+    for name in STEP_DTYPE.names:
+        records[name] = messages[name]
+    return records
+
+
+def test_step_records_hold_the_message_bytes_on_aligned_floats():
+    """The loop's aligned record gives back exactly the packed CDR message."""
+    rng = np.random.default_rng(8)
+    payloads = [encode_step(*_values(rng, k)) for k in range(5)]
+    records = _records(np.random.default_rng(8), 5)
+    assert [row.tobytes() for row in step_messages(records)] == payloads
+    assert [row.tobytes() for row in step_messages(records[2:4])] == payloads[2:4]
+    floats = records.view(np.uint8).reshape(5, -1)[:, records.dtype.fields["t"][1] :]
+    assert floats.view(np.uint8)[1:].ctypes.data % 8 == 0
+    assert records.dtype.itemsize % 8 == 0
 
 
 def _write_log(path, n=250, period_ns=10_000_000):
@@ -151,19 +170,38 @@ def test_reader_rejects_bad_files(tmp_path, content, match):
         read_run_log(path)
 
 
-def test_formatted_tf_equals_json_dumps(tmp_path):
-    """The hand-formatted /tf pose is byte for byte what json.dumps would write."""
+@pytest.mark.parametrize(
+    "eta",
+    [
+        [1.5, -0.25, 3e-7, 0.01, -0.02, 1.5707963267948966],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [-123.456789012345, 1e-300, -0.0, -3.0, 1.5, -2.5],
+    ],
+)
+def test_formatted_tf_reads_back_as_exactly_the_pose(tmp_path, eta):
+    """The hand-formatted /tf pose is a foxglove.FrameTransform in JSON (the fields
+    json.dumps would write, in its order) whose numbers are exactly the pose (an
+    integral value such as 0.0 is written as the JSON number 0)."""
     path = tmp_path / "log.mcap"
     log = RunLogWriter(path, {"log_format_version": 1}, 10_000_000).open()
-    records = _records(np.random.default_rng(0), 1)
-    records["eta_true"][0] = [1.5, -0.25, 3e-7, 0.01, -0.02, 1.5707963267948966]
+    records = _records(np.random.default_rng(0), 6)
+    records["eta_true"][5] = eta
     try:
-        log.write_steps(records, 1)
+        log.write_steps(records, 6)
     finally:
         log.close()
     with open(path, "rb") as f:
         msgs = [m.data for _, _, m in make_reader(f).iter_messages(topics=[TF_TOPIC])]
-    decoded = json.loads(msgs[1])
-    assert json.dumps(decoded, separators=(",", ":")).encode() == msgs[1]
-    assert decoded["translation"] == {"x": 1.5, "y": -0.25, "z": 3e-7}
-    assert decoded["timestamp"] == {"sec": 0, "nsec": 0}
+    decoded = json.loads(msgs[2])  # world -> ned, then the poses of steps 0 and 5
+    expected = {
+        "timestamp": {"sec": 0, "nsec": 50_000_000},
+        "parent_frame_id": "ned",
+        "child_frame_id": "odin",
+        "translation": dict(zip("xyz", eta[:3], strict=True)),
+        "rotation": dict(zip("xyzw", _quaternion_zyx(*eta[3:]), strict=True)),
+    }
+    assert decoded == expected  # exactly the pose: 17 significant digits read back exact
+    # the fields in json.dumps's order
+    assert list(decoded) == list(expected)
+    for key in ("timestamp", "translation", "rotation"):
+        assert list(decoded[key]) == list(expected[key])
