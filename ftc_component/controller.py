@@ -159,6 +159,7 @@ class ControlOutput:
         )
 
 
+_PACKED_SHAPE = (5 * N_DOF,)  # step_packed's input: eta, nu, x_d, x_d_dot, x_d_ddot
 _ZERO_WRENCH = np.zeros(N_DOF)
 _ZERO_WRENCH.flags.writeable = False
 
@@ -237,6 +238,29 @@ def _fast_terms(fm: _FastModel, eta, nu):
         (d1 * abs(r) + d2) * r,
     )
     return (cf, sf, ct, st), (r11, r12, r13, r21, r22, r23, r31, r32, r33), x_dot, bdot_nu, zeta
+
+
+def _command(f: list[float], x_dot, kp, kv) -> tuple[float, ...]:
+    """``v = x_ddot_d + Kv (x_dot_d - x_dot) + Kp (x_d - x)``, angle errors wrapped.
+
+    ``f`` is the 30 floats ``[eta, nu, x_d, x_d_dot, x_d_ddot]``, ``x_dot`` the
+    task-space velocity ``B nu``, ``kp``/``kv`` the six diagonal gains; unrolled
+    over the six axes (the per-step hot path).
+    """
+    (x, y, z, phi, th, ps, _, _, _, _, _, _, xd0, xd1, xd2, xd3, xd4, xd5,
+     vd0, vd1, vd2, vd3, vd4, vd5, ad0, ad1, ad2, ad3, ad4, ad5) = f  # fmt: skip
+    kp0, kp1, kp2, kp3, kp4, kp5 = kp
+    kv0, kv1, kv2, kv3, kv4, kv5 = kv
+    xdot0, xdot1, xdot2, xdot3, xdot4, xdot5 = x_dot
+    pi, two_pi = math.pi, _TWO_PI
+    return (
+        ad0 + kv0 * (vd0 - xdot0) + kp0 * (xd0 - x),
+        ad1 + kv1 * (vd1 - xdot1) + kp1 * (xd1 - y),
+        ad2 + kv2 * (vd2 - xdot2) + kp2 * (xd2 - z),
+        ad3 + kv3 * (vd3 - xdot3) + kp3 * (pi - (pi - (xd3 - phi)) % two_pi),
+        ad4 + kv4 * (vd4 - xdot4) + kp4 * (pi - (pi - (xd4 - th)) % two_pi),
+        ad5 + kv5 * (vd5 - xdot5) + kp5 * (pi - (pi - (xd5 - ps)) % two_pi),
+    )
 
 
 def _mass_inverse_blocks(mass_inv: np.ndarray) -> tuple[float, ...]:
@@ -400,11 +424,11 @@ class TaskSpaceController:
             out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
         else:
             out = self._step_fast(
-                np.asarray(eta_meas, dtype=float).tolist(),
-                np.asarray(nu_meas, dtype=float).tolist(),
-                np.asarray(x_d, dtype=float).tolist(),
-                np.asarray(x_d_dot, dtype=float).tolist(),
-                np.asarray(x_d_ddot, dtype=float).tolist(),
+                np.asarray(eta_meas, dtype=float).tolist()
+                + np.asarray(nu_meas, dtype=float).tolist()
+                + np.asarray(x_d, dtype=float).tolist()
+                + np.asarray(x_d_dot, dtype=float).tolist()
+                + np.asarray(x_d_ddot, dtype=float).tolist()
             )
         self.last_output = out
         return out
@@ -417,7 +441,7 @@ class TaskSpaceController:
         path. Gives exactly what :meth:`step` gives (tested bit for bit).
         """
         v = np.asarray(packed, dtype=float)
-        if v.shape != (5 * N_DOF,):
+        if v.shape != _PACKED_SHAPE:
             msg = f"packed must hold 30 values (eta, nu, x_d, x_d_dot, x_d_ddot), got {v.shape}"
             raise ConfigurationError(msg)
         psi = np.asarray(psi, dtype=float)
@@ -426,41 +450,17 @@ class TaskSpaceController:
         if self.allocator == "pinv" or self._held != FULL_TASK:
             out = self._step_direct(v[0:6], v[6:12], v[12:18], v[18:24], v[24:30])
         else:
-            f = v.tolist()
-            out = self._step_fast(f[0:6], f[6:12], f[12:18], f[18:24], f[24:30])
+            out = self._step_fast(v.tolist())
         self.last_output = out
         return out
 
-    def _command(self, xd, xdd, xddd, eta, x_dot):
-        """``v = x_ddot_d + Kv (x_dot_d - x_dot) + Kp (x_d - x)``, angles wrapped.
-
-        All arguments are sequences of 6 floats (lists on the hot path).
-        """
-        kp, kv = self._kp, self._kv
-        # unrolled over the six axes (a per-step hot path); angle errors wrapped
-        pi, two_pi = math.pi, _TWO_PI
-        return [
-            xddd[0] + kv[0] * (xdd[0] - x_dot[0]) + kp[0] * (xd[0] - eta[0]),
-            xddd[1] + kv[1] * (xdd[1] - x_dot[1]) + kp[1] * (xd[1] - eta[1]),
-            xddd[2] + kv[2] * (xdd[2] - x_dot[2]) + kp[2] * (xd[2] - eta[2]),
-            xddd[3] + kv[3] * (xdd[3] - x_dot[3]) + kp[3] * (pi - (pi - (xd[3] - eta[3])) % two_pi),
-            xddd[4] + kv[4] * (xdd[4] - x_dot[4]) + kp[4] * (pi - (pi - (xd[4] - eta[4])) % two_pi),
-            xddd[5] + kv[5] * (xdd[5] - x_dot[5]) + kp[5] * (pi - (pi - (xd[5] - eta[5])) % two_pi),
-        ]
-
-    def _step_fast(self, eta, nu, x_d, x_d_dot, x_d_ddot) -> ControlOutput:
-        """The m = 6 fast path on lists of floats (pose, velocity, reference)."""
+    def _step_fast(self, f: list[float]) -> ControlOutput:
+        """The m = 6 fast path on the 30 floats ``[eta, nu, x_d, x_d_dot, x_d_ddot]``."""
         fm = self._fm
-        (cf, sf, ct, st), j1, x_dot, bdn, zeta = _fast_terms(fm, eta, nu)
-        cmd = self._command(x_d, x_d_dot, x_d_ddot, eta, x_dot)
-        w0, w1, w2, w3, w4, w5 = (
-            cmd[0] - bdn[0],
-            cmd[1] - bdn[1],
-            cmd[2] - bdn[2],
-            cmd[3] - bdn[3],
-            cmd[4] - bdn[4],
-            cmd[5] - bdn[5],
-        )
+        (cf, sf, ct, st), j1, x_dot, bdn, zeta = _fast_terms(fm, f[0:6], f[6:12])
+        c0, c1, c2, c3, c4, c5 = _command(f, x_dot, self._kp, self._kv)
+        b0, b1, b2, b3, b4, b5 = bdn
+        w0, w1, w2, w3, w4, w5 = c0 - b0, c1 - b1, c2 - b2, c3 - b3, c4 - b4, c5 - b5
         r11, r12, r13, r21, r22, r23, r31, r32, r33 = j1
         # nu_dot_des = B^-1 (v - B_dot nu), B^-1 = blockdiag(J1^T, J2^-1).
         ud = r11 * w0 + r21 * w1 + r31 * w2
@@ -482,11 +482,13 @@ class TaskSpaceController:
             ]
         )
         thrust = self._pinv_matrix @ tau
-        saturated = max(map(abs, thrust.tolist())) > self.thrust_limit
+        forces = thrust.tolist()
+        limit = self.thrust_limit
+        saturated = max(forces) > limit or min(forces) < -limit
         diagnostics = partial(self._fast_diagnostics, cf, sf, ct, st, j1, bdn, zeta)
         if saturated and self.allocator != "pinv_fast":
             beta, mu = diagnostics()
-            res = self._saturating(mu, np.array(cmd) - beta, FULL_TASK)
+            res = self._saturating(mu, np.array([c0, c1, c2, c3, c4, c5]) - beta, FULL_TASK)
             return ControlOutput(res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated)
         return ControlOutput(thrust, FULL_TASK, None, None, _ZERO_WRENCH, saturated, diagnostics)
 
@@ -529,15 +531,14 @@ class TaskSpaceController:
         zeta = self.model.nonlinear_forces(eta, nu)
         mu = b @ self._minv_e
         beta = b_dot @ nu - b @ (self._mass_inv @ zeta)
-        cmd = np.array(
-            self._command(
-                np.asarray(x_d, dtype=float).tolist(),
-                np.asarray(x_d_dot, dtype=float).tolist(),
-                np.asarray(x_d_ddot, dtype=float).tolist(),
-                eta.tolist(),
-                (b @ nu).tolist(),
-            )
+        packed = (
+            eta.tolist()
+            + nu.tolist()
+            + np.asarray(x_d, dtype=float).tolist()
+            + np.asarray(x_d_dot, dtype=float).tolist()
+            + np.asarray(x_d_ddot, dtype=float).tolist()
         )
+        cmd = np.array(_command(packed, (b @ nu).tolist(), self._kp, self._kv))
         demand = cmd - beta
         axes = self._held
         rows = list(axes)
