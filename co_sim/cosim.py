@@ -181,6 +181,7 @@ _ETA_NU_TRUE = slice(_SLICES["eta_true"].start, _SLICES["nu_true"].stop)
 _ETA_NU_MEAS = slice(_SLICES["eta_meas"].start, _SLICES["nu_meas"].stop)
 _THRUST_CMD = _SLICES["thrust_cmd"]
 _THRUST_CURRENT = slice(_SLICES["thrust"].start, _SLICES["current"].stop)
+_CURRENT = _SLICES["current"]
 _CURRENT_MEAS = _SLICES["current_meas"]
 _UNALLOCATED = _SLICES["unallocated"]
 # eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot are contiguous: the controller's inputs
@@ -189,6 +190,21 @@ assert (
     _SLICES["nu_true"].start == _ETA_TRUE.stop
     and _SLICES["current"].start == _SLICES["thrust"].stop
 )
+
+
+def _measure_currents(f64: np.ndarray, start: int, stop: int, current0: np.ndarray) -> int:
+    """Add the drawn current to the current noise of steps ``start .. stop - 1``.
+
+    Step ``k`` measures the current drawn over ``[t_{k-1}, t_k)``, which is step
+    ``k - 1``'s ``current`` field (``current0`` for step 0): the same sums the
+    loop forms one step at a time when a detector needs them. Returns ``stop``.
+    """
+    if start < stop:
+        first = max(start, 1)
+        f64[first:stop, _CURRENT_MEAS] += f64[first - 1 : stop - 1, _CURRENT]
+        if start == 0:
+            f64[0, _CURRENT_MEAS] += current0
+    return stop
 
 
 def _arrays(rec: np.ndarray) -> dict[str, np.ndarray]:
@@ -366,6 +382,8 @@ def simulate(
             out[CURRENT],
             out[THRUST_CURRENT],
         )
+        current0 = out_current.copy()  # drawn before the run: step 0's measured current
+        currents_measured = 0
         # the sensor noise of every step, written into the measurement fields at once
         # (the same draws in the same order); each step then adds the truth in place
         sensors.noise_into(f64[:, _ETA_NU_MEAS], f64[:, _CURRENT_MEAS])
@@ -389,9 +407,11 @@ def simulate(
             row[_ETA_NU_TRUE] = out_eta_nu
             meas = row[_ETA_NU_MEAS]
             meas += out_eta_nu
-            current_meas = row[_CURRENT_MEAS]
-            current_meas += out_current
             if detector is not None:
+                # the detector reads the measured current now; without one it is
+                # filled in for whole blocks of steps (_measure_currents)
+                current_meas = row[_CURRENT_MEAS]
+                current_meas += out_current
                 fdi = detector.update(t, last_cmd, current_meas)
                 if fdi.changed:
                     psi = np.array(fdi.psi, dtype=float)
@@ -428,12 +448,16 @@ def simulate(
                 held_col[k:, list(held_dofs)] = 1
             done = k + 1
             if done % log_every == 0:
+                if detector is None:
+                    currents_measured = _measure_currents(f64, currents_measured, done, current0)
                 log.write_steps(rec, done)
             if progress is not None and done % progress_every == 0:
                 progress(done)
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
+        if detector is None and done:
+            _measure_currents(f64, currents_measured, done, current0)
         # SPEC sec. 7: the loop's time, plus finishing the log (its summary and
         # index); shutting the plant down and the run statistics are not loop work
         wall = time.perf_counter() - wall_start

@@ -17,6 +17,7 @@ from co_sim.mcap_log import STEP_TOPIC, read_run_log
 from co_sim.scenario import builtin_scenario
 from ftc_component.dynamics import OdinModel
 from ftc_component.reference_plant import plant_derivative
+from ftc_component.thrusters import motor_current
 
 
 @pytest.fixture(scope="module")
@@ -207,3 +208,34 @@ def test_bad_scenario_file_exits_2_before_running(tmp_path, capsys, body, match)
     assert "Traceback" not in err
     assert re.search(match, err)
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("fault_belief", "duration_s"),
+    [
+        ("oracle", 12.37),  # measured currents filled in blocks, the last one partial
+        ("detector", 12.37),  # measured one step at a time, as the detector reads them
+        ("oracle", 0.01),  # a single step
+    ],
+)
+def test_measurements_are_truth_plus_the_seeded_noise(fmu_env, fault_belief, duration_s):
+    """Step k measures its true pose and velocity and the current drawn over
+    [t_{k-1}, t_k), each plus the noise the scenario's seed gives step k."""
+    from co_sim.fmu_build import ensure_fmu
+    from co_sim.sensors import SensorModel
+
+    base = builtin_scenario("case2")
+    controller = base.controller.model_dump(mode="json") | {"fault_belief": fault_belief}
+    scenario = base.with_overrides(duration_s=duration_s, controller=controller)
+    result = simulate(scenario, fmu_path=ensure_fmu(2))
+    arrays, n = result.arrays, result.steps
+    assert n == scenario.steps
+    noise, current_noise = np.empty((n, 12)), np.empty((n, 8))
+    SensorModel(scenario.noise, scenario.seed).noise_into(noise, current_noise)
+    truth = np.hstack([arrays["eta_true"], arrays["nu_true"]])
+    measured = np.hstack([arrays["eta_meas"], arrays["nu_meas"]])
+    assert measured.tobytes() == (noise + truth).tobytes()
+    # before the first step the motors idle: I_idle + k_I |0|
+    idle = motor_current(np.zeros(8), np.zeros(8, dtype=int), scenario.plant_parameters())
+    drawn_before = np.vstack([idle, arrays["current"][:-1]])
+    assert arrays["current_meas"].tobytes() == (current_noise + drawn_before).tobytes()
