@@ -239,3 +239,26 @@ def test_measurements_are_truth_plus_the_seeded_noise(fmu_env, fault_belief, dur
     idle = motor_current(np.zeros(8), np.zeros(8, dtype=int), scenario.plant_parameters())
     drawn_before = np.vstack([idle, arrays["current"][:-1]])
     assert arrays["current_meas"].tobytes() == (current_noise + drawn_before).tobytes()
+
+
+@pytest.mark.parametrize("plant", ["fmu2", "fmu3", "python"])
+def test_exchange_is_set_step_and_sample(request, plant):
+    """The loop's one-call ``exchange`` gives what the three separate calls give."""
+    from co_sim.cosim import _open_plant
+
+    scenario = builtin_scenario("case2")
+    eta0, nu0 = np.array([1.0, 0, 0, 0.01, 0, 1.6]), np.array([0.1, 0.2, 0, 0, 0, 0.05])
+    fmu = request.getfixturevalue("plant_fmu2" if plant == "fmu2" else "plant_fmu3")
+    kind = "python" if plant == "python" else "fmu"
+    one, three = (_open_plant(scenario, kind, fmu, eta0, nu0) for _ in range(2))
+    commands = np.random.default_rng(3).uniform(-30.0, 30.0, (20, 8))
+    try:
+        for k, cmd in enumerate(commands):
+            t = k * 0.01
+            one.exchange(cmd, t, 0.01)
+            three.set_thrust_cmd(cmd, t)
+            three.do_step(t, 0.01)
+            assert one.sample().tobytes() == three.sample().tobytes()
+    finally:
+        one.close()
+        three.close()
