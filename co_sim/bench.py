@@ -97,14 +97,19 @@ def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
     """MCAP logging per step: the step message, ``/tf`` at 20 Hz, a chunk each second.
 
     Logs as the co-simulation loop does: the finished rows of the step records
-    handed over once per simulated second, the file finished at the end.
+    handed over once per simulated second, the file finished at the end. The
+    records hold seeded random values (full-precision floats compress and format
+    as a run's do; constant rows would flatter both).
     """
-    from .mcap_log import RunLogWriter, new_step_records
+    from .mcap_log import STEP_FIELDS, RunLogWriter, new_step_records
 
+    rng = np.random.default_rng(2)
     records = new_step_records(steps)
+    for name, ros_type, count in STEP_FIELDS:
+        if ros_type == "float64":
+            records[name] = rng.standard_normal((steps, count) if count > 1 else steps)
     records["step"] = np.arange(steps)
     records["t"] = np.arange(steps) * 0.01
-    records["eta_true"] = [1.0, 0.5, 0.0, 0.01, -0.01, 1.57]
     per_step = []
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):
