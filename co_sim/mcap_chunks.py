@@ -212,13 +212,12 @@ class BlockChunkWriter:
         shift_at = [0] * (n + 1)
         singles: dict[int, tuple[list[int], list[int]]] = {}
         done = 0
-        pack = _MESSAGE_HEADER.pack
         for position, ch, t, payload in inserts:
             if position > done:
                 pieces.append(data[done * stride : position * stride])
                 size += (position - done) * stride
                 done = position
-            record = pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(payload), ch, 0, t, t) + payload
+            record = _message_record(ch, t, payload, 0)
             times_offsets = singles.setdefault(ch, ([], []))
             times_offsets[0].append(t)
             times_offsets[1].append(size)

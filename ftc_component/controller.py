@@ -169,11 +169,9 @@ class _FastModel:
 
     def __init__(self, model: OdinModel):
         p, hs = model.params, model.hydro_scale
-        self.m = p.m
         self.mzg = p.m * p.zG
         self.inertia = p.inertia
-        self.ma = hs * p.added_mass
-        self.m_tot = p.m + self.ma
+        self.m_tot = p.m + hs * p.added_mass
         self.dt1, self.dt2 = hs * p.dt1, hs * p.dt2
         self.d1, self.d2 = hs * p.d1, hs * p.d2
         self.wb = p.net_weight
@@ -238,6 +236,17 @@ def _fast_terms(fm: _FastModel, eta, nu):
         (d1 * abs(r) + d2) * r,
     )
     return (cf, sf, ct, st), (r11, r12, r13, r21, r22, r23, r31, r32, r33), x_dot, bdot_nu, zeta
+
+
+def _packed(eta, nu, x_d, x_d_dot, x_d_ddot) -> list[float]:
+    """The 30 floats ``[eta, nu, x_d, x_d_dot, x_d_ddot]`` the fast path reads."""
+    return (
+        np.asarray(eta, dtype=float).tolist()
+        + np.asarray(nu, dtype=float).tolist()
+        + np.asarray(x_d, dtype=float).tolist()
+        + np.asarray(x_d_dot, dtype=float).tolist()
+        + np.asarray(x_d_ddot, dtype=float).tolist()
+    )
 
 
 def _command(f: list[float], x_dot, kp, kv) -> tuple[float, ...]:
@@ -423,13 +432,7 @@ class TaskSpaceController:
         if self.allocator == "pinv" or self._held != FULL_TASK:
             out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
         else:
-            out = self._step_fast(
-                np.asarray(eta_meas, dtype=float).tolist()
-                + np.asarray(nu_meas, dtype=float).tolist()
-                + np.asarray(x_d, dtype=float).tolist()
-                + np.asarray(x_d_dot, dtype=float).tolist()
-                + np.asarray(x_d_ddot, dtype=float).tolist()
-            )
+            out = self._step_fast(_packed(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot))
         self.last_output = out
         return out
 
@@ -531,13 +534,7 @@ class TaskSpaceController:
         zeta = self.model.nonlinear_forces(eta, nu)
         mu = b @ self._minv_e
         beta = b_dot @ nu - b @ (self._mass_inv @ zeta)
-        packed = (
-            eta.tolist()
-            + nu.tolist()
-            + np.asarray(x_d, dtype=float).tolist()
-            + np.asarray(x_d_dot, dtype=float).tolist()
-            + np.asarray(x_d_ddot, dtype=float).tolist()
-        )
+        packed = _packed(eta, nu, x_d, x_d_dot, x_d_ddot)
         cmd = np.array(_command(packed, (b @ nu).tolist(), self._kp, self._kv))
         demand = cmd - beta
         axes = self._held

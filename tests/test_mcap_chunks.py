@@ -38,7 +38,8 @@ def _operations(seed):
         payloads = rng.integers(0, 256, (n, size), dtype=np.uint8)
         positions = np.sort(rng.integers(0, n + 1, int(rng.integers(0, 6))))
         inserts = [
-            (int(p), int(rng.choice([1, 3])), int(t + 10 * p), rng.bytes(int(rng.integers(0, 30))))
+            # channel 2 is the block's own: its index entries then need re-sorting
+            (int(p), int(rng.choice([1, 2, 3])), int(t + 10 * p), rng.bytes(int(rng.integers(30))))
             for p in positions
         ]
         ops.append(("block", 2, times, sequences, payloads, inserts))
@@ -50,56 +51,44 @@ def _operations(seed):
     return ops
 
 
-def _with_block_writer(ops) -> bytes:
-    out = io.BytesIO()
-    w = BlockChunkWriter(out)
-    w.start("", "lib")
-    for op in ops:
-        kind, args = op[0], op[1:]
-        if kind == "schema":
-            w.register_schema(*args)
-        elif kind == "channel":
-            w.register_channel(*args)
-        elif kind == "metadata":
-            w.add_metadata(*args)
-        elif kind == "single":
-            ch, t, data = args
-            w.add_message(ch, t, data)
-        elif kind == "block":
-            w.add_message_block(*args)
-        else:
-            w.flush()
-    w.finish()
-    return out.getvalue()
+def _add_block_one_by_one(w, ch, times, sequences, payloads, inserts):
+    """A block through mcap's Writer: each message in the order the block writer places it."""
+    for i in range(len(times) + 1):
+        for position, ich, it, data in inserts:
+            if position == i:
+                w.add_message(ich, it, data, it, 0)
+        if i < len(times):
+            t = int(times[i])
+            w.add_message(ch, t, payloads[i].tobytes(), t, int(sequences[i]))
 
 
-def _with_mcap_writer(ops) -> bytes:
-    """The same session, one message at a time through mcap's Writer."""
+def _write_session(ops, blocks: bool) -> bytes:
+    """Play a session into ``BlockChunkWriter`` (``blocks``) or mcap's own Writer."""
     out = io.BytesIO()
-    w = Writer(out, chunk_size=1 << 40, compression=CompressionType.LZ4)
-    w.start("", "lib")
-    for op in ops:
-        kind, args = op[0], op[1:]
-        if kind == "schema":
-            w.register_schema(*args)
-        elif kind == "channel":
-            w.register_channel(*args)
-        elif kind == "metadata":
-            w.add_metadata(*args)
-        elif kind == "single":
-            ch, t, data = args
+    if blocks:
+        w = BlockChunkWriter(out)
+        add_single = w.add_message
+        add_block = w.add_message_block
+    else:
+        w = Writer(out, chunk_size=1 << 40, compression=CompressionType.LZ4)
+
+        def add_single(ch, t, data):
             w.add_message(ch, t, data, t, 0)
-        elif kind == "block":
-            ch, times, sequences, payloads, inserts = args
-            for i in range(len(times) + 1):
-                for position, ich, it, data in inserts:
-                    if position == i:
-                        w.add_message(ich, it, data, it, 0)
-                if i < len(times):
-                    t = int(times[i])
-                    w.add_message(ch, t, payloads[i].tobytes(), t, int(sequences[i]))
-        else:
-            w.flush()
+
+        def add_block(*block):
+            _add_block_one_by_one(w, *block)
+
+    w.start("", "lib")
+    handlers = {
+        "schema": w.register_schema,
+        "channel": w.register_channel,
+        "metadata": w.add_metadata,
+        "single": add_single,
+        "block": add_block,
+        "flush": w.flush,
+    }
+    for kind, *args in ops:
+        handlers[kind](*args)
     w.finish()
     return out.getvalue()
 
@@ -107,7 +96,7 @@ def _with_mcap_writer(ops) -> bytes:
 @pytest.mark.parametrize("seed", range(12))
 def test_block_writer_writes_the_bytes_of_mcap_writer(seed):
     ops = _operations(seed)
-    assert _with_block_writer(ops) == _with_mcap_writer(ops)
+    assert _write_session(ops, blocks=True) == _write_session(ops, blocks=False)
 
 
 def test_block_writer_rejects_decreasing_insert_positions():
