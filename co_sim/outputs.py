@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
-from .errors import UsageError
+from co_sim.errors import UsageError
 
 __all__ = ["fresh_dir", "prepare_output_dir"]
 

@@ -9,7 +9,7 @@ from .allocation import (
     held_task_axes,
     tolerable_fault_sets,
 )
-from .controller import ALLOCATORS, ControlOutput, Gains, TaskSpaceController
+from .controller import ControlOutput, Gains, TaskSpaceController
 from .dynamics import OdinModel, thruster_config_matrix
 from .errors import (
     AllocationError,
@@ -24,7 +24,6 @@ from .reference_plant import ReferencePlant
 from .trajectory import CircleTrajectory, HoldTrajectory, Trajectory
 
 __all__ = [
-    "ALLOCATORS",
     "AllocationError",
     "AllocationResult",
     "CircleTrajectory",

@@ -47,11 +47,12 @@ import numpy as np
 
 from .dynamics import thruster_config_matrix
 from .errors import AllocationError, ConfigurationError, InfeasibleTaskError
-from .parameters import N_DOF, N_THRUSTERS, OdinParameters
+from .parameters import AXIS_NAMES, N_DOF, N_THRUSTERS, OdinParameters
 
 __all__ = [
     "RANK_RTOL",
-    "AXIS_NAMES",
+    "ALLOCATOR_NAMES",
+    "DEFAULT_ALLOCATOR",
     "FULL_TASK",
     "DEGRADATION_ORDER",
     "AllocationResult",
@@ -78,8 +79,12 @@ structurally infeasible fault sets give ratios near 1e-17, its feasible ones
 above 1e-2, so the threshold separates them by six orders of magnitude either way.
 """
 
-AXIS_NAMES = ("x", "y", "z", "phi", "theta", "psi")
-"""Names of the task axes 0..5 (NED position, roll-pitch-yaw)."""
+ALLOCATOR_NAMES = ("pinv", "pinv_fast", "redistributed", "box_qp")
+"""Allocator names: the direct Eq. 16, its constant-E fast path, and the two
+saturation-aware allocators (redistributed pseudoinverse, box-constrained QP)."""
+
+DEFAULT_ALLOCATOR = "pinv_fast"
+"""The allocator a controller and a scenario use unless told otherwise."""
 
 FULL_TASK = (0, 1, 2, 3, 4, 5)
 """All six task axes."""
@@ -486,8 +491,8 @@ def allocate_box_qp(
 
     Notes
     -----
-    Solver choice, measured by :func:`ftc_component.bench.bench_qp_solvers`
-    (``python -m ftc_component.bench``; 200 saturated ODIN problems, half of
+    Solver choice, measured by :func:`co_sim.bench.control.bench_qp_solvers`
+    (``python -m co_sim.bench.control``; 200 saturated ODIN problems, half of
     them attainable; x86_64, Python 3.11, numpy 2.4, a shared 2-core machine,
     medians per problem):
 

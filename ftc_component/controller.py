@@ -9,6 +9,8 @@ from functools import partial
 import numpy as np
 
 from .allocation import (
+    ALLOCATOR_NAMES,
+    DEFAULT_ALLOCATOR,
     FULL_TASK,
     allocate_box_qp,
     allocate_pinv,
@@ -20,30 +22,29 @@ from .allocation import (
 from .allocation import (
     WeightedPseudoinverse as _WeightedPseudoinverse,
 )
+from .angles import wrap_angle
 from .dynamics import OdinModel
 from .errors import ConfigurationError
 from .kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
 from .parameters import N_DOF, N_THRUSTERS, PITCH_LIMIT_RAD, OdinParameters
 
 __all__ = [
-    "ALLOCATORS",
+    "DEFAULT_WN",
+    "DEFAULT_ZETA",
     "Gains",
     "ControlOutput",
     "TaskSpaceController",
     "wrap_angle",
 ]
 
-ALLOCATORS = ("pinv", "pinv_fast", "redistributed", "box_qp")
-"""Allocator names: the direct Eq. 16, its constant-E fast path, and the two
-saturation-aware allocators of :mod:`ftc_component.allocation`."""
+DEFAULT_WN = (2.0, 2.0, 2.0, 10.0, 10.0, 10.0)
+"""Natural frequencies (rad/s) of x, y, z, roll, pitch, yaw (SPEC sec. 5)."""
+
+DEFAULT_ZETA = 1.0
+"""Damping ratio of every axis (SPEC sec. 5)."""
 
 _TWO_PI = 2.0 * math.pi
 _COS_PITCH_LIMIT = math.cos(PITCH_LIMIT_RAD)
-
-
-def wrap_angle(angle: float) -> float:
-    """``angle`` (rad) wrapped to (-pi, pi]."""
-    return math.pi - (math.pi - angle) % _TWO_PI
 
 
 def _axis_vector(value, name: str) -> np.ndarray:
@@ -91,7 +92,7 @@ class Gains:
     @classmethod
     def default(cls) -> Gains:
         """SPEC sec. 5: ``wn = 2`` rad/s for x, y, z and 10 rad/s for roll, pitch, yaw; zeta 1."""
-        return cls.from_natural_frequency([2.0, 2.0, 2.0, 10.0, 10.0, 10.0], 1.0)
+        return cls.from_natural_frequency(DEFAULT_WN, DEFAULT_ZETA)
 
 
 class ControlOutput:
@@ -261,7 +262,7 @@ def _command(f: list[float], x_dot, kp, kv) -> tuple[float, ...]:
     kp0, kp1, kp2, kp3, kp4, kp5 = kp
     kv0, kv1, kv2, kv3, kv4, kv5 = kv
     xdot0, xdot1, xdot2, xdot3, xdot4, xdot5 = x_dot
-    pi, two_pi = math.pi, _TWO_PI
+    pi, two_pi = math.pi, _TWO_PI  # angles.wrap_angle, inlined on the hot path
     return (
         ad0 + kv0 * (vd0 - xdot0) + kp0 * (xd0 - x),
         ad1 + kv1 * (vd1 - xdot1) + kp1 * (xd1 - y),
@@ -337,12 +338,12 @@ class TaskSpaceController:
         *,
         gains: Gains | None = None,
         hydro_scale: float = 1.0,
-        allocator: str = "pinv_fast",
+        allocator: str = DEFAULT_ALLOCATOR,
         degrade: bool = False,
         thrust_limit: float | None = None,
     ):
-        if allocator not in ALLOCATORS:
-            msg = f"allocator must be one of {ALLOCATORS}, got {allocator!r}"
+        if allocator not in ALLOCATOR_NAMES:
+            msg = f"allocator must be one of {ALLOCATOR_NAMES}, got {allocator!r}"
             raise ConfigurationError(msg)
         if not (math.isfinite(hydro_scale) and hydro_scale > 0.0):
             msg = f"hydro_scale must be a finite number > 0, got {hydro_scale!r}"

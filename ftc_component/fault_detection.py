@@ -235,7 +235,7 @@ def expected_detection_latency(
     Wald's identity the expected number of samples is
     ``max(window, h / E[min(l, h / window)])``. Neglecting the overshoot of
     ``h`` and the reflections at zero makes this a slight underestimate: in
-    simulation (``tests/bench_fault_detection.py``) the mean is at most about
+    simulation (``co_sim/bench/fault_detection.py``) the mean is at most about
     0.7 sample longer for ``delta >= 2`` (1 N at the defaults). Returns
     ``math.inf`` when the fault leaves the current unchanged (zero command).
 

@@ -11,14 +11,14 @@ from typing import Any
 import control
 import numpy as np
 
+from .angles import wrap_angle
 from .dynamics import OdinModel
 from .errors import ConfigurationError
 from .kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
-from .parameters import N_DOF, N_THRUSTERS, OdinParameters
+from .parameters import AXIS_NAMES, N_DOF, N_THRUSTERS, OdinParameters
 from .reference_plant import plant_derivative
 
 __all__ = [
-    "TASK_AXES",
     "DEFAULT_OPERATING_POINT",
     "DEFAULT_LINEARIZATION_STEP",
     "DEFAULT_MODEL_FACTOR_CAP",
@@ -45,7 +45,6 @@ __all__ = [
     "analyze",
 ]
 
-TASK_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 """Names of the six task axes ``x = eta`` (S = I, m = 6)."""
 
 DEFAULT_OPERATING_POINT = (0.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2.0)
@@ -150,12 +149,12 @@ def error_dynamics(kp: Any, kv: Any) -> list[control.StateSpace]:
     Returns
     -------
     list of control.StateSpace
-        One continuous-time SISO system per axis of :data:`TASK_AXES`.
+        One continuous-time SISO system per axis of :data:`AXIS_NAMES`.
     """
     kp, kv = _validate_gains(kp, kv)
     return [
         control.ss([[0.0, 1.0], [-p, -v]], [[0.0], [p]], [[1.0, 0.0]], [[0.0]], name=axis)
-        for axis, p, v in zip(TASK_AXES, kp, kv, strict=True)
+        for axis, p, v in zip(AXIS_NAMES, kp, kv, strict=True)
     ]
 
 
@@ -509,7 +508,7 @@ def _loop_responses(
     for i in selected:
         loop = loop_transfer(kp[i], kv[i], period, delay_steps)
         z = 1j * w if period is None else np.exp(1j * w * period)
-        curves.append((TASK_AXES[i], _evaluate_siso(loop, z)))
+        curves.append((AXIS_NAMES[i], _evaluate_siso(loop, z)))
     return w, curves
 
 
@@ -531,7 +530,7 @@ def plot_bode(
     kp, kv, period, delay_steps
         As in :func:`loop_transfer`.
     task_axes : sequence of int, optional
-        Indices into :data:`TASK_AXES` to draw; all six by default.
+        Indices into :data:`AXIS_NAMES` to draw; all six by default.
     omega : ndarray, optional
         Frequencies (rad/s); by default 600 points from ``0.01 min(wn)`` to
         ``100 max(wn, Kv)`` (continuous) or the Nyquist frequency (discrete).
@@ -756,11 +755,6 @@ def linearize_python_plant(
 # --------------------------------------------------------------------------- model error
 
 
-def _wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Wrap angles (rad) to (-pi, pi]."""
-    return -((-np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi)
-
-
 def _task_space_thrust(
     y: np.ndarray, x_d: np.ndarray, kp: np.ndarray, kv: np.ndarray, model: OdinModel
 ) -> np.ndarray:
@@ -777,7 +771,7 @@ def _task_space_thrust(
     mu = b_minv @ model.thruster_config
     beta = b_dot @ nu - b_minv @ model.nonlinear_forces(eta, nu)
     error = x_d - eta
-    error[3:] = _wrap_angle(error[3:])
+    error[3:] = wrap_angle(error[3:])
     accel = kp * error - kv * (b @ nu)
     return mu.T @ np.linalg.solve(mu @ mu.T, accel - beta)
 
@@ -1077,7 +1071,7 @@ def _json_number(value: float) -> float | None:
 
 
 def _per_axis(values: Sequence[Any], convert: Callable[[Any], Any] = _json_number) -> dict:
-    return {axis: convert(v) for axis, v in zip(TASK_AXES, values, strict=True)}
+    return {axis: convert(v) for axis, v in zip(AXIS_NAMES, values, strict=True)}
 
 
 def _complex_pairs(poles: Sequence[complex]) -> list[list[float]]:
@@ -1156,7 +1150,7 @@ def analyze(
     coefficients = model_error_axis_coefficients(kp, kv, k, params, eta0)
     axis_poles = [np.sort_complex(np.roots([1.0, a1, a0])) for a1, a0 in coefficients]
     return {
-        "axes": list(TASK_AXES),
+        "axes": list(AXIS_NAMES),
         "gains": {"Kp": kp.tolist(), "Kv": kv.tolist()},
         "error_poles": _per_axis(error_poles(kp, kv), _complex_pairs),
         "natural_frequency_rad_s": _per_axis(wn),

@@ -10,20 +10,31 @@ from .errors import ConfigurationError
 __all__ = [
     "N_DOF",
     "N_THRUSTERS",
+    "AXIS_NAMES",
+    "PITCH_LIMIT_DEG",
     "PITCH_LIMIT_RAD",
     "FAULT_HEALTHY",
     "FAULT_LOST_PROPELLER",
     "FAULT_JAMMED",
+    "FAULT_MODES",
+    "FAULT_MODE_NAMES",
+    "FAILURE_MODE_NAMES",
     "OdinParameters",
 ]
 
 N_DOF = 6
 """Degrees of freedom of the vehicle: surge, sway, heave, roll, pitch, yaw."""
 
+AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
+"""Names of the task axes 0..5 in every output: NED position and roll, pitch, yaw."""
+
 N_THRUSTERS = 8
 """Thrusters 1-4 horizontal, 5-8 vertical; 1 and 8 share a bracket."""
 
-PITCH_LIMIT_RAD = math.radians(89.5)
+PITCH_LIMIT_DEG = 89.5
+"""Largest ``|theta|`` (deg) accepted; :data:`PITCH_LIMIT_RAD` in radians."""
+
+PITCH_LIMIT_RAD = math.radians(PITCH_LIMIT_DEG)
 """Largest ``|theta|`` (rad) accepted before the Euler kinematics count as singular.
 
 The same value is ``ODIN_PITCH_LIMIT_RAD`` in ``fmu_src/config.h``: both the FMU
@@ -33,6 +44,19 @@ and the Python model refuse states with ``cos(theta) <= cos(PITCH_LIMIT_RAD)``.
 FAULT_HEALTHY = 0
 FAULT_LOST_PROPELLER = 1
 FAULT_JAMMED = 2
+
+FAULT_MODES: dict[str, int] = {
+    "healthy": FAULT_HEALTHY,
+    "lost_propeller": FAULT_LOST_PROPELLER,
+    "jammed": FAULT_JAMMED,
+}
+"""Fault mode names (scenario files, the CLI, logs) and their plant codes (SPEC sec. 2)."""
+
+FAULT_MODE_NAMES = tuple(FAULT_MODES)
+"""Every fault mode name, ``healthy`` first."""
+
+FAILURE_MODE_NAMES = tuple(name for name, code in FAULT_MODES.items() if code != FAULT_HEALTHY)
+"""The fault modes that stop a thruster: ``lost_propeller`` and ``jammed``."""
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from co_sim.fmu_build import ensure_fmu
+from co_sim.fmu.build import ensure_fmu
 
 
 @pytest.fixture(scope="session")

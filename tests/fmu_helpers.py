@@ -24,7 +24,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean, fmi3Float64
 
-from co_sim import fmu_variables as fv
+from co_sim.fmu import variables as fv
 
 __all__ = ["STATUS", "FmuLog", "Plant", "unzipped", "FMICallException"]
 

@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from co_sim import confirmations as cf
-from co_sim import plant_loop as pl
-from co_sim.analyze_command import OUTPUT_FILES, analyze_scenario
+from co_sim.analysis import confirmations as cf
+from co_sim.analysis import plant_loop as pl
 from co_sim.cli import main
-from co_sim.cosim import RunResult
-from co_sim.fmu_linearize import FmuModelExchange, linearize_fmu
-from co_sim.scenario import builtin_scenario
+from co_sim.cli.analyze import OUTPUT_FILES, analyze_scenario
+from co_sim.fmu.linearize import FmuModelExchange, linearize_fmu
+from co_sim.run.result import RunResult
+from co_sim.scenario.spec import builtin_scenario
 from ftc_component import linear_analysis as la
 from ftc_component.dynamics import mass_matrix, thruster_config_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
-from ftc_component.parameters import OdinParameters
+from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
 ROTATION = slice(3, 6)
 
@@ -281,7 +281,7 @@ def test_cli_writes_every_file_with_the_required_keys(analysis_run):
             assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(analysis["gains"]["Kp"]) == 6 and len(analysis["gains"]["Kv"]) == 6
     assert_allclose(analysis["gains"]["Kp"], [4, 4, 4, 100, 100, 100], rtol=1e-12)
-    for axis in la.TASK_AXES:
+    for axis in AXIS_NAMES:
         assert np.asarray(analysis["error_poles"][axis]).shape == (2, 2)
         for delay in ("no_delay", "one_step_delay"):
             assert analysis["max_period_s"][delay][axis] > 0.0

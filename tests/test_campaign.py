@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from co_sim.campaign import (
+from co_sim.campaign.executors import InlineExecutor, LocalPoolExecutor
+from co_sim.campaign.runner import (
     CSV_COLUMNS,
     ROWS_FILE,
     SURVIVAL_POSITION_M,
@@ -27,11 +28,11 @@ from co_sim.campaign import (
     run_campaign,
     run_task,
 )
-from co_sim.campaign_executors import InlineExecutor, LocalPoolExecutor
 from co_sim.cli import main
-from co_sim.cosim import RunResult, file_sha256
 from co_sim.errors import UsageError
-from co_sim.scenario import builtin_scenario
+from co_sim.hashing import file_sha256
+from co_sim.run.result import RunResult
+from co_sim.scenario.spec import builtin_scenario
 from ftc_component.allocation import tolerable_fault_sets
 
 _REPO = Path(__file__).resolve().parents[1]
@@ -148,7 +149,7 @@ def test_best_method_survives_at_least_58(full_campaign):
         for t in row["detected_at_s"]:
             assert t is not None and 12.0 < t < 12.5, row["key"]
         if row["survived"]:
-            assert {"x", "y", "psi"} <= set(row["held_dofs"]), row["key"]
+            assert {"x", "y", "yaw"} <= set(row["held_dofs"]), row["key"]
 
 
 def test_dask_cluster_gives_the_local_pool_rows(full_campaign, tmp_path):
@@ -337,7 +338,7 @@ def _fake_simulate(scenario, plant, fmu_path):
 
 @pytest.fixture
 def fake_plan(monkeypatch, tmp_path):
-    monkeypatch.setattr("co_sim.campaign._simulate", _fake_simulate)
+    monkeypatch.setattr("co_sim.campaign.runner._simulate", _fake_simulate)
     return plan_campaign(
         builtin_scenario("case2"), max_faults=1, methods=["best"], fmu_path=tmp_path / "x.fmu"
     )
@@ -400,7 +401,7 @@ def test_lost_task_is_retried_on_rerun(fake_plan, tmp_path):
 
 
 def test_lost_exit_code(fake_plan, tmp_path, monkeypatch, fmu_env):
-    monkeypatch.setattr("co_sim.campaign_executors.LocalPoolExecutor.run", _LosingExecutor.run)
+    monkeypatch.setattr("co_sim.campaign.executors.LocalPoolExecutor.run", _LosingExecutor.run)
     code = main(["campaign", "--max-faults", "1", "--methods", "best", "--out",
                  str(tmp_path / "c"), "--no-figure"])
     assert code == 1
@@ -505,7 +506,7 @@ def test_cli_workers_with_a_scheduler_address_is_an_error(tmp_path, capsys):
 
 
 def test_ram_scratch_dir_respects_tmpdir_and_noexec(monkeypatch, tmp_path):
-    from co_sim import campaign_executors
+    from co_sim.campaign import executors as campaign_executors
 
     monkeypatch.setenv("TMPDIR", str(tmp_path))
     assert campaign_executors.ram_scratch_dir() is None
@@ -521,7 +522,7 @@ def test_ram_scratch_dir_respects_tmpdir_and_noexec(monkeypatch, tmp_path):
 
 
 def test_bench_campaign_harness_reports(fmu_env, capsys):
-    from co_sim.bench_campaign import main as bench_main
+    from co_sim.bench.campaign import main as bench_main
 
     code = bench_main(["--max-faults", "1", "--repeats", "1", "--methods", "paper",
                        "--reference-iterations", "16000"])

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from ftc_component.allocation import FULL_TASK, allocate_pinv
+from ftc_component.allocation import ALLOCATOR_NAMES, FULL_TASK, allocate_pinv
 from ftc_component.controller import (
-    ALLOCATORS,
     ControlOutput,
     Gains,
     TaskSpaceController,
@@ -163,7 +162,7 @@ def test_mu_and_beta_are_eq10(eta, nu, scale):
     assert_allclose(out.beta, beta, rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("allocator", ALLOCATORS)
+@pytest.mark.parametrize("allocator", ALLOCATOR_NAMES)
 @pytest.mark.parametrize(("eta", "nu"), STATES[:3])
 @pytest.mark.parametrize("psi", PSIS)
 def test_model_task_acceleration_is_the_commanded_one(allocator, eta, nu, psi):
@@ -199,7 +198,7 @@ def test_angle_errors_are_wrapped():
 # --------------------------------------------------------------------------- faults
 
 
-@pytest.mark.parametrize("allocator", ALLOCATORS)
+@pytest.mark.parametrize("allocator", ALLOCATOR_NAMES)
 @pytest.mark.parametrize("failed", [(1, 2), (5, 6), (1, 2, 8)])
 def test_infeasible_fault_set_without_degradation_raises(allocator, failed):
     ctl = TaskSpaceController(allocator=allocator)
@@ -209,7 +208,7 @@ def test_infeasible_fault_set_without_degradation_raises(allocator, failed):
         ctl.step(0.0, eta, nu, *reference(), psi_for(failed))
 
 
-@pytest.mark.parametrize("allocator", ALLOCATORS)
+@pytest.mark.parametrize("allocator", ALLOCATOR_NAMES)
 @pytest.mark.parametrize(
     ("failed", "held"),
     [((1, 8), FULL_TASK), ((5, 6, 7), (0, 1, 2, 5)), ((1, 2), (0, 1, 2)), ((1, 3), (2, 5))],
@@ -322,10 +321,10 @@ def test_controller_rejects_bad_options(kwargs, match):
 
 
 def test_allocator_names():
-    assert ALLOCATORS == ("pinv", "pinv_fast", "redistributed", "box_qp")
+    assert ALLOCATOR_NAMES == ("pinv", "pinv_fast", "redistributed", "box_qp")
 
 
-@pytest.mark.parametrize("allocator", ALLOCATORS)
+@pytest.mark.parametrize("allocator", ALLOCATOR_NAMES)
 def test_pitch_singularity_raises(allocator):
     eta = np.array([0, 0, 0, 0, math.radians(89.9), 0.0])
     with pytest.raises(KinematicSingularityError, match="Euler singularity"):

@@ -12,9 +12,9 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from co_sim.cli import main
-from co_sim.cosim import simulate
-from co_sim.mcap_log import STEP_TOPIC, read_run_log
-from co_sim.scenario import builtin_scenario
+from co_sim.log.mcap_log import STEP_TOPIC, read_run_log
+from co_sim.run.master import simulate
+from co_sim.scenario.spec import builtin_scenario
 from ftc_component.dynamics import OdinModel
 from ftc_component.reference_plant import plant_derivative
 from ftc_component.thrusters import motor_current
@@ -103,7 +103,7 @@ def test_each_logged_step_follows_from_the_model(case_runs, name):
 
 def test_same_seed_gives_byte_identical_logs(fmu_env, tmp_path):
     scenario = builtin_scenario("case2").with_overrides(duration_s=13.0)
-    from co_sim.fmu_build import ensure_fmu
+    from co_sim.fmu.build import ensure_fmu
 
     fmu = ensure_fmu(2)
     a, b = tmp_path / "a.mcap", tmp_path / "b.mcap"
@@ -117,7 +117,7 @@ def test_fmi2_and_fmi3_give_identical_logs(fmu_env, tmp_path):
     from mcap.reader import make_reader
 
     scenario = builtin_scenario("case2").with_overrides(duration_s=13.0)
-    from co_sim.fmu_build import ensure_fmu
+    from co_sim.fmu.build import ensure_fmu
 
     payloads = {}
     for version in (2, 3):
@@ -134,7 +134,7 @@ def test_fmi2_and_fmi3_give_identical_logs(fmu_env, tmp_path):
 @pytest.mark.slow
 def test_python_plant_matches_fmu_plant(fmu_env):
     scenario = builtin_scenario("case2").with_overrides(duration_s=14.0)
-    from co_sim.fmu_build import ensure_fmu
+    from co_sim.fmu.build import ensure_fmu
 
     fmu = simulate(scenario, fmu_path=ensure_fmu(2))
     py = simulate(scenario, plant="python")
@@ -221,8 +221,8 @@ def test_bad_scenario_file_exits_2_before_running(tmp_path, capsys, body, match)
 def test_measurements_are_truth_plus_the_seeded_noise(fmu_env, fault_belief, duration_s):
     """Step k measures its true pose and velocity and the current drawn over
     [t_{k-1}, t_k), each plus the noise the scenario's seed gives step k."""
-    from co_sim.fmu_build import ensure_fmu
-    from co_sim.sensors import SensorModel
+    from co_sim.fmu.build import ensure_fmu
+    from co_sim.scenario.sensors import SensorModel
 
     base = builtin_scenario("case2")
     controller = base.controller.model_dump(mode="json") | {"fault_belief": fault_belief}
@@ -244,7 +244,7 @@ def test_measurements_are_truth_plus_the_seeded_noise(fmu_env, fault_belief, dur
 @pytest.mark.parametrize("plant", ["fmu2", "fmu3", "python"])
 def test_exchange_is_set_step_and_sample(request, plant):
     """The loop's one-call ``exchange`` gives what the three separate calls give."""
-    from co_sim.cosim import _open_plant
+    from co_sim.run.master import _open_plant
 
     scenario = builtin_scenario("case2")
     eta0, nu0 = np.array([1.0, 0, 0, 0.01, 0, 1.6]), np.array([0.1, 0.2, 0, 0, 0, 0.05])

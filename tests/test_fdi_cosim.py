@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from co_sim.cosim import simulate
-from co_sim.mcap_log import FDI_TOPIC, read_run_log
-from co_sim.scenario import builtin_scenario
+from co_sim.log.mcap_log import FDI_TOPIC, read_run_log
+from co_sim.run.master import simulate
+from co_sim.scenario.spec import builtin_scenario
 
 _ONSET_S = 12.0
 _LATENCY_BOUND_S = 0.2

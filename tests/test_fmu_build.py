@@ -16,10 +16,10 @@ import pytest
 from fmpy.validation import validate_fmu
 from fmu_helpers import unzipped
 
-from co_sim import fmu_build
-from co_sim import fmu_variables as fv
 from co_sim.cli import main as cli_main
 from co_sim.errors import FmuBuildError, UsageError
+from co_sim.fmu import build as fmu_build
+from co_sim.fmu import variables as fv
 from ftc_component.parameters import PITCH_LIMIT_RAD, OdinParameters
 
 SRC = Path(__file__).resolve().parent.parent / "fmu_src"
@@ -357,8 +357,8 @@ def test_sources_are_found_installed_first(
     for directory in present:
         (tmp_path / directory).mkdir(parents=True)
         (tmp_path / directory / "config.h").write_text("/* */\n")
-    (tmp_path / "co_sim").mkdir(exist_ok=True)
-    monkeypatch.setattr(fmu_build, "__file__", str(tmp_path / "co_sim" / "fmu_build.py"))
+    (tmp_path / "co_sim" / "fmu").mkdir(parents=True, exist_ok=True)
+    monkeypatch.setattr(fmu_build, "__file__", str(tmp_path / "co_sim" / "fmu" / "build.py"))
     if expected is None:
         with pytest.raises(FmuBuildError, match="sources were not found"):
             fmu_build.source_dir()
@@ -368,7 +368,7 @@ def test_sources_are_found_installed_first(
 
 @pytest.mark.parametrize("version", [2, 3])
 def test_benchmark_harness_compiles_and_runs(version: int) -> None:
-    from co_sim.bench_fmu import bench_do_step, format_report
+    from co_sim.bench.fmu import bench_do_step, format_report
 
     result = bench_do_step(version, rounds=3, steps=20)
     for key in ("do_step_ns", "exchange_ns"):

@@ -12,7 +12,7 @@ from fmu_helpers import Plant
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy.integrate import solve_ivp
 
-from co_sim import fmu_variables as fv
+from co_sim.fmu import variables as fv
 from ftc_component.dynamics import OdinModel
 from ftc_component.parameters import OdinParameters
 from ftc_component.reference_plant import ReferencePlant, plant_derivative

@@ -13,7 +13,7 @@ from ftc_component import linear_analysis as la
 from ftc_component.dynamics import mass_matrix, thruster_config_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
 from ftc_component.kinematics import kinematics_matrix
-from ftc_component.parameters import OdinParameters
+from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
 PARAMS = OdinParameters()
 DEFAULT_KP = np.array([4.0, 4.0, 4.0, 100.0, 100.0, 100.0])  # wn 2 and 10 rad/s, zeta 1
@@ -347,7 +347,7 @@ def default_report():
 
 def test_analyze_report_is_json_ready_and_consistent(default_report):
     report = json.loads(json.dumps(default_report, allow_nan=False))
-    assert report["axes"] == list(la.TASK_AXES)
+    assert report["axes"] == list(AXIS_NAMES)
     assert report["gains"] == {"Kp": DEFAULT_KP.tolist(), "Kv": DEFAULT_KV.tolist()}
     assert_allclose(report["error_poles"]["yaw"], [[-10.0, 0.0], [-10.0, 0.0]], atol=1e-6)
     assert_allclose(report["max_period_s"]["no_delay"]["x"], 0.5, rtol=1e-6)
@@ -360,7 +360,7 @@ def test_analyze_report_is_json_ready_and_consistent(default_report):
     assert report["model_error"]["stable"] is True
     assert report["sampled_stable"] == {"no_delay": True, "one_step_delay": True}
     assert len(report["model_error"]["coupled_eigenvalues"]) == 12
-    for axis in la.TASK_AXES:
+    for axis in AXIS_NAMES:
         m = report["margins"][axis]
         assert m["gain_margin"] > 1.0 and m["phase_margin_deg"] > 0.0
         assert m["crossover_rad_s"] > 0.0

@@ -9,8 +9,8 @@ from mcap.writer import CompressionType, Writer
 from numpy.testing import assert_array_equal
 
 from co_sim.errors import LogError
-from co_sim.mcap_chunks import BlockChunkWriter
-from co_sim.mcap_log import (
+from co_sim.log.chunks import BlockChunkWriter
+from co_sim.log.mcap_log import (
     FDI_TOPIC,
     SCENE_TOPIC,
     STEP_TOPIC,

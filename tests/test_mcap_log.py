@@ -9,7 +9,7 @@ from mcap.records import Schema
 from numpy.testing import assert_array_equal
 
 from co_sim.errors import LogError
-from co_sim.mcap_log import (
+from co_sim.log.mcap_log import (
     STEP_DTYPE,
     STEP_FIELDS,
     STEP_SCHEMA,

@@ -12,7 +12,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from co_sim.cli import main
-from co_sim.controller_fmu import (
+from co_sim.errors import ScenarioError, UsageError
+from co_sim.log.mcap_log import read_run_log
+from co_sim.osp.controller_fmu import (
     COMMAND_DELAY,
     ControllerBlock,
     ControllerPorts,
@@ -21,11 +23,8 @@ from co_sim.controller_fmu import (
     controller_variables,
     export_controller_fmu,
 )
-from co_sim.cosim import simulate
-from co_sim.errors import ScenarioError, UsageError
-from co_sim.mcap_log import read_run_log
-from co_sim.osp_errors import MissingExtraError, OspError
-from co_sim.osp_system import (
+from co_sim.osp.errors import MissingExtraError, OspError
+from co_sim.osp.system import (
     CONTROLLER_NAME,
     OSP_NAMESPACE,
     PLANT_FILE,
@@ -36,14 +35,15 @@ from co_sim.osp_system import (
     read_system,
     system_connections,
 )
-from co_sim.scenario import FaultEvent, builtin_scenario
+from co_sim.run.master import simulate
+from co_sim.scenario.spec import FaultEvent, builtin_scenario
 
 _HAS_PYTHONFMU = importlib.util.find_spec("pythonfmu") is not None
 
 
 def _libcosim_problem() -> str | None:
     try:
-        from co_sim.libcosim_master import load_libcosim
+        from co_sim.run.libcosim import load_libcosim
 
         load_libcosim()
     except MissingExtraError as exc:
@@ -386,7 +386,7 @@ def _other_gain(directory):
     ids=["connection-removed", "unknown-variable", "corrupt-fmu", "edited-parameter"],
 )
 def test_an_edited_system_is_refused_with_the_reason(case2_system, tmp_path, edit, match):
-    from co_sim.libcosim_master import simulate_libcosim
+    from co_sim.run.libcosim import simulate_libcosim
 
     directory = _edited_copy(case2_system, tmp_path, edit.__name__, edit)
     with pytest.raises(OspError, match=match):
@@ -471,7 +471,7 @@ def test_case2_survives_thrusters_1_and_8_in_libcosim(libcosim_runs):
 
 @needs_libcosim
 def test_libcosim_reports_a_controller_error_like_the_native_master(plant_fmu2, tmp_path):
-    from co_sim.libcosim_master import simulate_libcosim
+    from co_sim.run.libcosim import simulate_libcosim
 
     triple = [FaultEvent(thruster=i, time_s=0.05).model_dump(mode="json") for i in (1, 2, 3)]
     scenario = builtin_scenario("case1").with_overrides(duration_s=0.2, faults=triple)

@@ -17,9 +17,9 @@ from mcap.writer import CompressionType, Writer
 from numpy.testing import assert_allclose
 
 from co_sim.cli import main
-from co_sim.cosim import build_controller
-from co_sim.mcap_log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
-from co_sim.scenario import scenario_from_dict
+from co_sim.log.mcap_log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
+from co_sim.scenario.build import build_controller
+from co_sim.scenario.spec import scenario_from_dict
 
 
 @pytest.fixture(scope="module")

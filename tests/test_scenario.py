@@ -5,7 +5,7 @@ import textwrap
 import pytest
 
 from co_sim.errors import ScenarioError
-from co_sim.scenario import builtin_scenario, load_scenario, scenario_from_dict
+from co_sim.scenario.spec import builtin_scenario, load_scenario, scenario_from_dict
 
 
 def _write(tmp_path, text):

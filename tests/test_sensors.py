@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
-from co_sim.scenario import NoiseSpec
-from co_sim.sensors import SensorModel
+from co_sim.scenario.sensors import SensorModel
+from co_sim.scenario.spec import NoiseSpec
 
 _NOISE = NoiseSpec(linear_velocity_std_mps=0.01, angular_velocity_std_dps=0.2)
 

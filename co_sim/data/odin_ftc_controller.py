@@ -1,8 +1,8 @@
 """The ODIN fault-tolerant control block as a pythonfmu FMI 2.0 Co-Simulation slave.
 
 This script is copied into the controller FMU's ``resources`` by
-``co_sim.controller_fmu.export_controller_fmu``. It only adapts FMI calls to
-:class:`co_sim.controller_fmu.ControllerBlock`; the FMU therefore needs the
+``co_sim.osp.controller_fmu.export_controller_fmu``. It only adapts FMI calls to
+:class:`co_sim.osp.controller_fmu.ControllerBlock`; the FMU therefore needs the
 ``odin-ftc-cosim`` package importable by the Python that runs it.
 """
 
@@ -16,7 +16,7 @@ from pythonfmu import String as StringVariable
 from pythonfmu.enums import Fmi2Status
 
 try:
-    from co_sim.controller_fmu import (
+    from co_sim.osp.controller_fmu import (
         CONTROLLER_MODEL_NAME,
         DEFAULTS_RESOURCE,
         ControllerBlock,
@@ -25,7 +25,7 @@ try:
         controller_variables,
         record_message,
     )
-    from co_sim.scenario import builtin_scenario
+    from co_sim.scenario.spec import builtin_scenario
     from ftc_component.errors import FtcError
 except ImportError as exc:  # the FMU's host Python lacks the package
     _msg = (

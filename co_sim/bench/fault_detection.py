@@ -1,0 +1,116 @@
+"""Benchmark of the current fault detector: update cost, latency per command level, false alarms.
+
+Run from the repository root::
+
+    PYTHONPATH=. /work/venv/bin/python co_sim/bench/fault_detection.py
+
+Prints medians and spread; no figure here is asserted by a test.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import time
+
+import numpy as np
+
+from ftc_component.fault_detection import (
+    CurrentFaultDetector,
+    expected_detection_latency,
+    false_alarm_bound,
+    in_control_run_length,
+)
+from ftc_component.parameters import N_THRUSTERS, OdinParameters
+from ftc_component.thrusters import motor_current, saturate
+
+__all__ = ["bench_update", "bench_latency", "main"]
+
+SIGMA = 0.05
+PERIOD = 0.01
+
+
+def bench_update(n_updates: int = 20_000, repeats: int = 9) -> np.ndarray:
+    """Seconds per ``update`` of each repeat, on a noisy nominal stream."""
+    rng = np.random.default_rng(0)
+    params = OdinParameters()
+    cmds = rng.uniform(-30.0, 30.0, (n_updates, N_THRUSTERS))
+    currents = motor_current(saturate(cmds, params.thrust_max), np.zeros(8, int), params)
+    currents = currents + SIGMA * rng.standard_normal(currents.shape)
+    det = CurrentFaultDetector(params, current_noise_sigma=SIGMA, period=PERIOD)
+    rows_c = list(cmds)
+    rows_i = list(currents)
+    per_update = np.empty(repeats)
+    for r in range(repeats):
+        det.reset()
+        start = time.perf_counter()
+        for k in range(n_updates):
+            det.update((k + 1) * PERIOD, rows_c[k], rows_i[k])
+        per_update[r] = (time.perf_counter() - start) / n_updates
+    return per_update
+
+
+def bench_latency(level: float, mode: int, n_trials: int = 100, seed: int = 1) -> np.ndarray:
+    """Latencies (s) from onset to declaration, 8 thrusters x ``n_trials``, constant command."""
+    rng = np.random.default_rng(seed)
+    params = OdinParameters()
+    det = CurrentFaultDetector(params, current_noise_sigma=SIGMA, period=PERIOD)
+    cmd = level * np.where(np.arange(N_THRUSTERS) % 2 == 0, 1.0, -1.0)
+    effort = saturate(cmd, params.thrust_max)
+    healthy, faulty = 100, 1000
+    clean_h = motor_current(effort, np.zeros(8, int), params)
+    clean_f = motor_current(effort, np.full(8, mode), params)
+    t_f = healthy * PERIOD
+    out_lat = []
+    for _ in range(n_trials):
+        det.reset()
+        noise = SIGMA * rng.standard_normal((healthy + faulty, N_THRUSTERS))
+        k = 0
+        for _ in range(healthy):
+            det.update((k + 1) * PERIOD, cmd, clean_h + noise[k])
+            k += 1
+        for _ in range(faulty):
+            out = det.update((k + 1) * PERIOD, cmd, clean_f + noise[k])
+            k += 1
+            if all(m == mode for m in out.mode):
+                break
+        out_lat.extend((at - t_f) if at is not None else math.inf for at in out.detected_at)
+    return np.asarray(out_lat)
+
+
+def _cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def main() -> None:
+    """Print the benchmark."""
+    print(f"machine: {_cpu_name()}, python {platform.python_version()}, numpy {np.__version__}")
+    per = bench_update() * 1e6
+    q1, med, q3 = np.percentile(per, [25, 50, 75])
+    print(f"update: median {med:.2f} us, IQR {q1:.2f}-{q3:.2f} us, "
+          f"min {per.min():.2f}, max {per.max():.2f} us ({per.size} repeats x 20000 updates)")
+    print("latency from onset (s), 8 thrusters x 100 trials, sigma 0.05 A, period 10 ms:")
+    print(f"{'mode':>5} {'cmd N':>6} {'expected':>9} {'mean':>7} {'median':>7} "
+          f"{'p95':>7} {'max':>7}")
+    cases = [(1, f) for f in (0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 40.0)]
+    cases += [(2, f) for f in (0.1, 3.0, 40.0)]
+    for mode, level in cases:
+        lat = bench_latency(level, mode)
+        exp = expected_detection_latency(level, mode, current_noise_sigma=SIGMA, period=PERIOD)
+        print(f"{mode:>5} {level:>6.1f} {exp:>9.3f} {lat.mean():>7.3f} {np.median(lat):>7.3f} "
+              f"{np.percentile(lat, 95):>7.3f} {lat.max():>7.3f}")
+    n = 2 * N_THRUSTERS * 100_000
+    worst = min(in_control_run_length(d) for d in np.linspace(0.05, 20.0, 4000))
+    print(f"1000 s nominal run: Ville bound {false_alarm_bound(n):.2e}; "
+          f"Siegmund: shortest ARL0 {worst:.2e} samples -> P ~ {8e5 / worst:.1e}")
+
+
+if __name__ == "__main__":
+    main()

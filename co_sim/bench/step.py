@@ -1,0 +1,298 @@
+"""``ftc-cosim bench``: what a co-simulation step costs, piece by piece, in one process."""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import platform
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from co_sim.bench.control import bench_allocators, bench_controller_step
+from co_sim.bench.fmu import cpu_model
+from co_sim.fmu import variables as fv
+from co_sim.scenario.spec import builtin_scenario
+from ftc_component.parameters import N_THRUSTERS
+
+__all__ = [
+    "bench_bare_exchange",
+    "bench_logging",
+    "bench_sensors",
+    "bench_cosim_step",
+    "bench_step_ratio",
+    "bench_replay",
+    "run_benchmarks",
+    "configure",
+    "run",
+]
+
+
+def _spread(values: list[float]) -> dict[str, float]:
+    q25, med, q75 = np.percentile(values, [25, 50, 75])
+    return {"median_us": float(med), "q25_us": float(q25), "q75_us": float(q75), "n": len(values)}
+
+
+def bench_bare_exchange(
+    fmu_path: Path, *, internal_step: float, n_outputs: int, steps: int = 3000, repeat: int = 9
+) -> dict[str, float]:
+    """Set 8 inputs, ``doStep`` (10 ms), get ``n_outputs`` outputs: the bare FMU exchange.
+
+    Goes through the ODIN FMU's FMI 2 functions as fmpy loads them, with value
+    references and ctypes buffers prepared once: the fastest correct fmpy path.
+    ``internal_step = 0.01`` makes one ``doStep`` a single RK4 step, which with
+    ``n_outputs = 12`` is the "small FMU of the same size" (8 real inputs, 12
+    outputs, one RK4 step) that issue 8 measures the master against.
+    """
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    unzipdir = tempfile.mkdtemp(prefix="odin-bench-")
+    try:
+        extract(str(fmu_path), unzipdir)
+        md = read_model_description(unzipdir)
+        vrs = {v.name: v.valueReference for v in md.modelVariables}
+        fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="bench",
+        )
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.setReal([vrs["internal_step"]], [internal_step])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        in_vr = (ctypes.c_uint32 * len(fv.THRUST_CMD_NAMES))(*[vrs[n] for n in fv.THRUST_CMD_NAMES])
+        names = fv.ETA_NAMES + fv.NU_NAMES + fv.THRUST_NAMES + fv.CURRENT_NAMES
+        out_vr = (ctypes.c_uint32 * n_outputs)(*[vrs[n] for n in names[:n_outputs]])
+        in_buf = (ctypes.c_double * 8)(*([1.0] * 8))
+        out_buf = (ctypes.c_double * n_outputs)()
+        set_real, get_real, do_step = fmu.dll.fmi2SetReal, fmu.dll.fmi2GetReal, fmu.dll.fmi2DoStep
+        comp = fmu.component
+        h = 0.01
+        per_step = []
+        k = 0
+        for _ in range(repeat):
+            start = time.perf_counter()
+            for _ in range(steps):
+                set_real(comp, in_vr, 8, in_buf)
+                do_step(comp, k * h, h, 1)
+                get_real(comp, out_vr, n_outputs, out_buf)
+                k += 1
+            per_step.append((time.perf_counter() - start) / steps * 1e6)
+        fmu.terminate()
+        fmu.freeInstance()
+    finally:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    return _spread(per_step)
+
+
+def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
+    """MCAP logging per step: the step message, ``/tf`` at 20 Hz, a chunk each second.
+
+    Logs as the co-simulation loop does: the finished rows of the step records
+    handed over once per simulated second, the file finished at the end. The
+    records hold seeded random values (full-precision floats compress and format
+    as a run's do; constant rows would flatter both).
+    """
+    from co_sim.log.mcap_log import STEP_FIELDS, RunLogWriter, new_step_records
+
+    rng = np.random.default_rng(2)
+    records = new_step_records(steps)
+    for name, ros_type, count in STEP_FIELDS:
+        if ros_type == "float64":
+            records[name] = rng.standard_normal((steps, count) if count > 1 else steps)
+    records["step"] = np.arange(steps)
+    records["t"] = np.arange(steps) * 0.01
+    per_step = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(repeat):
+            log = RunLogWriter(Path(tmp) / f"{r}.mcap", {"log_format_version": 1}, 10_000_000)
+            start = time.perf_counter()
+            log.open()
+            try:
+                for done in range(log.flush_every, steps + 1, log.flush_every):
+                    log.write_steps(records, done)
+            finally:
+                log.close({"status": "completed"}, records=records, stop=steps)
+            per_step.append((time.perf_counter() - start) / steps * 1e6)
+    return _spread(per_step)
+
+
+def bench_sensors(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
+    """Seeded sensor noise per step (pose, velocity, current), as the loop applies it.
+
+    The noise of the whole run is written into the measurement rows at once and
+    each step adds the truth in place; the figure is that total over the steps.
+    """
+    from co_sim.scenario.sensors import SensorModel
+
+    truth, current = np.zeros(12), np.zeros(N_THRUSTERS)
+    per_step = []
+    for r in range(repeat):
+        sensors = SensorModel(builtin_scenario("case2").noise, seed=r)
+        meas, current_meas = np.zeros((steps, 12)), np.zeros((steps, N_THRUSTERS))
+        start = time.perf_counter()
+        sensors.noise_into(meas, current_meas)
+        for k in range(steps):
+            row = meas[k]
+            row += truth
+            row = current_meas[k]
+            row += current
+        per_step.append((time.perf_counter() - start) / steps * 1e6)
+    return _spread(per_step)
+
+
+def bench_cosim_step(
+    fmu_path: Path, *, period: float = 0.01, repeat: int = 7, log: bool = True
+) -> dict[str, float]:
+    """The whole co-simulation step of Case 2 (sensors, controller, FMU, logging).
+
+    Times ``simulate`` as ``summary.json`` does (SPEC sec. 7); also gives the
+    real-time factor.
+    """
+    from co_sim.run.master import simulate
+
+    scenario = builtin_scenario("case2").with_overrides(control_period_s=period)
+    per_step, rtf = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(repeat):
+            log_path = Path(tmp) / f"{r}.mcap" if log else None
+            result = simulate(scenario, fmu_path=fmu_path, log_path=log_path)
+            per_step.append(result.wall_time_s / result.steps * 1e6)
+            rtf.append(result.summary["real_time_factor"])
+    stats = _spread(per_step)
+    q25, med, q75 = np.percentile(rtf, [25, 50, 75])
+    stats.update(real_time_factor=float(med), rtf_q25=float(q25), rtf_q75=float(q75))
+    return stats
+
+
+def bench_step_ratio(fmu_path: Path, repeat: int = 7) -> dict[str, float]:
+    """Whole Case 2 step over the bare small-FMU exchange, measured in alternation.
+
+    Each repeat times a batch of bare exchanges and then a Case 2 run, so both
+    see the same state of a shared machine; the ratio of each pair is taken and
+    the median and quartiles of those ratios are reported.
+    """
+    ratios = []
+    for _ in range(repeat):
+        bare = bench_bare_exchange(fmu_path, internal_step=0.01, n_outputs=12, repeat=1)
+        whole = bench_cosim_step(fmu_path, repeat=1)
+        ratios.append(whole["median_us"] / bare["median_us"])
+    q25, med, q75 = np.percentile(ratios, [25, 50, 75])
+    return {"median": float(med), "q25": float(q25), "q75": float(q75), "n": len(ratios)}
+
+
+def bench_replay(fmu_path: Path, repeat: int = 5) -> dict[str, float]:
+    """``replay --verify`` of a fresh 30 s, 10 ms Case 2 log against the run that wrote it."""
+    from co_sim.log.mcap_log import read_run_log
+    from co_sim.run.master import simulate
+    from co_sim.run.replay import replay_commands
+
+    run_s, replay_s = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(repeat):
+            path = Path(tmp) / f"{r}.mcap"
+            start = time.perf_counter()
+            simulate(builtin_scenario("case2"), fmu_path=fmu_path, log_path=path)
+            run_s.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            result = replay_commands(read_run_log(path), verify=True)
+            replay_s.append(time.perf_counter() - start)
+            if result.mismatch is not None or result.error is not None:
+                msg = "replay --verify failed on a fresh log during the benchmark"
+                raise RuntimeError(msg)
+    return {
+        "run_s": float(np.median(run_s)),
+        "replay_verify_s": float(np.median(replay_s)),
+        "ratio": float(np.median(np.array(replay_s) / np.array(run_s))),
+    }
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    """Every figure of ``ftc-cosim bench``, as a JSON-ready dict."""
+    from co_sim.fmu.build import ensure_fmu
+
+    fmu = ensure_fmu(2)
+    repeat = 3 if quick else 9
+    small = bench_bare_exchange(fmu, internal_step=0.01, n_outputs=12, repeat=repeat)
+    plant = bench_bare_exchange(fmu, internal_step=0.001, n_outputs=28, repeat=repeat)
+    controller = bench_controller_step(("pinv_fast",), number=2000, repeat=repeat)["pinv_fast"]
+    whole = bench_cosim_step(fmu, repeat=3 if quick else 7)
+    whole_1ms = bench_cosim_step(fmu, period=0.001, repeat=1 if quick else 3)
+    ratio = bench_step_ratio(fmu, repeat=3 if quick else 9)
+    return {
+        "machine": {
+            "processor": cpu_model(),
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "system": f"{platform.system()} {platform.release()}",
+        },
+        "seed": builtin_scenario("case2").seed,
+        "bare_exchange_small_fmu_us": small,
+        "bare_exchange_odin_plant_us": plant,
+        "controller_step_us": controller,
+        "allocators_us": bench_allocators(number=200 if quick else 500, repeat=repeat),
+        "sensors_us": bench_sensors(repeat=repeat),
+        "logging_per_step_us": bench_logging(repeat=repeat),
+        "cosim_step_us": whole,
+        "cosim_step_1ms_us": whole_1ms,
+        "ratio_step_to_small_exchange": ratio["median"],
+        "ratio_step_to_small_exchange_paired": ratio,
+        "real_time_factor_10ms": whole["real_time_factor"],
+        "real_time_factor_1ms": whole_1ms["real_time_factor"],
+        "replay": bench_replay(fmu, repeat=2 if quick else 5),
+    }
+
+
+def _fmt(stats: dict) -> str:
+    return f"{stats['median_us']:8.2f} us  (IQR {stats['q25_us']:.2f}-{stats['q75_us']:.2f})"
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``ftc-cosim bench``."""
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run every benchmark and print it."""
+    result = run_benchmarks(quick=args.quick)
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    m = result["machine"]
+    print(f"machine: {m['processor']}, {m['system']}, Python {m['python']}, numpy {m['numpy']}")
+    print("per step, median (IQR) over repeated batches in this one process:")
+    rows = [
+        ("bare exchange, small FMU (8 in, 12 out, 1 RK4)", result["bare_exchange_small_fmu_us"]),
+        ("bare exchange, ODIN plant (28 out, 10 RK4)", result["bare_exchange_odin_plant_us"]),
+        ("controller step (pinv_fast)", result["controller_step_us"]),
+        *((f"allocator {name}", stats) for name, stats in result["allocators_us"].items()),
+        ("sensor noise", result["sensors_us"]),
+        ("MCAP logging", result["logging_per_step_us"]),
+        ("whole co-simulation step, Case 2, 10 ms", result["cosim_step_us"]),
+        ("whole co-simulation step, Case 2, 1 ms", result["cosim_step_1ms_us"]),
+    ]
+    for label, stats in rows:
+        print(f"  {label:48s} {_fmt(stats)}")
+    r = result["ratio_step_to_small_exchange_paired"]
+    print(
+        f"ratio whole step / small-FMU exchange, measured in alternation: {r['median']:.1f} "
+        f"(IQR {r['q25']:.1f}-{r['q75']:.1f}, {r['n']} pairs)"
+    )
+    print(
+        f"real-time factor with logging: {result['real_time_factor_10ms']:.0f} at 10 ms, "
+        f"{result['real_time_factor_1ms']:.0f} at 1 ms"
+    )
+    rp = result["replay"]
+    print(
+        f"replay --verify of a 30 s log: {rp['replay_verify_s']:.3f} s vs the run's "
+        f"{rp['run_s']:.3f} s (ratio {rp['ratio']:.2f})"
+    )
+    return 0

@@ -1,0 +1,228 @@
+"""``ftc-cosim campaign``: every fault set under each method, on a local pool or Dask."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from co_sim.campaign.runner import (
+    DEFAULT_FAULT_TIME_S,
+    DEFAULT_METHODS,
+    METHODS,
+    ROWS_FILE,
+    SURVIVAL_POSITION_M,
+    SURVIVAL_YAW_DEG,
+    CampaignResult,
+    plan_campaign,
+    run_campaign,
+)
+from co_sim.cli.types import int_at_least, seconds
+from co_sim.errors import UsageError
+from co_sim.scenario.spec import load_scenario
+from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
+
+__all__ = ["configure", "run", "DEFAULT_OUT"]
+
+DEFAULT_OUT = Path("runs") / "campaign"
+"""Default output directory (fixed, so that running the command again resumes)."""
+
+
+def _max_faults(text: str) -> int:
+    value = int_at_least(1, "--max-faults")(text)
+    if value > N_THRUSTERS:
+        msg = f"--max-faults must be <= {N_THRUSTERS} (ODIN has {N_THRUSTERS} thrusters)"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``ftc-cosim campaign``."""
+    parser.epilog = (
+        "methods: "
+        + "; ".join(f"{name}: {spec.description}" for name, spec in METHODS.items())
+        + f". Survival: the run completes and, after the fault, the position error stays "
+        f"under {SURVIVAL_POSITION_M * 100:g} cm and the yaw error under "
+        f"{SURVIVAL_YAW_DEG:g} deg. Rerunning on the same --out resumes an interrupted campaign."
+    )
+    parser.add_argument(
+        "--scenario",
+        default="case2",
+        metavar="SCENARIO",
+        help="base scenario, built-in name or TOML file; its faults are replaced (default case2)",
+    )
+    parser.add_argument(
+        "--max-faults",
+        type=_max_faults,
+        default=3,
+        metavar="N",
+        help="every set of 1..N faulty thrusters (default 3: 92 sets)",
+    )
+    parser.add_argument(
+        "--seeds",
+        type=int_at_least(1, "--seeds"),
+        default=1,
+        metavar="N",
+        help="noise seeds per fault set and method: the scenario's seed + 0..N-1 (default 1)",
+    )
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        choices=tuple(METHODS),
+        default=list(DEFAULT_METHODS),
+        metavar="METHOD",
+        help=f"methods to run, of {', '.join(METHODS)} (default: {' '.join(DEFAULT_METHODS)})",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int_at_least(1, "--workers"),
+        metavar="N",
+        help="local worker processes (default: all CPUs); with --dask local, the cluster's",
+    )
+    parser.add_argument(
+        "--dask",
+        metavar="ADDRESS|local",
+        help="run on a dask.distributed scheduler at ADDRESS, or on a LocalCluster ('local'); "
+        "needs the dask extra",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        default=DEFAULT_OUT,
+        help=f"output directory (default {DEFAULT_OUT})",
+    )
+    parser.add_argument(
+        "--fault-time",
+        type=seconds(allow_zero=True),
+        default=DEFAULT_FAULT_TIME_S,
+        metavar="S",
+        help=f"fault onset (default {DEFAULT_FAULT_TIME_S:g} s)",
+    )
+    parser.add_argument(
+        "--fault-mode",
+        choices=FAILURE_MODE_NAMES,
+        default="lost_propeller",
+        help="plant fault mode of the faulty thrusters (default lost_propeller)",
+    )
+    parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
+    parser.add_argument(
+        "--fmu",
+        type=Path,
+        metavar="PATH",
+        help="the plant FMU to use (default: build or reuse the cached one); on a cluster, "
+        "a path every worker can read",
+    )
+    parser.add_argument("--no-figure", action="store_true", help="skip campaign.png")
+    parser.add_argument(
+        "--force", action="store_true", help="discard a campaign already in DIR and run afresh"
+    )
+
+
+def _executor(args: argparse.Namespace):
+    from co_sim.campaign.executors import DaskExecutor, LocalPoolExecutor
+
+    if args.dask is None:
+        return LocalPoolExecutor(args.workers)
+    if args.dask != "local" and args.workers is not None:
+        msg = "--workers applies to the local pool and to --dask local, not to a scheduler address"
+        raise UsageError(msg)
+    return DaskExecutor(args.dask, args.workers)
+
+
+def _progress_bar(label: str):
+    from tqdm import tqdm
+
+    state: dict = {}
+
+    def update(done: int, total: int) -> None:
+        if "bar" not in state:
+            state["bar"] = tqdm(
+                total=total,
+                desc=label,
+                unit="run",
+                disable=not sys.stderr.isatty(),
+                leave=False,
+                file=sys.stderr,
+            )
+        state["bar"].update(1)
+
+    def close() -> None:
+        if "bar" in state:
+            state["bar"].close()
+
+    return update, close
+
+
+def _report(result: CampaignResult, out_dir: Path) -> None:
+    print(
+        f"campaign: {len(result.rows)} runs ({result.executed} run now, "
+        f"{result.resumed} resumed) in {result.wall_time_s:.1f} s"
+    )
+    for method, total in result.totals.items():
+        counts = ", ".join(
+            f"{n} fault{'s' if n != '1' else ''}: {v['survived']}/{v['runs']}"
+            for n, v in total["by_fault_count"].items()
+        )
+        print(f"  {method}: survived {total['survived']}/{total['runs']} ({counts})")
+    if result.lost:
+        print(
+            f"  {len(result.lost)} run(s) lost by the executor; run the same command again "
+            "to retry them",
+            file=sys.stderr,
+        )
+    print(f"  results in {out_dir}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ftc-cosim campaign``; exit 0 when every run has a row, 1 if some were lost."""
+    base = load_scenario(args.scenario)
+    executor = _executor(args)
+    fmu_path = fmi_version = sha = None
+    if args.fmu is not None:
+        if not args.fmu.is_file():
+            msg = f"FMU {str(args.fmu)!r} does not exist"
+            raise UsageError(msg)
+        fmu_path = args.fmu.resolve()
+    else:
+        from co_sim.fmu.build import ensure_fmu
+
+        fmu_path = ensure_fmu(args.fmi_version).resolve()
+        fmi_version = args.fmi_version
+    from co_sim.hashing import file_sha256
+
+    sha = file_sha256(fmu_path)
+    plan = plan_campaign(
+        base,
+        max_faults=args.max_faults,
+        seeds=args.seeds,
+        methods=args.methods,
+        fault_time_s=args.fault_time,
+        fault_mode=args.fault_mode,
+        plant="fmu",
+        fmu_path=fmu_path,
+        fmi_version=fmi_version,
+        fmu_sha256=sha,
+    )
+    update, close = _progress_bar("campaign")
+    try:
+        result = run_campaign(
+            plan,
+            args.out,
+            executor=executor,
+            force=args.force,
+            figure=not args.no_figure,
+            progress=update,
+        )
+    except KeyboardInterrupt:
+        close()
+        print(
+            f"ftc-cosim campaign: interrupted; the finished runs are in "
+            f"{args.out / ROWS_FILE}: run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        close()
+    _report(result, args.out)
+    return 0 if result.complete else 1

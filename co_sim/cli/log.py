@@ -1,0 +1,67 @@
+"""``ftc-cosim log``: ``info``, ``recover`` and ``export`` of run logs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from co_sim.errors import UsageError
+from co_sim.log.tools import export_csv, log_info, recover_log
+
+FOXGLOVE_LAYOUT = Path(__file__).parents[1] / "data" / "foxglove_layout.json"
+"""Foxglove layout: 3D view of ODIN, reference vs true path, attitude, thrust, current, psi."""
+
+__all__ = ["configure", "run", "FOXGLOVE_LAYOUT"]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``ftc-cosim log``."""
+    sub = parser.add_subparsers(dest="log_command", metavar="ACTION", required=True)
+    info = sub.add_parser("info", help="topics, message counts, duration, scenario, status")
+    info.add_argument("log", type=Path, metavar="LOG")
+    info.add_argument("--json", action="store_true", help="print JSON")
+    recover = sub.add_parser("recover", help="rebuild a cut-off log into a new indexed file")
+    recover.add_argument("log", type=Path, metavar="LOG")
+    recover.add_argument("-o", "--output", type=Path, required=True, metavar="OUT")
+    export = sub.add_parser("export", help="one CSV per topic")
+    export.add_argument("log", type=Path, metavar="LOG")
+    export.add_argument("--csv", type=Path, required=True, metavar="DIR")
+    layout = sub.add_parser("layout", help="write the Foxglove layout for ODIN run logs")
+    layout.add_argument("-o", "--output", type=Path, required=True, metavar="FILE")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the chosen log action; errors are ``LogError`` (exit 2)."""
+    if args.log_command == "info":
+        info = log_info(args.log)
+        if args.json:
+            print(json.dumps(info, indent=2))
+        else:
+            print(
+                f"{info['file']}: scenario {info['scenario']} (seed {info['seed']}), "
+                f"plant {info['plant']}, status {info['status']}"
+            )
+            print(f"  {info['steps']} steps, {info['duration_s']:.3f} s simulated")
+            for topic, count in info["topics"].items():
+                print(f"  {topic}: {count} messages")
+        return 0
+    if args.log_command == "recover":
+        info = recover_log(args.log, args.output)
+        print(
+            f"recovered {info['steps']} steps ({info['messages']} messages, last step at "
+            f"t = {info['last_step_time_s']} s) into {args.output}; scan stopped at "
+            f"{info['scan_stopped_at']}"
+        )
+        return 0
+    if args.log_command == "layout":
+        if args.output.exists():
+            msg = f"{str(args.output)!r} exists; choose another file name"
+            raise UsageError(msg)
+        args.output.write_bytes(FOXGLOVE_LAYOUT.read_bytes())
+        print(args.output)
+        return 0
+    written = export_csv(args.log, args.csv)
+    for path in written:
+        print(path)
+    return 0

@@ -1,0 +1,188 @@
+"""``ftc-cosim replay``: verify a log bit for bit, what-if allocators, closed-loop re-runs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from co_sim.errors import UsageError
+from co_sim.log.mcap_log import read_run_log
+from co_sim.run.replay import provenance_notes, replay_commands, thrust_statistics
+from co_sim.scenario.spec import scenario_from_dict
+from ftc_component.allocation import ALLOCATOR_NAMES
+
+__all__ = ["configure", "run"]
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        msg = f"{text!r} is not a comma-separated list of numbers"
+        raise argparse.ArgumentTypeError(msg) from None
+    if len(values) not in (1, 6) or not all(v > 0 for v in values):
+        msg = f"{text!r}: give 1 or 6 positive values"
+        raise argparse.ArgumentTypeError(msg)
+    return values * 6 if len(values) == 1 else values
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``ftc-cosim replay``."""
+    parser.add_argument("log", type=Path, metavar="LOG")
+    parser.add_argument(
+        "--verify", action="store_true", help="exit 0 only if every command is reproduced exactly"
+    )
+    parser.add_argument(
+        "--allocator",
+        choices=ALLOCATOR_NAMES,
+        help="what-if: another allocator on the logged measurements (open loop)",
+    )
+    parser.add_argument(
+        "--gains",
+        type=_floats,
+        metavar="WN",
+        help="what-if: natural frequencies (rad/s), 1 or 6 comma-separated values",
+    )
+    parser.add_argument("--zeta", type=_floats, help="what-if: damping ratios, 1 or 6 values")
+    parser.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="re-simulate the whole scenario from the log's metadata and compare the logs",
+    )
+    parser.add_argument("--out", type=Path, metavar="DIR", help="where what-if outputs go")
+
+
+def _verify(log) -> int:
+    result = replay_commands(log, verify=True)
+    if result.error is not None:
+        print(f"replay failed: {result.error}", file=sys.stderr)
+        return 1
+    if result.mismatch is not None:
+        print(f"MISMATCH at {result.mismatch.describe()}", file=sys.stderr)
+        return 1
+    print(f"verified: all {result.steps} commands reproduced bit for bit")
+    return 0
+
+
+def _out_dir(args: argparse.Namespace, default_name: str) -> Path:
+    out = args.out if args.out is not None else args.log.parent / default_name
+    if out.exists() and any(out.iterdir()):
+        msg = f"output directory {str(out)!r} is not empty; choose another --out"
+        raise UsageError(msg)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _what_if(log, args: argparse.Namespace) -> int:
+    original = scenario_from_dict(log.run["scenario"], origin="in the log's run record")
+    controller = original.controller.model_dump(mode="json")
+    if args.allocator:
+        controller["allocator"] = args.allocator
+    if args.gains:
+        controller["wn"] = args.gains
+    if args.zeta:
+        controller["zeta"] = args.zeta
+    what_if = original.with_overrides(controller=controller)
+    result = replay_commands(log, what_if)
+    n = result.steps
+    t = log.steps["t"][:n]
+    limit = original.plant_parameters().thrust_max
+    comparison = {
+        "log": str(args.log),
+        "steps": n,
+        "error": result.error,
+        "original": {
+            "controller": original.controller.model_dump(mode="json"),
+            **thrust_statistics(
+                t, log.steps["thrust_cmd"][:n], limit, log.steps["unallocated"][:n]
+            ),
+        },
+        "what_if": {
+            "controller": controller,
+            **thrust_statistics(t, result.thrust_cmd[:n], limit, result.unallocated[:n]),
+        },
+    }
+    out = _out_dir(args, "what_if")
+    with open(out / "comparison.json", "x", encoding="utf-8") as f:
+        json.dump(comparison, f, indent=2)
+        f.write("\n")
+    _plot_what_if(
+        out / "comparison_thrust.png",
+        t,
+        log.steps["thrust_cmd"][:n],
+        result.thrust_cmd[:n],
+        controller["allocator"],
+        original.controller.allocator,
+    )
+    print(f"what-if comparison in {out / 'comparison.json'}")
+    return 0 if result.error is None else 1
+
+
+def _plot_what_if(path, t, original, what_if, new_name, old_name) -> None:
+    from co_sim.plotting import pyplot
+
+    plt = pyplot()
+    fig, axes = plt.subplots(4, 2, figsize=(10, 8.5), sharex=True, sharey=True)
+    for i in range(8):
+        ax = axes[i % 4, i // 4]
+        ax.plot(t, original[:, i], "C0", lw=0.8, label=f"logged ({old_name})")
+        ax.plot(t, what_if[:, i], "C1", lw=0.8, label=f"what-if ({new_name})")
+        ax.set_ylabel(f"F{i + 1} cmd (N)")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(loc="best", fontsize=8)
+    fig.suptitle("Thruster commands on the logged measurement stream (open loop)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _closed_loop(log, args: argparse.Namespace) -> int:
+    from co_sim.run.master import simulate
+
+    scenario = scenario_from_dict(log.run["scenario"], origin="in the log's run record")
+    plant = log.run.get("plant", "fmu")
+    fmu_path = None
+    if plant == "fmu":
+        from co_sim.fmu.build import ensure_fmu
+
+        fmu_path = ensure_fmu(int(log.run.get("fmi_version") or 2))
+    out = _out_dir(args, "closed_loop")
+    from co_sim.hashing import file_sha256
+
+    for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
+        print(f"note: {note}", file=sys.stderr)
+    new_path = out / "log.mcap"
+    simulate(scenario, plant=plant, fmu_path=fmu_path, log_path=new_path)
+    new = read_run_log(new_path)
+    report = {"steps_old": log.n_steps, "steps_new": new.n_steps, "max_abs_difference": {}}
+    n = min(log.n_steps, new.n_steps)
+    identical = log.n_steps == new.n_steps
+    for name in ("eta_true", "nu_true", "thrust_cmd", "thrust", "current"):
+        diff = float(np.max(np.abs(log.steps[name][:n] - new.steps[name][:n]))) if n else 0.0
+        report["max_abs_difference"][name] = diff
+        identical = identical and diff == 0.0
+    report["bytes_identical"] = args.log.read_bytes() == new_path.read_bytes()
+    report["identical"] = identical
+    with open(out / "closed_loop.json", "x", encoding="utf-8") as f:
+        json.dump(report, f, indent=2)
+        f.write("\n")
+    print(json.dumps(report, indent=2))
+    return 0 if identical else 1
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ftc-cosim replay``."""
+    log = read_run_log(args.log)
+    for note in provenance_notes(log):
+        print(f"note: {note}", file=sys.stderr)
+    if args.closed_loop:
+        return _closed_loop(log, args)
+    if args.allocator or args.gains or args.zeta:
+        return _what_if(log, args)
+    return _verify(log)

@@ -1,0 +1,239 @@
+"""``ftc-cosim run``: co-simulate scenarios and write summary, log and figures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from co_sim.cli.types import int_at_least, seconds
+from co_sim.errors import UsageError
+from co_sim.outputs import fresh_dir, prepare_output_dir
+from co_sim.scenario.spec import FAULT_BELIEFS, Scenario, load_scenario
+from ftc_component.allocation import ALLOCATOR_NAMES
+
+__all__ = ["configure", "run", "resolve_scenario", "run_to_directory", "OUTPUT_FILES"]
+
+OUTPUT_FILES = ("summary.json", "log.mcap")
+"""Files a run writes besides its figures; an existing one is never overwritten silently."""
+
+
+def add_scenario_options(parser: argparse.ArgumentParser) -> None:
+    """The scenario overrides shared by ``run`` and other commands."""
+    parser.add_argument(
+        "--seed", type=int_at_least(0, "seed"), help="noise seed (overrides the scenario's)"
+    )
+    parser.add_argument(
+        "--allocator",
+        choices=ALLOCATOR_NAMES,
+        help="thrust allocator (overrides the scenario's)",
+    )
+    parser.add_argument(
+        "--duration", type=seconds(allow_zero=False), metavar="S", help="duration (s)"
+    )
+    parser.add_argument(
+        "--period", type=seconds(allow_zero=False), metavar="S", help="control period (s)"
+    )
+    parser.add_argument(
+        "--fault-belief",
+        choices=FAULT_BELIEFS,
+        help="where Psi comes from: the true faults (the paper) or the current-based detector",
+    )
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``ftc-cosim run``."""
+    parser.add_argument(
+        "scenarios",
+        nargs="+",
+        metavar="SCENARIO",
+        help="built-in name (case1, case2) or a scenario TOML file; several run in turn",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="output directory (default: runs/<scenario>, a fresh one each time)",
+    )
+    parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
+    parser.add_argument("--plant", choices=("fmu", "python"), default="fmu")
+    parser.add_argument(
+        "--master",
+        choices=("native", "libcosim"),
+        default="native",
+        help="native: this package's loop; libcosim: the exported OSP system (plant FMU + "
+        "controller FMU, in DIR/osp) stepped by libcosim (needs the 'osp' extra)",
+    )
+    add_scenario_options(parser)
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    parser.add_argument(
+        "--force", action="store_true", help="replace the outputs of an earlier run in DIR"
+    )
+
+
+def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
+    """Load a scenario and apply the command-line overrides (validated again)."""
+    scenario = load_scenario(spec)
+    changes: dict = {}
+    if getattr(args, "seed", None) is not None:
+        changes["seed"] = args.seed
+    if getattr(args, "duration", None) is not None:
+        changes["duration_s"] = args.duration
+    if getattr(args, "period", None) is not None:
+        changes["control_period_s"] = args.period
+    controller = scenario.controller.model_dump(mode="json")
+    if getattr(args, "allocator", None) is not None:
+        controller["allocator"] = args.allocator
+    if getattr(args, "fault_belief", None) is not None:
+        controller["fault_belief"] = args.fault_belief
+    if controller != scenario.controller.model_dump(mode="json"):
+        changes["controller"] = controller
+    return scenario.with_overrides(**changes) if changes else scenario
+
+
+def _progress_bar(total: int, label: str):
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=total,
+        desc=label,
+        unit="step",
+        disable=not sys.stderr.isatty(),
+        leave=False,
+        file=sys.stderr,
+    )
+    last = [0]
+
+    def update(done: int) -> None:
+        bar.update(done - last[0])
+        last[0] = done
+
+    return bar, update
+
+
+def run_to_directory(
+    scenario: Scenario,
+    out_dir: Path,
+    *,
+    plant: str = "fmu",
+    fmi_version: int = 2,
+    figures: bool = True,
+    force: bool = False,
+    show_progress: bool = True,
+    master: str = "native",
+):
+    """Run one scenario into ``out_dir``: ``summary.json``, ``log.mcap`` and figures.
+
+    ``master="libcosim"`` exports the OSP system into ``out_dir/osp`` and runs it in
+    libcosim (:func:`co_sim.run.libcosim.simulate_libcosim`; FMI 2.0 FMU plant only).
+    """
+    from co_sim.run.master import simulate
+
+    if master == "libcosim" and (plant != "fmu" or fmi_version != 2):
+        msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
+        raise UsageError(msg)
+    prepare_output_dir(out_dir, OUTPUT_FILES, force, "run")
+    fmu_path = None
+    if plant == "fmu":
+        from co_sim.fmu.build import ensure_fmu
+
+        fmu_path = ensure_fmu(fmi_version)
+    if master == "libcosim":
+        from co_sim.osp.system import export_system
+        from co_sim.run.libcosim import load_libcosim, simulate_libcosim
+
+        load_libcosim()  # a missing extra fails before the export
+        export_system(scenario, out_dir / "osp", plant_fmu=fmu_path)
+    bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
+    try:
+        if master == "libcosim":
+            result = simulate_libcosim(
+                scenario, out_dir / "osp", log_path=out_dir / "log.mcap", progress=update
+            )
+        else:
+            result = simulate(
+                scenario,
+                plant=plant,
+                fmu_path=fmu_path,
+                log_path=out_dir / "log.mcap",
+                progress=update,
+            )
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = dict(result.summary)
+    summary["master"] = master
+    summary["log"] = "log.mcap"
+    if figures and result.steps > 0:
+        from co_sim.run.figures import write_run_figures
+
+        arr = {key: value[: result.steps] for key, value in result.arrays.items()}
+        onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
+        paths = write_run_figures(
+            out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
+        )
+        summary["figures"] = [p.name for p in paths]
+    with open(out_dir / "summary.json", "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2, sort_keys=True)
+        f.write("\n")
+    return result
+
+
+def _report(result, out_dir: Path) -> None:
+    s = result.summary
+    # the status's first word here; a stopped run's full reason goes to stderr
+    line = f"{s['scenario']}: {result.status.split(':')[0]}, {result.steps} steps"
+    if "position_error_rms_m" in s:
+        line += (
+            f", position error RMS {s['position_error_rms_m'] * 1e3:.2f} mm"
+            f" (max {s['position_error_max_m'] * 1e3:.2f} mm),"
+            f" attitude RMS {s['attitude_error_rms_deg']:.3f} deg,"
+            f" real-time factor {s['real_time_factor']:.0f}"
+        )
+    print(line)
+    print(f"  results in {out_dir}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ftc-cosim run``; exit 0 when every run completed, 1 otherwise."""
+    scenarios = [resolve_scenario(spec, args) for spec in args.scenarios]
+    names = [s.name for s in scenarios]
+    if len(set(names)) != len(names):
+        msg = f"scenario names must differ to share an output directory: {names}"
+        raise UsageError(msg)
+    results = {}
+    code = 0
+    for scenario in scenarios:
+        if len(scenarios) == 1:
+            out_dir = args.out if args.out is not None else fresh_dir(Path("runs") / scenario.name)
+        else:
+            base = args.out if args.out is not None else fresh_dir(Path("runs") / "-".join(names))
+            out_dir = base / scenario.name
+        result = run_to_directory(
+            scenario,
+            out_dir,
+            plant=args.plant,
+            fmi_version=args.fmi_version,
+            figures=not args.no_figures,
+            force=args.force,
+            master=args.master,
+        )
+        results[scenario.name] = result
+        _report(result, out_dir)
+        if result.status == "interrupted":
+            return 130
+        if not result.completed:
+            print(f"  run stopped: {result.status}", file=sys.stderr)
+            code = 1
+    if len(scenarios) > 1 and not args.no_figures:
+        from co_sim.run.figures import FIGURE_FILES, plot_paths
+
+        arrays = {
+            name: {k: v[: r.steps] for k, v in r.arrays.items()}
+            for name, r in results.items()
+            if r.steps > 0
+        }
+        if arrays:
+            plot_paths(arrays, out_dir.parent / FIGURE_FILES["paths"])
+    return code

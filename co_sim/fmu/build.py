@@ -1,0 +1,326 @@
+"""Build the ODIN plant FMU from ``fmu_src`` and cache it (``ftc-cosim build-fmu``)."""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+
+from co_sim.errors import FmuBuildError, UsageError
+from co_sim.fmu.variables import MODEL_IDENTIFIER
+
+__all__ = [
+    "FMI_VERSIONS",
+    "CACHE_ENV_VAR",
+    "source_dir",
+    "source_files",
+    "cache_dir",
+    "build_fmu",
+    "ensure_fmu",
+    "configure",
+    "run",
+]
+
+FMI_VERSIONS = (2, 3)
+"""The FMI versions the plant is exported as."""
+
+CACHE_ENV_VAR = "ODIN_FTC_CACHE_DIR"
+"""Environment variable naming the FMU cache directory (overrides the default)."""
+
+_HEADERS = ("config.h", "model.h", "variables.h", "fmu.h")
+_COMMON_SOURCES = ("model.c", "variables.c", "fmu.c")
+
+# Compiler settings, written into the CMake cache by fmpy. The build type is
+# Release (-O3). -ffp-contract=off keeps a*b+c from being fused, so that the
+# binary computes what the source says on every machine; -fno-math-errno lets
+# the compiler pair sin/cos (errno is never read). Only the FMI entry points are
+# visible: the FMI headers mark them with visibility("default").
+_CMAKE_OPTIONS = {
+    "CMAKE_C_FLAGS:STRING": (
+        "-Wall -Wextra -Werror -fvisibility=hidden -ffp-contract=off -fno-math-errno"
+    ),
+    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+    "CMAKE_C_STANDARD": "99",
+}
+
+# fmpy.build.build_platform_binary runs CMake with check_call, so its output
+# would go to our stdout; it runs in a child interpreter to capture the output.
+_BUILD_SCRIPT = """\
+import json, sys
+from fmpy.build import build_platform_binary
+args = json.loads(sys.argv[1])
+build_platform_binary(args["unzipdir"], build_dir=args["build_dir"],
+                      cmake_options=args["cmake_options"])
+"""
+
+_BUILD_TIMEOUT_S = 600.0
+
+
+def _check_version(fmi_version: int) -> int:
+    if fmi_version not in FMI_VERSIONS:
+        msg = f"fmi_version must be 2 or 3, got {fmi_version!r}"
+        raise UsageError(msg)
+    return int(fmi_version)
+
+
+def source_dir() -> Path:
+    """The directory holding the FMU's C sources and model descriptions.
+
+    An installed package carries them as ``co_sim/_fmu_src``; a source tree
+    has them in ``<repo>/fmu_src``. The installed copy is preferred.
+
+    Raises
+    ------
+    FmuBuildError
+        If neither directory holds ``config.h``.
+    """
+    here = Path(__file__).resolve().parents[1]  # the co_sim package
+    candidates = (here / "_fmu_src", here.parent / "fmu_src")
+    for candidate in candidates:
+        if (candidate / "config.h").is_file():
+            return candidate
+    msg = f"the FMU sources were not found in {' or '.join(str(c) for c in candidates)}"
+    raise FmuBuildError(msg)
+
+
+def source_files(fmi_version: int = 2) -> tuple[str, ...]:
+    """The C files compiled into the FMI ``fmi_version`` binary (names in ``sources/``)."""
+    version = _check_version(fmi_version)
+    return (*_COMMON_SOURCES, f"fmi{version}.c")
+
+
+def _fmu_inputs(src: Path, version: int) -> list[tuple[Path, str]]:
+    """(file, name inside the FMU) for everything the FMU is assembled from."""
+    files = [(src / f"fmi{version}" / "modelDescription.xml", "modelDescription.xml")]
+    if version == 3:
+        files.append((src / "fmi3" / "buildDescription.xml", "sources/buildDescription.xml"))
+    for name in (*_HEADERS, *source_files(version)):
+        files.append((src / name, f"sources/{name}"))
+    files.append((src / "README.md", "documentation/README.md"))
+    for path, _ in files:
+        if not path.is_file():
+            msg = f"FMU source file {path} is missing"
+            raise FmuBuildError(msg)
+    return files
+
+
+def _binary_dir(version: int) -> str:
+    import fmpy
+
+    return fmpy.platform if version == 2 else fmpy.platform_tuple
+
+
+def _build_env() -> dict[str, str]:
+    """The environment of the build: CMake from the interpreter's bin dir if not on PATH."""
+    env = dict(os.environ)
+    if shutil.which("cmake") is None:
+        bin_dir = Path(sys.executable).parent
+        if (bin_dir / "cmake").exists():
+            env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
+    return env
+
+
+def _compile(unzipdir: Path, build_dir: Path) -> None:
+    args = json.dumps(
+        {
+            "unzipdir": str(unzipdir),
+            "build_dir": str(build_dir),
+            "cmake_options": _CMAKE_OPTIONS,
+        }
+    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", _BUILD_SCRIPT, args],
+            capture_output=True,
+            text=True,
+            env=_build_env(),
+            timeout=_BUILD_TIMEOUT_S,
+            check=False,
+        )
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        msg = f"could not run the FMU build: {exc}"
+        raise FmuBuildError(msg) from exc
+    if proc.returncode != 0:
+        msg = (
+            f"building the FMU failed (exit code {proc.returncode}).\n"
+            f"--- stdout ---\n{proc.stdout}\n--- stderr ---\n{proc.stderr}"
+        )
+        raise FmuBuildError(msg)
+
+
+def _zip_dir(root: Path, target: Path) -> None:
+    with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(root.rglob("*")):
+            if path.is_file():
+                zf.write(path, path.relative_to(root).as_posix())
+
+
+def build_fmu(
+    fmi_version: int = 2,
+    output: Path | None = None,
+    *,
+    overwrite: bool = False,
+    sources: Path | None = None,
+) -> Path:
+    """Assemble, compile and zip the ODIN plant FMU.
+
+    The FMU (``modelDescription.xml``, ``sources/``, ``binaries/<platform>/odin.so``
+    and, for FMI 3.0, ``sources/buildDescription.xml``) is assembled in a
+    temporary directory and compiled with ``fmpy.build.build_platform_binary``
+    (CMake and the system C compiler, warnings as errors).
+
+    Parameters
+    ----------
+    fmi_version : {2, 3}
+        FMI version of the FMU; each FMU has both Co-Simulation and Model Exchange.
+    output : Path, optional
+        Where to write the ``.fmu``; by default a new temporary directory.
+    overwrite : bool, optional
+        Replace an existing file at ``output`` (refused by default).
+    sources : Path, optional
+        Directory of the C sources and XML files; :func:`source_dir` by default.
+
+    Returns
+    -------
+    Path
+        The written FMU.
+
+    Raises
+    ------
+    UsageError
+        If ``fmi_version`` is not 2 or 3, or ``output`` exists and ``overwrite`` is false.
+    FmuBuildError
+        If a source is missing or the compilation fails (the message holds the
+        compiler output).
+    """
+    version = _check_version(fmi_version)
+    if output is not None:
+        output = Path(output)
+        if output.exists() and not overwrite:
+            msg = f"{output} already exists; refusing to overwrite it (use --force)"
+            raise UsageError(msg)
+    src = Path(sources) if sources is not None else source_dir()
+    inputs = _fmu_inputs(src, version)
+    with tempfile.TemporaryDirectory(prefix="odin-fmu-build-") as tmp:
+        unzipdir = Path(tmp) / "fmu"
+        build_dir = Path(tmp) / "build"
+        build_dir.mkdir()
+        for path, name in inputs:
+            target = unzipdir / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, target)
+        _compile(unzipdir, build_dir)
+        library = unzipdir / "binaries" / _binary_dir(version) / f"{MODEL_IDENTIFIER}.so"
+        if not library.is_file():
+            msg = f"the build finished but {library.name} was not installed in {library.parent}"
+            raise FmuBuildError(msg)
+        if output is None:
+            output = Path(tempfile.mkdtemp(prefix="odin-fmu-")) / f"odin-fmi{version}.fmu"
+        output.parent.mkdir(parents=True, exist_ok=True)
+        partial = output.with_name(f".{output.name}.{uuid.uuid4().hex}.part")
+        try:
+            _zip_dir(unzipdir, partial)
+            os.replace(partial, output)
+        finally:
+            partial.unlink(missing_ok=True)
+    return output
+
+
+def cache_dir() -> Path:
+    """The FMU cache: ``$ODIN_FTC_CACHE_DIR``, else ``$XDG_CACHE_HOME/odin-ftc-cosim``
+    (``~/.cache/odin-ftc-cosim`` when ``XDG_CACHE_HOME`` is unset)."""
+    override = os.environ.get(CACHE_ENV_VAR)
+    if override:
+        return Path(override).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base).expanduser() / "odin-ftc-cosim"
+
+
+def _cache_key(src: Path, version: int) -> str:
+    import fmpy
+
+    digest = hashlib.sha256()
+    digest.update(f"fmi{version};{_binary_dir(version)};fmpy {fmpy.__version__};".encode())
+    digest.update(json.dumps(_CMAKE_OPTIONS, sort_keys=True).encode())
+    for path, name in _fmu_inputs(src, version):
+        digest.update(f";{name};{path.stat().st_size};".encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
+    """The cached plant FMU, built on first use.
+
+    The FMU is stored as ``odin-fmi<version>-<hash>.fmu`` in :func:`cache_dir`
+    (or ``cache``), the hash covering the C sources, the XML files, the FMI
+    version, the platform and the compiler options; an edited source therefore
+    builds a new FMU. A build is written under a unique name and renamed into
+    place, so concurrent builds never leave a partial file behind.
+
+    Parameters
+    ----------
+    fmi_version : {2, 3}
+        FMI version of the FMU.
+    cache : Path, optional
+        Cache directory; :func:`cache_dir` by default.
+
+    Returns
+    -------
+    Path
+        The FMU in the cache.
+    """
+    version = _check_version(fmi_version)
+    src = source_dir()
+    directory = Path(cache) if cache is not None else cache_dir()
+    target = directory / f"odin-fmi{version}-{_cache_key(src, version)[:24]}.fmu"
+    if target.is_file() and zipfile.is_zipfile(target):
+        return target
+    directory.mkdir(parents=True, exist_ok=True)
+    partial = directory / f".{target.name}.{os.getpid()}.{uuid.uuid4().hex}.build"
+    try:
+        build_fmu(version, partial, sources=src)
+        os.replace(partial, target)
+    finally:
+        partial.unlink(missing_ok=True)
+    return target
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the ``build-fmu`` options to ``parser``."""
+    parser.add_argument(
+        "--fmi-version",
+        type=int,
+        choices=FMI_VERSIONS,
+        default=2,
+        help="FMI version of the FMU (default: 2)",
+    )
+    parser.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write the FMU here instead of the user cache",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite an existing file at --output",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build (or find in the cache) the FMU and print its path."""
+    if args.output is not None:
+        path = build_fmu(args.fmi_version, args.output, overwrite=args.force)
+    else:
+        path = ensure_fmu(args.fmi_version)
+    print(path)
+    return 0

@@ -1,0 +1,411 @@
+"""The plant side of the loop: the ODIN FMU through fmpy, or the Python reference plant."""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import itertools
+import os
+import shutil
+import tempfile
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+
+from co_sim.errors import PlantError
+from co_sim.fmu import variables as fv
+from co_sim.hashing import file_sha256
+from ftc_component.errors import FtcError
+from ftc_component.parameters import N_THRUSTERS, OdinParameters
+from ftc_component.reference_plant import ReferencePlant
+
+__all__ = ["N_OUTPUTS", "ETA_NU", "THRUST_CURRENT", "CURRENT", "FmuPlant", "PythonPlant"]
+
+_STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+# fmpy's FMI 2 logger proxy (which formats the printf-style varargs) keeps a
+# single Python logger for the whole process, so every instance gets the same
+# logger function and the message is routed to its plant by componentEnvironment.
+_FMI2_ROUTES: dict[int, FmuPlant] = {}
+_FMI2_NEXT_KEY = itertools.count(1)
+
+
+def _fmi2_dispatch(env, instance_name, status, category, message) -> None:
+    plant = _FMI2_ROUTES.get(int(env or 0))
+    if plant is not None:
+        plant._log(status, message)
+
+
+_FMI2_LOGGER = None
+
+
+def _fmi2_callbacks(plant: FmuPlant):
+    global _FMI2_LOGGER
+    from fmpy import fmi2
+
+    if _FMI2_LOGGER is None:
+        _FMI2_LOGGER = fmi2.fmi2CallbackLoggerTYPE(_fmi2_dispatch)
+    key = next(_FMI2_NEXT_KEY)
+    _FMI2_ROUTES[key] = plant
+    plant._route_key = key
+    callbacks = fmi2.fmi2CallbackFunctions()
+    callbacks.logger = _FMI2_LOGGER
+    callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+    callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+    callbacks.componentEnvironment = key
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
+
+
+# FMUs are unpacked once into the user cache, keyed by their SHA-256, and the
+# directory is shared by every instance and process (each instance has its own
+# FMI component): a campaign or a test session does not unzip per run, and
+# nothing is left to clean up at exit. Unpacking goes to a temporary directory
+# renamed into place, so concurrent processes never see half an FMU.
+_EXTRACTED: dict[tuple[str, int, int], tuple[str, object]] = {}
+
+
+def _extracted(fmu_path: Path) -> tuple[str, object]:
+    """``(unzip directory, model description)`` of an FMU, unpacked once."""
+    from co_sim.fmu.build import cache_dir
+
+    try:
+        stat = fmu_path.stat()
+    except OSError as exc:
+        msg = f"cannot read FMU {str(fmu_path)!r}: {exc}"
+        raise PlantError(msg) from None
+    key = (str(fmu_path.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key in _EXTRACTED:
+        return _EXTRACTED[key]
+    target = cache_dir() / "unpacked" / file_sha256(fmu_path)[:32]
+    try:
+        if not (target / "modelDescription.xml").is_file():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            staging = tempfile.mkdtemp(prefix=".unpacking-", dir=target.parent)
+            try:
+                extract(str(fmu_path), staging)
+                os.rename(staging, target)
+            except OSError:
+                if not (target / "modelDescription.xml").is_file():
+                    raise
+            finally:  # another process may have won the rename: drop ours
+                shutil.rmtree(staging, ignore_errors=True)
+        md = read_model_description(str(target))
+    except Exception as exc:
+        msg = f"{str(fmu_path)!r} is not a readable FMU: {exc}"
+        raise PlantError(msg) from None
+    _EXTRACTED[key] = (str(target), md)
+    return _EXTRACTED[key]
+
+
+_OUTPUT_NAMES = fv.ETA_NAMES + fv.NU_NAMES + fv.THRUST_NAMES + fv.CURRENT_NAMES
+"""The FMU outputs a plant sample holds, in order."""
+
+N_OUTPUTS = len(_OUTPUT_NAMES)
+"""Length of a plant sample: ``eta`` (6), ``nu`` (6), ``thrust`` (8), ``current`` (8)."""
+
+_N_ETA_NU = len(fv.ETA_NAMES) + len(fv.NU_NAMES)
+ETA_NU = slice(0, _N_ETA_NU)
+"""``eta`` then ``nu`` within a sample."""
+THRUST_CURRENT = slice(_N_ETA_NU, N_OUTPUTS)
+"""``thrust`` then ``current`` within a sample."""
+CURRENT = slice(N_OUTPUTS - len(fv.CURRENT_NAMES), N_OUTPUTS)
+"""``current`` within a sample."""
+
+
+class FmuPlant:
+    """The ODIN plant FMU (FMI 2.0 or 3.0 Co-Simulation) driven through fmpy.
+
+    Value references are resolved once from the model description; inputs and
+    outputs go through ctypes buffers allocated once, calling the FMU's functions
+    as fmpy loaded them. A ``Discard`` or ``Error`` from the FMU raises
+    :class:`PlantError` carrying the FMU's logged messages.
+
+    Parameters
+    ----------
+    fmu_path : Path
+        The ``.fmu`` file.
+    params : OdinParameters
+        Plant parameters, set as FMU parameters before initialisation.
+    eta0, nu0 : array_like
+        Initial state (NED m, rad; body m/s, rad/s).
+    internal_step : float
+        The FMU's RK4 step (s).
+    """
+
+    def __init__(
+        self,
+        fmu_path: Path,
+        params: OdinParameters,
+        eta0: np.ndarray,
+        nu0: np.ndarray,
+        internal_step: float = 1e-3,
+        start_time: float = 0.0,
+    ):
+        self.fmu_path = Path(fmu_path)
+        self.messages: list[str] = []
+        self._unzipdir, md = _extracted(self.fmu_path)
+        self.fmi_version = int(md.fmiVersion[0])
+        vrs = {v.name: v.valueReference for v in md.modelVariables}
+        self._open(md, vrs, params, eta0, nu0, internal_step, start_time)
+
+    # --- set-up ---------------------------------------------------------------
+    def _log(self, status: int, message: bytes | str) -> None:
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else str(status)
+        self.messages.append(f"[{label}] {text}")
+
+    def _open(self, md, vrs, params, eta0, nu0, internal_step, start_time) -> None:
+        def vr_list(names) -> list[int]:
+            missing = [n for n in names if n not in vrs]
+            if missing:
+                msg = f"FMU {self.fmu_path} lacks variables {missing[:3]}..."
+                raise PlantError(msg)
+            return [vrs[n] for n in names]
+
+        real_in = vr_list(fv.THRUST_CMD_NAMES)
+        eff_in = vr_list(fv.EFFICIENCY_NAMES)
+        fault_in = vr_list(fv.FAULT_NAMES)
+        out_vrs = vr_list(_OUTPUT_NAMES)
+        par_names = list(params.as_dict()) + ["internal_step"]
+        par_values = [*params.as_dict().values(), float(internal_step)]
+        par_names += [*fv.ETA0_NAMES, *fv.NU0_NAMES]
+        par_values += [float(x) for x in eta0] + [float(x) for x in nu0]
+        par_vrs = vr_list(par_names)
+
+        vr_t = ctypes.c_uint32
+        self._cmd_vr = (vr_t * N_THRUSTERS)(*real_in)
+        self._eff_vr = (vr_t * N_THRUSTERS)(*eff_in)
+        self._fault_vr = (vr_t * N_THRUSTERS)(*fault_in)
+        self._out_vr = (vr_t * len(out_vrs))(*out_vrs)
+        self._cmd_buf = (ctypes.c_double * N_THRUSTERS)()
+        self._eff_buf = (ctypes.c_double * N_THRUSTERS)()
+        self._fault_buf = (ctypes.c_int32 * N_THRUSTERS)()
+        self._out_buf = (ctypes.c_double * len(out_vrs))()
+        # a numpy view of the output buffer: one copy per sample, no Python lists
+        self._out_view = np.ctypeslib.as_array(self._out_buf)
+        self._cmd_view = np.ctypeslib.as_array(self._cmd_buf)
+        self._n_out = len(out_vrs)
+
+        if self.fmi_version == 2:
+            self._open_fmi2(md, par_vrs, par_values, start_time)
+        else:
+            self._open_fmi3(md, par_vrs, par_values, start_time)
+
+    def _open_fmi2(self, md, par_vrs, par_values, start_time) -> None:
+        from fmpy import fmi2
+
+        self._callbacks = _fmi2_callbacks(self)
+        fmu = fmi2.FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="odin",
+        )
+        self._fmu = fmu
+        self._call_fmi(lambda: fmu.instantiate(callbacks=self._callbacks, loggingOn=False))
+        self._call_fmi(lambda: fmu.setupExperiment(startTime=start_time))
+        self._call_fmi(lambda: fmu.setReal(par_vrs, par_values))
+        self._call_fmi(fmu.enterInitializationMode)
+        self._call_fmi(fmu.exitInitializationMode)
+        dll = fmu.dll
+        self._bind_exchange(
+            fmu.component,
+            dll.fmi2SetReal,
+            dll.fmi2SetInteger,
+            dll.fmi2GetReal,
+            dll.fmi2DoStep,
+            sized=False,
+            step_tail=(1,),
+        )
+
+    def _open_fmi3(self, md, par_vrs, par_values, start_time) -> None:
+        from fmpy import fmi3
+
+        self._log_cb = fmi3.fmi3LogMessageCallback(
+            lambda env, status, cat, msg: self._log(status, msg)
+        )
+        fmu = fmi3.FMU3Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="odin",
+        )
+        self._fmu = fmu
+        self._call_fmi(lambda: fmu.instantiate(loggingOn=False, logMessage=self._log_cb))
+        self._call_fmi(lambda: fmu.setFloat64(par_vrs, par_values))
+        self._call_fmi(lambda: fmu.enterInitializationMode(startTime=start_time))
+        self._call_fmi(fmu.exitInitializationMode)
+        # doStep's four output arguments, allocated once
+        outs = (fmi3.fmi3Boolean(), fmi3.fmi3Boolean(), fmi3.fmi3Boolean(), fmi3.fmi3Float64())
+        self._fmi3_step_outputs = outs
+        dll = fmu.dll
+        self._bind_exchange(
+            fmu.component,
+            dll.fmi3SetFloat64,
+            dll.fmi3SetInt32,
+            dll.fmi3GetFloat64,
+            dll.fmi3DoStep,
+            sized=True,
+            step_tail=(True, *(ctypes.byref(o) for o in outs)),
+        )
+
+    def _bind_exchange(self, comp, set_real, set_int, get_real, do_step, *, sized, step_tail):
+        """Bind the per-step FMU calls to the buffers allocated once.
+
+        FMI 2 and 3 differ only in names, in FMI 3's value-count argument
+        (``sized``) and in what follows ``doStep``'s step size (``step_tail``).
+        """
+        n8, nout = N_THRUSTERS, self._n_out
+
+        def sized_args(vr, n, buf):
+            return (comp, vr, n, buf, n) if sized else (comp, vr, n, buf)
+
+        cmd = sized_args(self._cmd_vr, n8, self._cmd_buf)
+        eff = sized_args(self._eff_vr, n8, self._eff_buf)
+        fault = sized_args(self._fault_vr, n8, self._fault_buf)
+        out = sized_args(self._out_vr, nout, self._out_buf)
+        # partials of the ctypes functions: called without a Python frame of their own
+        self._raw_set_cmd = partial(set_real, *cmd)
+        self._raw_set_faults = lambda: set_real(*eff) or set_int(*fault)
+        self._raw_step = partial(do_step, comp)
+        self._step_tail = step_tail
+        self._raw_get = partial(get_real, *out)
+
+    def _call_fmi(self, call) -> None:
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            call()
+        except FMICallException as exc:
+            msg = f"FMU call failed during set-up: {exc}; FMU said: {self._last_messages()}"
+            raise PlantError(msg) from None
+
+    def _last_messages(self) -> str:
+        return " | ".join(self.messages[-3:]) or "(no message)"
+
+    def _check(self, status: int, what: str, t: float) -> None:
+        if status > 1:
+            label = _STATUS_LABELS[status] if status < len(_STATUS_LABELS) else str(status)
+            msg = f"FMU {what} returned {label} at t = {t:.6f} s: {self._last_messages()}"
+            raise PlantError(msg)
+
+    # --- the loop's interface ---------------------------------------------------
+    def set_faults(self, fault: np.ndarray, efficiency: np.ndarray, t: float = 0.0) -> None:
+        """Set the fault modes and efficiencies (held until changed)."""
+        self._fault_buf[:] = [int(f) for f in fault]
+        self._eff_buf[:] = [float(e) for e in efficiency]
+        self._check(self._raw_set_faults(), "fault/efficiency input", t)
+
+    def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
+        """Set the commanded thruster forces (N) for the next step."""
+        self._cmd_view[:] = thrust_cmd
+        status = self._raw_set_cmd()
+        if status > 1:
+            self._check(status, "thrust_cmd input", t)
+
+    def do_step(self, t: float, h: float) -> None:
+        """One communication step ``[t, t+h)``; raises :class:`PlantError` on Discard/Error."""
+        status = self._raw_step(t, h, *self._step_tail)
+        if status > 1:
+            self._check(status, "doStep", t)
+
+    def exchange(self, thrust_cmd: np.ndarray, t: float, h: float) -> None:
+        """:meth:`set_thrust_cmd`, :meth:`do_step` and :meth:`sample` in one call.
+
+        The master's per-step path: the outputs land in the buffer
+        :meth:`sample` returns. Raises :class:`PlantError` as those three do.
+        """
+        self._cmd_view[:] = thrust_cmd
+        status = self._raw_set_cmd()
+        if status > 1:
+            self._check(status, "thrust_cmd input", t)
+        status = self._raw_step(t, h, *self._step_tail)
+        if status > 1:
+            self._check(status, "doStep", t)
+        status = self._raw_get()
+        if status > 1:
+            self._check(status, "get outputs", t + h)
+
+    def sample(self) -> np.ndarray:
+        """Read the outputs: ``[eta (6), nu (6), thrust (8), current (8)]``.
+
+        Returns a view of the FMU's output buffer (no copy), valid until the next
+        call: copy what must outlive it.
+        """
+        status = self._raw_get()
+        if status > 1:
+            self._check(status, "get outputs", float("nan"))
+        return self._out_view
+
+    def close(self) -> None:
+        """Terminate and free the FMU instance; safe to call twice."""
+        fmu = getattr(self, "_fmu", None)
+        if fmu is not None:
+            self._fmu = None
+            # an FMU in the error state may refuse terminate; free it regardless
+            with contextlib.suppress(Exception):
+                fmu.terminate()
+            with contextlib.suppress(Exception):
+                fmu.freeInstance()
+        _FMI2_ROUTES.pop(getattr(self, "_route_key", 0), None)
+
+
+class PythonPlant:
+    """The Python reference plant behind the same interface as :class:`FmuPlant`."""
+
+    def __init__(
+        self,
+        params: OdinParameters,
+        eta0: np.ndarray,
+        nu0: np.ndarray,
+        internal_step: float = 1e-3,
+    ):
+        self._plant = ReferencePlant(params, internal_step, eta0=eta0, nu0=nu0)
+        self._outputs = np.zeros(N_OUTPUTS)
+        self.fmi_version = None
+        self.messages: list[str] = []
+
+    def set_faults(self, fault: np.ndarray, efficiency: np.ndarray, t: float = 0.0) -> None:
+        """Set the fault modes and efficiencies (held until changed)."""
+        p = self._plant
+        self._guard(lambda: p.set_inputs(p.thrust_cmd, fault, efficiency), "fault input", t)
+
+    def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
+        """Set the commanded thruster forces (N) for the next step."""
+        self._guard(lambda: self._plant.set_inputs(thrust_cmd), "thrust_cmd input", t)
+
+    def do_step(self, t: float, h: float) -> None:
+        """One step ``[t, t+h)``; raises :class:`PlantError` as the FMU would."""
+        self._guard(lambda: self._plant.do_step(h), "doStep", t)
+
+    def exchange(self, thrust_cmd: np.ndarray, t: float, h: float) -> None:
+        """:meth:`set_thrust_cmd`, :meth:`do_step` and :meth:`sample` in one call."""
+        self.set_thrust_cmd(thrust_cmd, t)
+        self.do_step(t, h)
+        self.sample()
+
+    def _guard(self, call, what: str, t: float) -> None:
+        try:
+            call()
+        except FtcError as exc:
+            self.messages.append(str(exc))
+            msg = f"Python plant {what} failed at t = {t:.6f} s: {exc}"
+            raise PlantError(msg) from None
+
+    def sample(self) -> np.ndarray:
+        """The outputs ``[eta (6), nu (6), thrust (8), current (8)]`` (a reused buffer)."""
+        out = self._outputs
+        p = self._plant
+        out[0:12] = p.state[:12]
+        out[12:20] = p.thrust
+        out[20:28] = p.current
+        return out
+
+    def close(self) -> None:
+        """Nothing to release."""

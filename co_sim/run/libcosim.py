@@ -1,0 +1,310 @@
+"""A second, independent master: the exported OSP system stepped by libcosim (libcosimpy)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from co_sim.fmu.variables import indexed_names
+from co_sim.hashing import file_sha256
+from co_sim.log.mcap_log import RunLogWriter, new_step_records, thruster_positions
+from co_sim.osp.controller_fmu import COMMAND_DELAY, recent_messages
+from co_sim.osp.errors import MissingExtraError, OspError, require_extra
+from co_sim.osp.system import (
+    CONTROLLER_NAME,
+    FAULTS_FILE,
+    PLANT_NAME,
+    SYSTEM_FILE,
+    check_system,
+    read_system,
+)
+from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
+from co_sim.scenario.build import FaultSchedule
+from co_sim.scenario.spec import Scenario
+from ftc_component.dynamics import thruster_config_matrix
+from ftc_component.parameters import N_DOF, N_THRUSTERS
+
+__all__ = ["COMMAND_DELAY_STEPS", "load_libcosim", "simulate_libcosim"]
+
+COMMAND_DELAY_STEPS = 1
+"""libcosim's fixed-step algorithm is Jacobi: every simulator steps ``[t_k, t_{k+1})``
+on inputs transferred at ``t_k``, so the command the controller computes from the
+sample at ``t_k`` reaches the plant for ``[t_{k+1}, t_{k+2})``; the plant's first
+interval has the controller's start outputs (zero thrust)."""
+
+_LOG_LEVEL_SET = False
+
+# The controller FMU's outputs read after each step, in this order.
+_CONTROLLER_REALS = (
+    ("eta", N_DOF),
+    ("nu", N_DOF),
+    ("thrust_cmd", N_THRUSTERS),
+    ("psi", N_THRUSTERS),
+    ("unallocated", N_DOF),
+    ("eta_meas", N_DOF),
+    ("nu_meas", N_DOF),
+    ("current_meas", N_THRUSTERS),
+    ("x_d", N_DOF),
+    ("x_d_dot", N_DOF),
+    ("x_d_ddot", N_DOF),
+    ("fdi_detected_at", N_THRUSTERS),
+    ("sample_time", 1),
+)
+_CONTROLLER_INTEGERS = (("held_dofs", N_DOF), ("fdi_mode", N_THRUSTERS))
+_PLANT_REALS = (("thrust", N_THRUSTERS), ("current", N_THRUSTERS))
+_PLANT_INTEGERS = (("fault", N_THRUSTERS),)
+
+
+def load_libcosim():
+    """Import libcosimpy and load its ``libcosimc``; return the modules used here.
+
+    Raises
+    ------
+    MissingExtraError
+        When libcosimpy is not installed, or its native library does not load on
+        this platform.
+    """
+    require_extra("libcosimpy", "run the system in libcosim")
+    try:
+        from libcosimpy import CosimExecution, CosimLogging, CosimManipulator, CosimObserver
+        from libcosimpy._internal import libcosimc
+
+        libcosimc()
+    except OSError as exc:
+        msg = (
+            f"libcosimpy is installed but its libcosimc library does not load on this "
+            f"platform: {exc}"
+        )
+        raise MissingExtraError(msg) from None
+    global _LOG_LEVEL_SET
+    if not _LOG_LEVEL_SET:
+        # libcosim logs at info level by default, one line per FMI call at debug
+        CosimLogging.log_output_level(CosimLogging.CosimLogLevel.WARNING)
+        _LOG_LEVEL_SET = True
+    return CosimExecution, CosimManipulator, CosimObserver
+
+
+def _last_error() -> str:
+    from libcosimpy._internal import get_last_error_message
+
+    return get_last_error_message() or "(libcosim gave no message)"
+
+
+def _references(execution, index: int, blocks) -> list[int]:
+    by_name = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    refs = []
+    for base, count in blocks:
+        names = [base] if count == 1 and base in by_name else indexed_names(base, count)
+        missing = [n for n in names if n not in by_name]
+        if missing:
+            msg = f"simulator {index} lacks variables {missing[:3]}"
+            raise OspError(msg)
+        refs += [by_name[n] for n in names]
+    return refs
+
+
+def _split(values, blocks) -> dict[str, np.ndarray]:
+    array = np.asarray(values)
+    out, i = {}, 0
+    for base, count in blocks:
+        out[base] = array[i : i + count]
+        i += count
+    return out
+
+
+def _restore_path(saved: list[str]) -> None:
+    """Drop the ``sys.path`` entries pythonfmu added (one per controller instance)."""
+    before = set(saved)
+    sys.path[:] = [p for p in sys.path if p in before]
+
+
+def _open_execution(system_file: Path, faults_file: Path):
+    CosimExecution, CosimManipulator, CosimObserver = load_libcosim()
+    try:
+        execution = CosimExecution.CosimExecution.from_osp_config_file(str(system_file))
+    except AssertionError as exc:  # libcosimpy 0.0.6 reports a failed load this way
+        msg = f"libcosim rejected {str(system_file)!r}: {str(exc) or _last_error()}"
+        raise OspError(msg) from None
+    observer = CosimObserver.CosimObserver.create_last_value()
+    manager = CosimManipulator.CosimManipulator.create_scenario_manager()
+    if not (execution.add_observer(observer) and execution.add_manipulator(manager)):
+        msg = f"libcosim refused an observer or manipulator: {_last_error()}"
+        raise OspError(msg)
+    if faults_file.is_file() and not execution.load_scenario(manager, str(faults_file)):
+        msg = f"libcosim rejected the fault scenario {str(faults_file)!r}: {_last_error()}"
+        raise OspError(msg)
+    return execution, observer, manager
+
+
+def simulate_libcosim(
+    scenario: Scenario,
+    system_dir: Path,
+    *,
+    log_path: Path | None = None,
+    progress: Callable[[int], None] | None = None,
+    stop: Callable[[int, float], bool] | None = None,
+) -> RunResult:
+    """Run ``scenario``'s exported OSP system in libcosim, one control period per step.
+
+    libcosim loads ``OspSystemStructure.xml`` as it is and applies ``faults.json``
+    with its scenario manager; this function only steps the execution and reads
+    every variable it logs through a last-value observer: the controller's inputs
+    (the true state it sampled at ``t_k``) and diagnostics, the plant's delivered
+    thrust, current and fault inputs. The arrays, log and summary have the layout
+    of :func:`co_sim.run.master.simulate`; the coupling is libcosim's (see
+    :data:`COMMAND_DELAY_STEPS`), which :func:`co_sim.run.master.simulate` reproduces with
+    ``command_delay_steps=1``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario the system was exported for (checked against the system).
+    system_dir : Path
+        Directory written by :func:`co_sim.osp.system.export_system`.
+    log_path, progress, stop
+        As for :func:`co_sim.run.master.simulate`.
+
+    Returns
+    -------
+    RunResult
+        As :func:`co_sim.run.master.simulate`; a failed step gives status
+        ``controller_error: ...`` (the controller FMU's message) or
+        ``plant_error: ...`` (libcosim's message).
+
+    Raises
+    ------
+    MissingExtraError
+        When libcosimpy is not available.
+    OspError
+        When the system is incomplete, not the scenario's, or rejected by libcosim.
+    """
+    system_dir = Path(system_dir)
+    system_file = system_dir / SYSTEM_FILE
+    desc = read_system(system_file)
+    controller_values = check_system(desc, scenario)
+    if int(controller_values[COMMAND_DELAY]) != COMMAND_DELAY_STEPS:
+        msg = (
+            f"{system_file}: the controller's {COMMAND_DELAY} must be {COMMAND_DELAY_STEPS} "
+            "under libcosim's Jacobi stepping"
+        )
+        raise OspError(msg)
+    h = scenario.control_period_s
+    n_steps = scenario.steps
+    schedule = FaultSchedule(scenario)
+    plant_sha = file_sha256(desc.sources[PLANT_NAME])
+    record = run_record(scenario, "fmu", 2, plant_sha)
+    record.update(
+        master="libcosim",
+        command_delay_steps=COMMAND_DELAY_STEPS,
+        controller_fmu_sha256=file_sha256(desc.sources[CONTROLLER_NAME]),
+    )
+    saved_path = list(sys.path)
+    try:
+        execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)
+        ci = execution.slave_index_from_instance_name(CONTROLLER_NAME)
+        pi = execution.slave_index_from_instance_name(PLANT_NAME)
+        c_real = _references(execution, ci, _CONTROLLER_REALS)
+        c_int = _references(execution, ci, _CONTROLLER_INTEGERS)
+        c_bool = _references(execution, ci, (("saturated", 1),))
+        p_real = _references(execution, pi, _PLANT_REALS)
+        p_int = _references(execution, pi, _PLANT_INTEGERS)
+        log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+    except BaseException:
+        execution = None
+        _restore_path(saved_path)
+        raise
+    rec = new_step_records(n_steps)
+    params = scenario.plant_parameters()
+    thruster_xyz = thruster_positions(thruster_config_matrix(params))
+    detected_at: list[float | None] = [None] * N_THRUSTERS
+    status = "completed"
+    done = 0
+    progress_every = max(1, n_steps // 100)
+    recent_messages(CONTROLLER_NAME)  # forget messages of an earlier instance
+    wall_start = time.perf_counter()
+    try:
+        for k in range(n_steps):
+            t = k * h
+            if stop is not None and stop(k, t):
+                status = "stopped"
+                break
+            changed = schedule.apply(k)
+            if log is not None and (changed or k == 0):
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
+            if not execution.step():
+                reason = _last_error()
+                messages = recent_messages(CONTROLLER_NAME)
+                if messages:
+                    status = f"controller_error: {messages[-1]}"
+                else:
+                    status = f"plant_error: libcosim: {reason}"
+                break
+            c = _split(observer.last_real_values(ci, c_real), _CONTROLLER_REALS)
+            ci_vals = _split(observer.last_integer_values(ci, c_int), _CONTROLLER_INTEGERS)
+            saturated = bool(observer.last_boolean_values(ci, c_bool)[0])
+            p = _split(observer.last_real_values(pi, p_real), _PLANT_REALS)
+            fault = np.asarray(observer.last_integer_values(pi, p_int), dtype=np.int64)
+            if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
+                status = (
+                    f"plant_error: libcosim step {k} out of step with the scenario: sample "
+                    f"time {c['sample_time'][0]!r} s (expected {t!r}), plant faults "
+                    f"{fault.tolist()} (expected {schedule.fault.tolist()})"
+                )
+                break
+            for i in range(N_THRUSTERS):
+                declared = c["fdi_detected_at"][i]
+                if detected_at[i] is None and declared >= 0.0:
+                    detected_at[i] = float(declared)
+                    if log is not None:
+                        log.write_fdi_event(k, i + 1, int(ci_vals["fdi_mode"][i]), "fault_declared")
+            row = rec[k]
+            row["step"] = k
+            row["t"] = t
+            row["eta_true"] = c["eta"]
+            row["nu_true"] = c["nu"]
+            for name in ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot", "thrust_cmd"):
+                row[name] = c[name]
+            row["thrust"] = p["thrust"]
+            row["current"] = p["current"]
+            for name in ("current_meas", "psi", "unallocated"):
+                row[name] = c[name]
+            row["fault"] = fault
+            row["held_dofs"] = ci_vals["held_dofs"]
+            row["saturated"] = saturated
+            if log is not None:
+                log.write_steps(rec, k + 1)
+            done = k + 1
+            if progress is not None and done % progress_every == 0:
+                progress(done)
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        del execution  # unloads both FMUs
+        _restore_path(saved_path)
+        arrays = step_arrays(rec[:done])
+        stats = summarize_errors(scenario, arrays, done)
+        if log is not None:
+            log.close(
+                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
+            )
+        wall = time.perf_counter() - wall_start
+    summary = run_summary(
+        scenario,
+        done=done,
+        plant="fmu",
+        fmi_version=2,
+        fmu_sha256=plant_sha,
+        stats=stats,
+        schedule=schedule,
+        detected_at=detected_at,
+        wall=wall,
+        status=status,
+        command_delay_steps=COMMAND_DELAY_STEPS,
+    )
+    summary["master"] = "libcosim"
+    summary["controller_fmu_sha256"] = record["controller_fmu_sha256"]
+    return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)

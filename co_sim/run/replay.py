@@ -1,0 +1,192 @@
+"""Replay: drive the control block from a logged measurement stream."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from co_sim import __version__
+from co_sim.log.mcap_log import RunLog
+from co_sim.scenario.build import build_controller, build_detector
+from co_sim.scenario.spec import Scenario, scenario_from_dict
+from ftc_component.errors import FtcError
+
+__all__ = [
+    "Mismatch",
+    "ReplayResult",
+    "replay_commands",
+    "thrust_statistics",
+    "provenance_notes",
+]
+
+
+@dataclass
+class Mismatch:
+    """The first step where a replayed value differs from the logged one."""
+
+    step: int
+    t: float
+    field: str
+    index: int
+    logged: float
+    replayed: float
+
+    def describe(self) -> str:
+        """One line naming step, field, element and difference."""
+        diff = self.replayed - self.logged
+        return (
+            f"step {self.step} (t = {self.t:.6f} s): {self.field}[{self.index + 1}] "
+            f"logged {self.logged!r}, replayed {self.replayed!r} (difference {diff:.3e})"
+        )
+
+
+@dataclass
+class ReplayResult:
+    """Commands the control block produced on the logged stream."""
+
+    scenario: Scenario
+    thrust_cmd: np.ndarray
+    unallocated: np.ndarray
+    saturated: np.ndarray
+    held_dofs: np.ndarray
+    psi: np.ndarray
+    mismatch: Mismatch | None = None
+    error: str | None = None
+    steps: int = 0
+    notes: list[str] = field(default_factory=list)
+
+
+def provenance_notes(log: RunLog, fmu_sha256: str | None = None) -> list[str]:
+    """Differences between the log's origin and this installation, said up front."""
+    notes = []
+    version = log.run.get("package_version")
+    if version != __version__:
+        notes.append(
+            f"log written by package version {version}, replaying with {__version__}: "
+            "results may differ"
+        )
+    logged_sha = log.run.get("fmu_sha256")
+    if fmu_sha256 is not None and logged_sha is not None and logged_sha != fmu_sha256:
+        notes.append(
+            f"log written with FMU sha256 {logged_sha[:12]}..., this FMU is "
+            f"{fmu_sha256[:12]}...: a closed-loop re-run may differ"
+        )
+    return notes
+
+
+def _first_difference(logged: np.ndarray, replayed: np.ndarray) -> int | None:
+    """Index of the first element that differs bit for bit (NaN-safe), or None."""
+    a = np.ascontiguousarray(logged, dtype=np.float64).view(np.uint64)
+    b = np.ascontiguousarray(replayed, dtype=np.float64).view(np.uint64)
+    diff = np.flatnonzero(a != b)
+    return int(diff[0]) if diff.size else None
+
+
+def replay_commands(
+    log: RunLog,
+    scenario: Scenario | None = None,
+    *,
+    verify: bool = False,
+    use_logged_psi: bool = True,
+) -> ReplayResult:
+    """Feed the logged measurements, references and beliefs through the control block.
+
+    Parameters
+    ----------
+    log : RunLog
+        The log read back by :func:`co_sim.log.mcap_log.read_run_log`.
+    scenario : Scenario, optional
+        The controller configuration; by default the log's own scenario. A what-if
+        passes a modified copy (another allocator, other gains).
+    verify : bool
+        Stop at the first command that is not reproduced bit for bit.
+    use_logged_psi : bool
+        Use the logged fault belief; otherwise re-run the scenario's detector on the
+        logged currents (with the oracle, the logged belief is always used).
+    """
+    if scenario is None:
+        scenario = scenario_from_dict(log.run["scenario"], origin="in the log's run record")
+    steps = log.steps
+    n = log.n_steps
+    controller = build_controller(scenario)
+    detector = None if use_logged_psi else build_detector(scenario)
+    thrust_cmd = np.zeros((n, 8))
+    unallocated = np.zeros((n, 6))
+    saturated = np.zeros(n, dtype=bool)
+    held = np.zeros((n, 6), dtype=np.int64)
+    psi_used = np.zeros((n, 8))
+    result = ReplayResult(scenario, thrust_cmd, unallocated, saturated, held, psi_used)
+    last_cmd = np.zeros(8)
+    for k in range(n):
+        t = float(steps["t"][k])
+        if detector is not None:
+            psi = detector.update(t, last_cmd, steps["current_meas"][k]).psi
+        else:
+            psi = steps["psi"][k]
+        try:
+            out = controller.step(
+                t,
+                steps["eta_meas"][k],
+                steps["nu_meas"][k],
+                steps["x_d"][k],
+                steps["x_d_dot"][k],
+                steps["x_d_ddot"][k],
+                psi,
+            )
+        except FtcError as exc:
+            result.error = f"step {k} (t = {t:.6f} s): controller error: {exc}"
+            break
+        thrust_cmd[k] = out.thrust_cmd
+        unallocated[k] = out.unallocated
+        saturated[k] = out.saturated
+        held[k, list(out.held_dofs)] = 1
+        psi_used[k] = psi
+        last_cmd = out.thrust_cmd
+        result.steps = k + 1
+        if verify:
+            for name, logged, replayed in (
+                ("psi", steps["psi"][k], psi_used[k]),
+                ("thrust_cmd", steps["thrust_cmd"][k], thrust_cmd[k]),
+            ):
+                i = _first_difference(logged, replayed)
+                if i is not None:
+                    result.mismatch = Mismatch(k, t, name, i, float(logged[i]), float(replayed[i]))
+                    return result
+    return result
+
+
+def thrust_statistics(
+    t: np.ndarray,
+    thrust_cmd: np.ndarray,
+    limit: float,
+    unallocated: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Peak and RMS command per thruster, time at the limit, unallocated wrench.
+
+    Parameters
+    ----------
+    t : ndarray (n,)
+        Step times (s), uniformly spaced.
+    thrust_cmd : ndarray (n, 8)
+        Commanded forces (N).
+    limit : float
+        Thruster limit (N); a step "saturates" when any ``|command| >= limit``.
+    unallocated : ndarray (n, 6), optional
+        Wrench the allocator could not produce (task-space acceleration units).
+    """
+    n = len(t)
+    period = float(t[1] - t[0]) if n > 1 else 0.0
+    at_limit = np.any(np.abs(thrust_cmd) >= limit * (1.0 - 1e-12), axis=1)
+    stats: dict[str, Any] = {
+        "thrust_peak_N": [float(x) for x in np.max(np.abs(thrust_cmd), axis=0)],
+        "thrust_rms_N": [float(x) for x in np.sqrt(np.mean(thrust_cmd**2, axis=0))],
+        "saturation_time_s": float(np.count_nonzero(at_limit) * period),
+    }
+    if unallocated is not None:
+        norm = np.linalg.norm(unallocated, axis=1)
+        stats["unallocated_rms"] = float(math.sqrt(float(np.mean(norm**2))))
+        stats["unallocated_max"] = float(np.max(norm))
+    return stats

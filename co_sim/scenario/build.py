@@ -1,0 +1,111 @@
+"""What a scenario builds: controller, trajectory, detector, fault schedule, initial state."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from co_sim.scenario.spec import Scenario
+from ftc_component.parameters import FAULT_MODES, N_THRUSTERS
+
+__all__ = [
+    "FaultSchedule",
+    "build_controller",
+    "build_trajectory",
+    "build_detector",
+    "initial_state",
+]
+
+
+class FaultSchedule:
+    """The scenario's plant fault events, resolved to control steps.
+
+    ``apply(k)`` returns True when the plant's fault modes or efficiencies change at
+    step ``k``; :attr:`fault` and :attr:`efficiency` then hold the new values,
+    which act over ``[k h, (k+1) h)`` and after.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.fault = np.zeros(N_THRUSTERS, dtype=np.int64)
+        self.efficiency = np.ones(N_THRUSTERS)
+        self._events: dict[int, list] = {}
+        for event in scenario.faults:
+            self._events.setdefault(scenario.fault_step(event), []).append(event)
+        self.event_steps = frozenset(self._events)
+        """The steps at which :meth:`apply` changes something."""
+        self.onsets: dict[int, float] = {
+            e.thruster: scenario.fault_step(e) * scenario.control_period_s
+            for e in scenario.faults
+            if e.mode != "healthy"
+        }
+
+    def apply(self, k: int) -> bool:
+        """Update the fault state for step ``k``; True if anything changed."""
+        events = self._events.get(k)
+        if not events:
+            return False
+        for event in events:
+            i = event.thruster - 1
+            self.fault[i] = FAULT_MODES[event.mode]
+            if event.efficiency is not None:
+                self.efficiency[i] = event.efficiency
+        return True
+
+    def oracle_psi(self) -> np.ndarray:
+        """The paper's fault belief: 1 for a working thruster, 0 for a failed one."""
+        return np.where(self.fault == 0, 1.0, 0.0)
+
+
+def build_controller(scenario: Scenario):
+    """The :class:`ftc_component.controller.TaskSpaceController` the scenario configures.
+
+    The controller's model is the plant's parameters with ``M_A``, ``C_A`` and
+    ``D`` scaled by ``controller.hydro_scale`` (Case 2: 1.25).
+    """
+    from ftc_component.controller import Gains, TaskSpaceController
+
+    spec = scenario.controller
+    gains = Gains.from_natural_frequency(np.array(spec.wn), np.array(spec.zeta))
+    return TaskSpaceController(
+        scenario.plant_parameters(),
+        gains=gains,
+        hydro_scale=spec.hydro_scale,
+        allocator=spec.allocator,
+        degrade=spec.degrade,
+        thrust_limit=spec.thrust_limit_N,
+    )
+
+
+def build_trajectory(scenario: Scenario):
+    """The reference trajectory object of the scenario."""
+    from ftc_component.trajectory import CircleTrajectory, HoldTrajectory
+
+    spec = scenario.trajectory
+    attitude = np.radians(spec.attitude_deg)
+    if spec.kind == "circle":
+        return CircleTrajectory(
+            diameter=spec.diameter_m, period=spec.period_s, depth=spec.depth_m, attitude=attitude
+        )
+    return HoldTrajectory(pose=(0.0, 0.0, spec.depth_m, *attitude))
+
+
+def build_detector(scenario: Scenario):
+    """The current-based fault detector, or None for the oracle belief."""
+    if scenario.controller.fault_belief != "detector":
+        return None
+    from ftc_component.fault_detection import CurrentFaultDetector
+
+    return CurrentFaultDetector(
+        scenario.plant_parameters(),
+        current_noise_sigma=max(scenario.noise.current_std_A, 1e-3),
+        period=scenario.control_period_s,
+    )
+
+
+def initial_state(scenario: Scenario, trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """On the reference with its velocity, plus the scenario's offsets (deg -> rad)."""
+    eta0, nu0 = trajectory.initial_state()
+    eta_offset = np.array(scenario.initial.eta_offset, dtype=float)
+    nu_offset = np.array(scenario.initial.nu_offset, dtype=float)
+    eta_offset[3:] = np.radians(eta_offset[3:])
+    nu_offset[3:] = np.radians(nu_offset[3:])
+    return eta0 + eta_offset, nu0 + nu_offset

@@ -1,0 +1,311 @@
+"""Scenarios: the one resolved, validated description of a co-simulation run."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from co_sim.errors import ScenarioError
+from ftc_component.allocation import ALLOCATOR_NAMES, DEFAULT_ALLOCATOR
+from ftc_component.controller import DEFAULT_WN, DEFAULT_ZETA
+from ftc_component.parameters import (
+    FAULT_MODE_NAMES,
+    N_DOF,
+    N_THRUSTERS,
+    PITCH_LIMIT_DEG,
+    OdinParameters,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "FAULT_BELIEFS",
+    "TrajectorySpec",
+    "NoiseSpec",
+    "FaultEvent",
+    "InitialSpec",
+    "ControllerSpec",
+    "PlantSpec",
+    "Scenario",
+    "builtin_scenario",
+    "BUILTIN_SCENARIOS",
+    "load_scenario",
+    "scenario_from_dict",
+]
+
+SCHEMA_VERSION = 1
+"""Version of the scenario layout (stored in every log's ``run`` record)."""
+
+FAULT_BELIEFS = ("oracle", "detector")
+"""Where the controller's Psi comes from: the true faults (the paper) or the detector."""
+
+# pydantic is used for validation because it gives, for free, what a scenario file
+# needs: unknown keys rejected (extra="forbid"), strict types (no "1" for 1), and
+# an error location naming the offending key (e.g. ``faults.0.thruster``).
+_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+SixFloats = Annotated[list[FiniteFloat], Field(min_length=N_DOF, max_length=N_DOF)]
+SixPositive = Annotated[list[PositiveFloat], Field(min_length=N_DOF, max_length=N_DOF)]
+
+
+class TrajectorySpec(BaseModel):
+    """Reference trajectory: SPEC sec. 5's horizontal circle, or station keeping."""
+
+    model_config = _STRICT
+    kind: Literal["circle", "hold"] = "circle"
+    diameter_m: PositiveFloat = 2.0
+    period_s: PositiveFloat = 30.0
+    depth_m: FiniteFloat = 0.0
+    attitude_deg: Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)] = [0.0, 0.0, 90.0]
+
+    @field_validator("attitude_deg")
+    @classmethod
+    def _attitude_pitch(cls, value: list[float]) -> list[float]:
+        if abs(value[1]) >= PITCH_LIMIT_DEG:
+            msg = (
+                f"pitch {value[1]} deg is at the Euler singularity"
+                f" (|pitch| < {PITCH_LIMIT_DEG} deg)"
+            )
+            raise ValueError(msg)
+        return value
+
+
+class NoiseSpec(BaseModel):
+    """Sensor noise (SPEC sec. 5): biased Gaussian, per axis."""
+
+    model_config = _STRICT
+    position_mean_m: FiniteFloat = 1.0e-3
+    position_std_m: NonNegFloat = 1.5e-3
+    attitude_mean_deg: FiniteFloat = 0.1
+    attitude_std_deg: NonNegFloat = 0.1
+    linear_velocity_std_mps: NonNegFloat = 0.0
+    angular_velocity_std_dps: NonNegFloat = 0.0
+    current_std_A: NonNegFloat = 0.05
+
+
+class FaultEvent(BaseModel):
+    """One scheduled plant change: a thruster's fault mode and/or efficiency at a time."""
+
+    model_config = _STRICT
+    thruster: Annotated[int, Field(ge=1, le=N_THRUSTERS)]
+    time_s: NonNegFloat
+    mode: Literal[FAULT_MODE_NAMES] = "lost_propeller"
+    efficiency: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
+
+
+class InitialSpec(BaseModel):
+    """Offsets added to the start-on-reference initial state (SPEC sec. 5 starts on it)."""
+
+    model_config = _STRICT
+    eta_offset: SixFloats = [0.0] * N_DOF
+    """Pose offset: x, y, z (m) and roll, pitch, yaw (deg)."""
+    nu_offset: SixFloats = [0.0] * N_DOF
+    """Body velocity offset: u, v, w (m/s) and p, q, r (deg/s)."""
+
+
+class ControllerSpec(BaseModel):
+    """The control block's configuration (SPEC sec. 4-5)."""
+
+    model_config = _STRICT
+    allocator: Literal[ALLOCATOR_NAMES] = DEFAULT_ALLOCATOR
+    degrade: bool = False
+    hydro_scale: PositiveFloat = 1.0
+    wn: SixPositive = list(DEFAULT_WN)
+    zeta: SixPositive = [DEFAULT_ZETA] * N_DOF
+    thrust_limit_N: PositiveFloat | None = None
+    fault_belief: Literal[FAULT_BELIEFS] = "oracle"
+
+
+class PlantSpec(BaseModel):
+    """Plant parameters that differ from ODIN's defaults, and the internal RK4 step."""
+
+    model_config = _STRICT
+    internal_step_s: PositiveFloat = 1.0e-3
+    parameters: dict[str, FiniteFloat] = {}
+
+    @field_validator("parameters")
+    @classmethod
+    def _known_parameters(cls, value: dict[str, float]) -> dict[str, float]:
+        known = set(OdinParameters().as_dict())
+        unknown = sorted(set(value) - known)
+        if unknown:
+            msg = f"unknown plant parameter(s) {unknown}; known: {sorted(known)}"
+            raise ValueError(msg)
+        OdinParameters(**value)  # range checks, raises ConfigurationError (a ValueError)
+        return value
+
+
+class Scenario(BaseModel):
+    """A fully resolved co-simulation scenario.
+
+    Every field has a value: built-ins, TOML files and command-line overrides all
+    produce one of these, and it is what the log's ``run`` record stores and what
+    replay and campaigns read back.
+    """
+
+    model_config = _STRICT
+    name: Annotated[str, Field(min_length=1)]
+    schema_version: Literal[1] = SCHEMA_VERSION
+    duration_s: PositiveFloat = 30.0
+    control_period_s: PositiveFloat = 0.01
+    seed: Annotated[int, Field(ge=0)] = 0
+    trajectory: TrajectorySpec = TrajectorySpec()
+    noise: NoiseSpec = NoiseSpec()
+    faults: list[FaultEvent] = []
+    initial: InitialSpec = InitialSpec()
+    controller: ControllerSpec = ControllerSpec()
+    plant: PlantSpec = PlantSpec()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        steps = self.duration_s / self.control_period_s
+        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            msg = (
+                f"duration_s = {self.duration_s} is not a whole number of control periods "
+                f"of {self.control_period_s} s"
+            )
+            raise ValueError(msg)
+        if self.control_period_s > self.duration_s:
+            msg = "control_period_s is longer than duration_s"
+            raise ValueError(msg)
+        if len(self.faults) > N_THRUSTERS:
+            msg = f"{len(self.faults)} faults listed but ODIN has only {N_THRUSTERS} thrusters"
+            raise ValueError(msg)
+        seen: set[tuple[int, float]] = set()
+        for event in self.faults:
+            key = (event.thruster, event.time_s)
+            if key in seen:
+                msg = f"thruster {event.thruster} has two fault events at t = {event.time_s} s"
+                raise ValueError(msg)
+            seen.add(key)
+        return self
+
+    # --- derived quantities -------------------------------------------------------
+    @property
+    def steps(self) -> int:
+        """Number of control steps."""
+        return round(self.duration_s / self.control_period_s)
+
+    @property
+    def period_ns(self) -> int:
+        """Control period in integer nanoseconds (log time is ``k * period_ns``)."""
+        return round(self.control_period_s * 1e9)
+
+    def plant_parameters(self) -> OdinParameters:
+        """The plant's :class:`OdinParameters`."""
+        return OdinParameters(**self.plant.parameters)
+
+    def fault_step(self, event: FaultEvent) -> int:
+        """First control step ``k`` with ``k h >= event.time_s`` (the fault acts from then)."""
+        return math.ceil(event.time_s / self.control_period_s - 1e-9)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready, fully resolved form (round-trips through :func:`scenario_from_dict`)."""
+        return self.model_dump(mode="json")
+
+    def with_overrides(self, **changes: Any) -> Scenario:
+        """A validated copy with top-level fields replaced (``controller=...`` etc.)."""
+        data = self.to_dict()
+        for key, value in changes.items():
+            if isinstance(value, BaseModel):
+                value = value.model_dump(mode="json")
+            data[key] = value
+        return scenario_from_dict(data)
+
+
+def _format_validation_error(exc: ValidationError, origin: str) -> str:
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(part) for part in err["loc"]) or "(top level)"
+        text = err["msg"]
+        if err["type"] == "extra_forbidden":
+            text = "unknown key"
+        elif text.startswith("Value error, "):
+            text = text[len("Value error, ") :]
+        lines.append(f"{loc}: {text}")
+    return f"invalid scenario {origin}: " + "; ".join(lines)
+
+
+def scenario_from_dict(data: dict[str, Any], origin: str = "") -> Scenario:
+    """Validate a scenario from plain data (a TOML table or a log's ``run`` record).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the offending key, for unknown keys, wrong types and out-of-range values.
+    """
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        msg = _format_validation_error(exc, origin or "data")
+        raise ScenarioError(msg) from None
+
+
+def _case1() -> Scenario:
+    return Scenario(name="case1", seed=1)
+
+
+def _case2() -> Scenario:
+    faults = [
+        FaultEvent(thruster=1, time_s=12.0, mode="lost_propeller"),
+        FaultEvent(thruster=8, time_s=12.0, mode="lost_propeller"),
+    ]
+    return Scenario(
+        name="case2", seed=2, faults=faults, controller=ControllerSpec(hydro_scale=1.25)
+    )
+
+
+BUILTIN_SCENARIOS = {"case1": _case1, "case2": _case2}
+"""Built-in scenarios of SPEC sec. 5 by name."""
+
+
+def builtin_scenario(name: str) -> Scenario:
+    """The built-in scenario ``name`` (``case1`` or ``case2``)."""
+    try:
+        return BUILTIN_SCENARIOS[name]()
+    except KeyError:
+        msg = f"no built-in scenario {name!r}; built-ins: {sorted(BUILTIN_SCENARIOS)}"
+        raise ScenarioError(msg) from None
+
+
+def load_scenario(spec: str | Path) -> Scenario:
+    """A built-in by name, or a scenario TOML file by path.
+
+    A file's missing ``name`` defaults to the file's stem.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown name, an unreadable or malformed file, or invalid content.
+    """
+    text = str(spec)
+    if text in BUILTIN_SCENARIOS:
+        return builtin_scenario(text)
+    path = Path(text)
+    if not path.exists():
+        msg = (
+            f"scenario {text!r} is neither a built-in ({', '.join(sorted(BUILTIN_SCENARIOS))}) "
+            "nor an existing file"
+        )
+        raise ScenarioError(msg)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        msg = f"cannot read scenario file {text!r}: {exc}"
+        raise ScenarioError(msg) from None
+    except tomllib.TOMLDecodeError as exc:
+        msg = f"scenario file {text!r} is not valid TOML: {exc}"
+        raise ScenarioError(msg) from None
+    data.setdefault("name", path.stem)
+    return scenario_from_dict(data, origin=f"file {text!r}")

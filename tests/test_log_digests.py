@@ -1,0 +1,91 @@
+"""Case 1 and Case 2 logs stay byte-identical to those of a recorded commit.
+
+The digests below were recorded from commit ``1a7a66e`` (the last one before the
+regrouping into rooms by job) with ``ftc-cosim run case1 case2 --no-figures`` for
+FMI 2 and FMI 3 on the native master and with ``--master libcosim``. A log's
+``run`` record carries the SHA-256 of the plant FMU (and of the controller FMU for
+libcosim), which differs from build to build; the digest is taken over the file's
+bytes with those 64-character hashes overwritten by as many zeros, so every other
+byte (messages, chunk CRCs, index, summary) counts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from co_sim.cli import main as cli_main
+
+RECORDED_AT = "1a7a66e"
+"""The commit the digests come from."""
+
+DIGESTS = {
+    ("native", 2, "case1"): "6746e9b631e4f6ce6ec8469c297c1ff0dc42bb907db3085dae351027ffde44b3",
+    ("native", 2, "case2"): "c6985bef6de1968d8d541ac451ce97fa1ec325c8166a6f918d605a2bdefe2d41",
+    ("native", 3, "case1"): "bb4818272b2803a8f4d249cab5eb8576b9812df0341388379ddd55e99777d5a1",
+    ("native", 3, "case2"): "07196eb387a5d9b06d25c6ab241b3cf01ca129030fd6b6a1ac3a2dfac9c28e5d",
+    ("libcosim", 2, "case1"): "5d3cc2a1c68614e912ad6617cc1ee8a7c269adb78bf0aa17e6193c9ebd98d08f",
+    ("libcosim", 2, "case2"): "dd542523c9e293dcfdbf7654f6e4e01bb43a6d797e7a26a78bd9bee7293faa0d",
+}
+
+_BUILD_HASH_KEYS = ("fmu_sha256", "controller_fmu_sha256")
+
+
+def masked_log_digest(path: Path) -> str:
+    """SHA-256 of a log's bytes with the build-dependent FMU hashes zeroed."""
+    data = path.read_bytes()
+    with path.open("rb") as stream:
+        run = next(m for m in make_reader(stream).iter_metadata() if m.name == "run")
+    for key in _BUILD_HASH_KEYS:
+        value = run.metadata.get(key)
+        if value not in (None, "", "null"):
+            value = json.loads(value) if value.startswith('"') else value
+            assert len(value) == 64, f"{key} is not a SHA-256 hex digest: {value!r}"
+            assert data.count(value.encode()) == 1
+            data = data.replace(value.encode(), b"0" * 64)
+    return hashlib.sha256(data).hexdigest()
+
+
+def _libcosim_available() -> bool:
+    try:
+        from co_sim.run.libcosim import load_libcosim
+
+        load_libcosim()
+    except Exception:  # noqa: BLE001 - any failure means the master is unavailable here
+        return False
+    return True
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_native_logs_equal_the_recorded_commit(fmu_env, tmp_path, fmi_version):
+    out = tmp_path / f"fmi{fmi_version}"
+    argv = ["run", "case1", "case2", "--fmi-version", str(fmi_version), "--no-figures"]
+    assert cli_main([*argv, "--out", str(out)]) == 0
+    for case in ("case1", "case2"):
+        digest = masked_log_digest(out / case / "log.mcap")
+        assert digest == DIGESTS[("native", fmi_version, case)], (case, RECORDED_AT)
+
+
+@pytest.mark.skipif(not _libcosim_available(), reason="libcosimpy is not usable here")
+def test_libcosim_logs_equal_the_recorded_commit(fmu_env, tmp_path):
+    out = tmp_path / "libcosim"
+    argv = ["run", "case1", "case2", "--master", "libcosim", "--no-figures"]
+    assert cli_main([*argv, "--out", str(out)]) == 0
+    for case in ("case1", "case2"):
+        digest = masked_log_digest(out / case / "log.mcap")
+        assert digest == DIGESTS[("libcosim", 2, case)], (case, RECORDED_AT)
+
+
+def test_the_mask_leaves_every_other_byte_counted(fmu_env, tmp_path):
+    out = tmp_path / "one"
+    assert cli_main(["run", "case1", "--duration", "1", "--no-figures", "--out", str(out)]) == 0
+    log = out / "log.mcap"
+    before = masked_log_digest(log)
+    data = bytearray(log.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    log.write_bytes(bytes(data))
+    assert masked_log_digest(log) != before
