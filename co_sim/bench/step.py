@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import argparse
 import ctypes
-import json
 import platform
 import shutil
 import tempfile
@@ -27,8 +25,6 @@ __all__ = [
     "bench_step_ratio",
     "bench_replay",
     "run_benchmarks",
-    "configure",
-    "run",
 ]
 
 
@@ -248,51 +244,3 @@ def run_benchmarks(quick: bool = False) -> dict:
         "real_time_factor_1ms": whole_1ms["real_time_factor"],
         "replay": bench_replay(fmu, repeat=2 if quick else 5),
     }
-
-
-def _fmt(stats: dict) -> str:
-    return f"{stats['median_us']:8.2f} us  (IQR {stats['q25_us']:.2f}-{stats['q75_us']:.2f})"
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``ftc-cosim bench``."""
-    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
-    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
-
-
-def run(args: argparse.Namespace) -> int:
-    """Run every benchmark and print it."""
-    result = run_benchmarks(quick=args.quick)
-    if args.json:
-        print(json.dumps(result, indent=2))
-        return 0
-    m = result["machine"]
-    print(f"machine: {m['processor']}, {m['system']}, Python {m['python']}, numpy {m['numpy']}")
-    print("per step, median (IQR) over repeated batches in this one process:")
-    rows = [
-        ("bare exchange, small FMU (8 in, 12 out, 1 RK4)", result["bare_exchange_small_fmu_us"]),
-        ("bare exchange, ODIN plant (28 out, 10 RK4)", result["bare_exchange_odin_plant_us"]),
-        ("controller step (pinv_fast)", result["controller_step_us"]),
-        *((f"allocator {name}", stats) for name, stats in result["allocators_us"].items()),
-        ("sensor noise", result["sensors_us"]),
-        ("MCAP logging", result["logging_per_step_us"]),
-        ("whole co-simulation step, Case 2, 10 ms", result["cosim_step_us"]),
-        ("whole co-simulation step, Case 2, 1 ms", result["cosim_step_1ms_us"]),
-    ]
-    for label, stats in rows:
-        print(f"  {label:48s} {_fmt(stats)}")
-    r = result["ratio_step_to_small_exchange_paired"]
-    print(
-        f"ratio whole step / small-FMU exchange, measured in alternation: {r['median']:.1f} "
-        f"(IQR {r['q25']:.1f}-{r['q75']:.1f}, {r['n']} pairs)"
-    )
-    print(
-        f"real-time factor with logging: {result['real_time_factor_10ms']:.0f} at 10 ms, "
-        f"{result['real_time_factor_1ms']:.0f} at 1 ms"
-    )
-    rp = result["replay"]
-    print(
-        f"replay --verify of a 30 s log: {rp['replay_verify_s']:.3f} s vs the run's "
-        f"{rp['run_s']:.3f} s (ratio {rp['ratio']:.2f})"
-    )
-    return 0

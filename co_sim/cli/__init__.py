@@ -7,7 +7,6 @@ import importlib
 import sys
 
 from co_sim import __version__
-from co_sim.errors import UsageError
 from ftc_component.errors import FtcError
 
 __all__ = ["main", "build_parser"]
@@ -16,7 +15,7 @@ __all__ = ["main", "build_parser"]
 # ``configure(parser)`` and ``run(args) -> int``; modules are imported lazily so
 # that ``ftc-cosim --help`` stays fast.
 _COMMANDS: dict[str, tuple[str, str]] = {
-    "build-fmu": ("co_sim.fmu.build", "build the ODIN plant FMU and print its path"),
+    "build-fmu": ("co_sim.cli.build_fmu", "build the ODIN plant FMU and print its path"),
     "run": ("co_sim.cli.run", "co-simulate scenarios; write summary.json, log.mcap, figures"),
     "replay": ("co_sim.cli.replay", "re-run the controller from a log: verify, what-if"),
     "log": ("co_sim.cli.log", "inspect, recover and export run logs"),
@@ -27,7 +26,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "export-system": ("co_sim.cli.export_system", "write plant + controller as an OSP system"),
     "campaign": ("co_sim.cli.campaign", "every fault set x method: survival table, CSV, grid"),
-    "bench": ("co_sim.bench.step", "time the co-simulation step and its parts on this machine"),
+    "bench": ("co_sim.cli.bench", "time the co-simulation step and its parts on this machine"),
 }
 
 
@@ -57,10 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args._run(args))
-    except UsageError as exc:
-        print(f"ftc-cosim {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except FtcError as exc:
+    except FtcError as exc:  # UsageError, ScenarioError, LogError, ... : bad input
         print(f"ftc-cosim {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

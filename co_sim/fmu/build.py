@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import os
@@ -25,8 +24,6 @@ __all__ = [
     "cache_dir",
     "build_fmu",
     "ensure_fmu",
-    "configure",
-    "run",
 ]
 
 FMI_VERSIONS = (2, 3)
@@ -291,36 +288,3 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
     finally:
         partial.unlink(missing_ok=True)
     return target
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the ``build-fmu`` options to ``parser``."""
-    parser.add_argument(
-        "--fmi-version",
-        type=int,
-        choices=FMI_VERSIONS,
-        default=2,
-        help="FMI version of the FMU (default: 2)",
-    )
-    parser.add_argument(
-        "--output",
-        type=Path,
-        default=None,
-        metavar="PATH",
-        help="write the FMU here instead of the user cache",
-    )
-    parser.add_argument(
-        "--force",
-        action="store_true",
-        help="overwrite an existing file at --output",
-    )
-
-
-def run(args: argparse.Namespace) -> int:
-    """Build (or find in the cache) the FMU and print its path."""
-    if args.output is not None:
-        path = build_fmu(args.fmi_version, args.output, overwrite=args.force)
-    else:
-        path = ensure_fmu(args.fmi_version)
-    print(path)
-    return 0

@@ -1,0 +1,43 @@
+"""``ftc-cosim build-fmu``: build the plant FMU (or find it in the cache) and print its path."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from co_sim.fmu.build import FMI_VERSIONS, build_fmu, ensure_fmu
+
+__all__ = ["configure", "run"]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the ``build-fmu`` options to ``parser``."""
+    parser.add_argument(
+        "--fmi-version",
+        type=int,
+        choices=FMI_VERSIONS,
+        default=2,
+        help="FMI version of the FMU (default: 2)",
+    )
+    parser.add_argument(
+        "--output",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write the FMU here instead of the user cache",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite an existing file at --output",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build (or find in the cache) the FMU and print its path."""
+    if args.output is not None:
+        path = build_fmu(args.fmi_version, args.output, overwrite=args.force)
+    else:
+        path = ensure_fmu(args.fmi_version)
+    print(path)
+    return 0
