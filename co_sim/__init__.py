@@ -2,9 +2,5 @@
 
 __all__ = ["__version__"]
 
-try:
-    from importlib.metadata import PackageNotFoundError, version
-
-    __version__ = version("odin-ftc-cosim")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
+__version__ = "0.1.0"
+"""The package version: the one place it is written (pyproject.toml reads it from here)."""

@@ -1,5 +1,6 @@
 """Scenario validation: built-ins, TOML files, overrides and clear rejections."""
 
+import re
 import textwrap
 
 import pytest
@@ -114,3 +115,61 @@ def test_with_overrides_validates():
     assert s.with_overrides(seed=5).seed == 5
     with pytest.raises(ScenarioError, match=r"control_period_s"):
         s.with_overrides(control_period_s=-1.0)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["../../x", "/abs/path", "a/b", "..", ".hidden", "", "x" * 101, "tab\there", "new\nline"],
+)
+def test_a_name_that_is_not_a_plain_file_name_is_refused(name):
+    data = builtin_scenario("case1").to_dict() | {"name": name}
+    with pytest.raises(ScenarioError, match=r"name: "):
+        scenario_from_dict(data)
+
+
+@pytest.mark.parametrize("name", ["case2", "jammed-thruster-3", "my run 2", "v1.2+fix", "_x"])
+def test_plain_file_names_are_accepted(name):
+    data = builtin_scenario("case1").to_dict() | {"name": name}
+    assert scenario_from_dict(data).name == name
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"control_period_s": 1e-12, "duration_s": 1e-9}, r"control_period_s: .*shortest"),
+        ({"duration_s": 1e9}, r"1e\+11 steps, more than the 5,000,000"),
+        ({"duration_s": 50_000.01, "control_period_s": 0.01}, r"more than the 5,000,000"),
+    ],
+)
+def test_absurd_lengths_are_refused_before_anything_is_allocated(changes, match):
+    with pytest.raises(ScenarioError, match=match):
+        builtin_scenario("case1").with_overrides(**changes)
+
+
+def test_the_longest_run_allowed_is_accepted():
+    scenario = builtin_scenario("case1").with_overrides(duration_s=50_000.0)
+    assert scenario.steps == 5_000_000
+
+
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({}, []),
+        ({"duration_s": 5.0}, [r"faults\.0: thruster 1's event at 12 s .* end at 5 s", "faults.1"]),
+        ({"duration_s": 12.0}, ["faults.0", "faults.1"]),
+        (
+            {
+                "faults": [
+                    {"thruster": 3, "time_s": 5.0, "mode": "jammed"},
+                    {"thruster": 3, "time_s": 9.0, "mode": "healthy"},
+                ]
+            },
+            [r"thruster 3 has 2 fault events \(t = 5, 9 s\)"],
+        ),
+    ],
+)
+def test_notices_say_what_will_not_act_as_it_may_seem(changes, expected):
+    notes = builtin_scenario("case2").with_overrides(**changes).notices()
+    assert len(notes) == len(expected), notes
+    for note, pattern in zip(notes, expected, strict=True):
+        assert re.search(pattern, note), (pattern, note)

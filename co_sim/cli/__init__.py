@@ -12,8 +12,8 @@ from ftc_component.errors import FtcError
 __all__ = ["main", "build_parser"]
 
 # Subcommand name -> (module, one-line help). Each module defines
-# ``configure(parser)`` and ``run(args) -> int``; modules are imported lazily so
-# that ``ftc-cosim --help`` stays fast.
+# ``configure(parser)`` and ``run(args) -> int``; only the module of the command
+# that runs is imported (see build_parser).
 _COMMANDS: dict[str, tuple[str, str]] = {
     "build-fmu": ("co_sim.cli.build_fmu", "build the ODIN plant FMU and print its path"),
     "run": ("co_sim.cli.run", "co-simulate scenarios; write summary.json, log.mcap, figures"),
@@ -30,8 +30,20 @@ _COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand configured."""
+def _chosen_command(argv: list[str]) -> str | None:
+    """The subcommand ``argv`` names: its first word that is a command's name."""
+    return next((word for word in argv if word in _COMMANDS), None)
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser; only the command ``argv`` names is configured.
+
+    Every command is listed (for ``--help``), but a command's module, with what it
+    imports (numpy, fmpy, matplotlib, python-control, ...), is imported only for
+    the command that runs, so ``ftc-cosim --help`` and each command start fast.
+    With ``argv=None`` every command is configured.
+    """
+    chosen = None if argv is None else _chosen_command(argv)
     parser = argparse.ArgumentParser(
         prog="ftc-cosim",
         description="Fault-tolerant control of the ODIN AUV in FMI co-simulation.",
@@ -39,10 +51,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module_name, help_text) in _COMMANDS.items():
-        module = importlib.import_module(module_name)
         sub_parser = sub.add_parser(name, help=help_text, description=help_text)
-        module.configure(sub_parser)
-        sub_parser.set_defaults(_run=module.run)
+        if argv is None or name == chosen:
+            module = importlib.import_module(module_name)
+            module.configure(sub_parser)
+            sub_parser.set_defaults(_run=module.run)
     return parser
 
 
@@ -52,8 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     Exit codes: 0 success, 1 a run that did not complete (or a failed check),
     2 bad input (usage, scenario, log), 130 interrupted.
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(words).parse_args(words)
     try:
         return int(args._run(args))
     except FtcError as exc:  # UsageError, ScenarioError, LogError, ... : bad input

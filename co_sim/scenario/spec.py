@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -27,6 +28,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 __all__ = [
     "SCHEMA_VERSION",
+    "MAX_STEPS",
+    "MIN_CONTROL_PERIOD_S",
     "FAULT_BELIEFS",
     "TrajectorySpec",
     "NoiseSpec",
@@ -43,6 +46,16 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 """Version of the scenario layout (stored in every log's ``run`` record)."""
+
+MAX_STEPS = 5_000_000
+"""Most control steps one run holds: a run keeps one record per step in memory
+(about 0.7 KiB each), so a longer run is refused before anything is allocated."""
+
+MIN_CONTROL_PERIOD_S = 1.0e-5
+"""Shortest control period (s) accepted; the log's time is whole nanoseconds."""
+
+_NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_ .+-]{0,99}")
+"""A scenario name is a plain file name: it names the default output directory."""
 
 FAULT_BELIEFS = ("oracle", "detector")
 """Where the controller's Psi comes from: the true faults (the paper) or the detector."""
@@ -167,9 +180,35 @@ class Scenario(BaseModel):
     controller: ControllerSpec = ControllerSpec()
     plant: PlantSpec = PlantSpec()
 
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, value: str) -> str:
+        if _NAME_PATTERN.fullmatch(value) is None:
+            msg = (
+                f"{value!r} is not a plain file name: use letters, digits, '_', '-', '.', '+'"
+                " and spaces, starting with a letter, digit or '_' (at most 100 characters;"
+                " no '/', no leading '.')"
+            )
+            raise ValueError(msg)
+        return value
+
+    @field_validator("control_period_s")
+    @classmethod
+    def _period_not_absurd(cls, value: float) -> float:
+        if value < MIN_CONTROL_PERIOD_S:
+            msg = f"{value!r} s is below the shortest control period, {MIN_CONTROL_PERIOD_S} s"
+            raise ValueError(msg)
+        return value
+
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
         steps = self.duration_s / self.control_period_s
+        if steps > MAX_STEPS:
+            msg = (
+                f"duration_s / control_period_s = {steps:.4g} steps, more than the {MAX_STEPS:,}"
+                " one run holds in memory: shorten duration_s or lengthen control_period_s"
+            )
+            raise ValueError(msg)
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             msg = (
                 f"duration_s = {self.duration_s} is not a whole number of control periods "
@@ -190,6 +229,33 @@ class Scenario(BaseModel):
                 raise ValueError(msg)
             seen.add(key)
         return self
+
+    def notices(self) -> list[str]:
+        """What the scenario asks that will not act as it may seem (printed as warnings).
+
+        A fault event at or after the run's end never acts (a built-in run with a
+        shorter ``--duration`` is the usual cause); several events on one thruster
+        apply in time order, each replacing the last.
+        """
+        notes = []
+        end = self.steps * self.control_period_s
+        for i, event in enumerate(self.faults):
+            if self.fault_step(event) >= self.steps:
+                notes.append(
+                    f"faults.{i}: thruster {event.thruster}'s event at {event.time_s:g} s is"
+                    f" not before the run's end at {end:g} s and never acts"
+                )
+        times: dict[int, list[float]] = {}
+        for event in self.faults:
+            times.setdefault(event.thruster, []).append(event.time_s)
+        for thruster, ts in sorted(times.items()):
+            if len(ts) > 1:
+                listed = ", ".join(f"{t:g}" for t in sorted(ts))
+                notes.append(
+                    f"thruster {thruster} has {len(ts)} fault events (t = {listed} s): they"
+                    " apply in time order, each replacing the one before"
+                )
+        return notes
 
     # --- derived quantities -------------------------------------------------------
     @property
