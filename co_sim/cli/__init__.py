@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 
 from co_sim import __version__
 from ftc_component.errors import FtcError
@@ -59,20 +61,47 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that it stops as Ctrl-C stops it."""
+
+
+_SIGNALS_RECEIVED: set[int] = set()
+"""Signals handled during the command: a run catches the interrupt itself and returns."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    _SIGNALS_RECEIVED.add(signum)
+    raise _Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``ftc-cosim``; returns the process exit code.
 
     Exit codes: 0 success, 1 a run that did not complete (or a failed check),
-    2 bad input (usage, scenario, log), 130 interrupted.
+    2 bad input (usage, scenario, log), 130 interrupted (SIGINT), 143 terminated
+    (SIGTERM). SIGTERM is handled as SIGINT is: a run stops at the step boundary,
+    closes its log and writes its summary with status ``interrupted``.
     """
     words = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(words).parse_args(words)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main_thread else None
+    terminated = False
+    _SIGNALS_RECEIVED.clear()
     try:
-        return int(args._run(args))
+        code = int(args._run(args))
     except FtcError as exc:  # UsageError, ScenarioError, LogError, ... : bad input
         print(f"ftc-cosim {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"ftc-cosim {args.command}: interrupted", file=sys.stderr)
-        return 130
-
+        code, propagated = 130, True
+    else:
+        propagated = False
+    finally:
+        if in_main_thread:
+            terminated = signal.SIGTERM in _SIGNALS_RECEIVED
+            signal.signal(signal.SIGTERM, previous)
+    if code == 130 and (propagated or terminated):
+        reason = "terminated (SIGTERM)" if terminated else "interrupted"
+        print(f"ftc-cosim {args.command}: {reason}", file=sys.stderr)
+    return 143 if code == 130 and terminated else code
