@@ -16,18 +16,16 @@ import numpy as np
 import pytest
 
 from co_sim.campaign.executors import InlineExecutor, LocalPoolExecutor
-from co_sim.campaign.runner import (
-    CSV_COLUMNS,
-    ROWS_FILE,
+from co_sim.campaign.plan import (
     SURVIVAL_POSITION_M,
     SURVIVAL_YAW_DEG,
     fault_sets,
     plan_campaign,
-    read_rows,
     row_key,
-    run_campaign,
-    run_task,
 )
+from co_sim.campaign.rows import CSV_COLUMNS, ROWS_FILE, read_rows
+from co_sim.campaign.runner import run_campaign
+from co_sim.campaign.task import run_task
 from co_sim.cli import main
 from co_sim.errors import UsageError
 from co_sim.hashing import file_sha256
@@ -338,7 +336,7 @@ def _fake_simulate(scenario, plant, fmu_path):
 
 @pytest.fixture
 def fake_plan(monkeypatch, tmp_path):
-    monkeypatch.setattr("co_sim.campaign.runner._simulate", _fake_simulate)
+    monkeypatch.setattr("co_sim.campaign.task._simulate", _fake_simulate)
     return plan_campaign(
         builtin_scenario("case2"), max_faults=1, methods=["best"], fmu_path=tmp_path / "x.fmu"
     )

@@ -4,7 +4,7 @@ Each executor has ``run(fn, tasks)``, a generator of ``(task, row, reason)``
 as tasks finish (in any order), and ``describe()`` for ``campaign.json``. A
 task the executor itself loses (a worker process died, the cluster went away)
 comes back as ``(task, None, "lost: ...")``; an error inside the run is the
-row's own business (``run_task`` never raises for it).
+row's own business (:func:`co_sim.campaign.task.run_task` never raises for it).
 """
 
 from __future__ import annotations
@@ -27,11 +27,23 @@ __all__ = [
     "InlineExecutor",
     "LocalPoolExecutor",
     "DaskExecutor",
+    "campaign_executor",
     "DASK_EXTRA_HINT",
+    "FORKSERVER_PRELOAD",
 ]
 
 DASK_EXTRA_HINT = "pip install 'odin-ftc-cosim[dask]'"
 """How to install the optional Dask executor."""
+
+FORKSERVER_PRELOAD = ("co_sim.run.master",)
+"""Modules the local pool's fork server imports once, before it forks the workers.
+
+A campaign task (:func:`co_sim.campaign.task.run_task`) imports the master
+lazily; this is the module that holds the heavy imports of a run (numpy,
+pydantic, fmpy, mcap, the control block), so each worker starts with them
+loaded. The fork server skips a module it cannot import without a word, so a
+test holds this name against the task's imports.
+"""
 
 TaskOutcome = tuple[dict[str, Any], "dict[str, Any] | None", "str | None"]
 """What an executor yields per task: ``(task, row, None)``, or ``(task, None, reason)``
@@ -107,7 +119,7 @@ def _mp_context():
     """A fork server (workers fork from a clean, pre-imported process) or spawn."""
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["co_sim.run.master"])
+        ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
         return ctx
     return multiprocessing.get_context("spawn")  # pragma: no cover - Windows, macOS
 
@@ -251,3 +263,29 @@ class DaskExecutor:
                 client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def campaign_executor(dask: str | None = None, workers: int | None = None):
+    """The executor of a campaign: a local pool, or Dask at ``dask`` (an address or ``"local"``).
+
+    Parameters
+    ----------
+    dask : str, optional
+        A scheduler address, ``"local"`` for a ``LocalCluster``, or None for
+        the local process pool.
+    workers : int, optional
+        Worker processes of the local pool or of the ``"local"`` cluster
+        (default :func:`available_cpus`).
+
+    Raises
+    ------
+    UsageError
+        For ``workers`` with a scheduler address, or when ``dask.distributed``
+        is needed and not installed.
+    """
+    if dask is None:
+        return LocalPoolExecutor(workers)
+    if dask != "local" and workers is not None:
+        msg = "--workers applies to the local pool and to --dask local, not to a scheduler address"
+        raise UsageError(msg)
+    return DaskExecutor(dask, workers)

@@ -6,19 +6,19 @@ import argparse
 import sys
 from pathlib import Path
 
-from co_sim.campaign.runner import (
+from co_sim.campaign.plan import (
+    DEFAULT_FAULT_MODE,
     DEFAULT_FAULT_TIME_S,
     DEFAULT_METHODS,
     METHODS,
-    ROWS_FILE,
     SURVIVAL_POSITION_M,
     SURVIVAL_YAW_DEG,
-    CampaignResult,
+    campaign_fmu,
     plan_campaign,
-    run_campaign,
 )
+from co_sim.campaign.rows import ROWS_FILE
+from co_sim.campaign.runner import FIGURE_FILE, CampaignResult, run_campaign
 from co_sim.cli.types import int_at_least, seconds
-from co_sim.errors import UsageError
 from co_sim.scenario.spec import load_scenario
 from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
 
@@ -102,8 +102,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fault-mode",
         choices=FAILURE_MODE_NAMES,
-        default="lost_propeller",
-        help="plant fault mode of the faulty thrusters (default lost_propeller)",
+        default=DEFAULT_FAULT_MODE,
+        help=f"plant fault mode of the faulty thrusters (default {DEFAULT_FAULT_MODE})",
     )
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
     parser.add_argument(
@@ -113,21 +113,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="the plant FMU to use (default: build or reuse the cached one); on a cluster, "
         "a path every worker can read",
     )
-    parser.add_argument("--no-figure", action="store_true", help="skip campaign.png")
+    parser.add_argument("--no-figure", action="store_true", help=f"skip {FIGURE_FILE}")
     parser.add_argument(
         "--force", action="store_true", help="discard a campaign already in DIR and run afresh"
     )
-
-
-def _executor(args: argparse.Namespace):
-    from co_sim.campaign.executors import DaskExecutor, LocalPoolExecutor
-
-    if args.dask is None:
-        return LocalPoolExecutor(args.workers)
-    if args.dask != "local" and args.workers is not None:
-        msg = "--workers applies to the local pool and to --dask local, not to a scheduler address"
-        raise UsageError(msg)
-    return DaskExecutor(args.dask, args.workers)
 
 
 def _progress_bar(label: str):
@@ -176,22 +165,11 @@ def _report(result: CampaignResult, out_dir: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``ftc-cosim campaign``; exit 0 when every run has a row, 1 if some were lost."""
+    from co_sim.campaign.executors import campaign_executor
+
     base = load_scenario(args.scenario)
-    executor = _executor(args)
-    fmu_path = fmi_version = sha = None
-    if args.fmu is not None:
-        if not args.fmu.is_file():
-            msg = f"FMU {str(args.fmu)!r} does not exist"
-            raise UsageError(msg)
-        fmu_path = args.fmu.resolve()
-    else:
-        from co_sim.fmu.build import ensure_fmu
-
-        fmu_path = ensure_fmu(args.fmi_version).resolve()
-        fmi_version = args.fmi_version
-    from co_sim.hashing import file_sha256
-
-    sha = file_sha256(fmu_path)
+    executor = campaign_executor(args.dask, args.workers)
+    fmu = campaign_fmu(args.fmu, args.fmi_version)
     plan = plan_campaign(
         base,
         max_faults=args.max_faults,
@@ -200,9 +178,9 @@ def run(args: argparse.Namespace) -> int:
         fault_time_s=args.fault_time,
         fault_mode=args.fault_mode,
         plant="fmu",
-        fmu_path=fmu_path,
-        fmi_version=fmi_version,
-        fmu_sha256=sha,
+        fmu_path=fmu.path,
+        fmi_version=fmu.fmi_version,
+        fmu_sha256=fmu.sha256,
     )
     update, close = _progress_bar("campaign")
     try:

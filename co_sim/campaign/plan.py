@@ -1,0 +1,328 @@
+"""The campaign's plan: fault sets, methods, survival bounds, and every task of a campaign.
+
+A campaign injects every set of ``1..max_faults`` faulty thrusters at one time
+into a base scenario (Case 2 by default) and runs it under each *method* (a
+fault belief, an allocator and a degradation switch, :data:`METHODS`) and each
+noise seed. :func:`plan_campaign` resolves each run into a *task*, a plain dict
+holding the fully resolved scenario and the FMU path, which
+:func:`co_sim.campaign.task.run_task` maps to one row.
+
+Survival (issue 7): the run completes and, from the fault onset to the end,
+the position error ``|p - p_d|`` (3-D, m) stays below
+:data:`SURVIVAL_POSITION_M` and the yaw error ``|wrap(psi - psi_d)|`` below
+:data:`SURVIVAL_YAW_DEG`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from co_sim.campaign.rows import CAMPAIGN_FORMAT_VERSION
+from co_sim.errors import UsageError
+from co_sim.hashing import file_sha256
+from co_sim.scenario.spec import Scenario
+from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
+
+__all__ = [
+    "SURVIVAL_POSITION_M",
+    "SURVIVAL_YAW_DEG",
+    "DEFAULT_FAULT_TIME_S",
+    "DEFAULT_FAULT_MODE",
+    "MethodSpec",
+    "METHODS",
+    "DEFAULT_METHODS",
+    "fault_sets",
+    "row_key",
+    "CampaignFmu",
+    "campaign_fmu",
+    "CampaignPlan",
+    "plan_campaign",
+]
+
+SURVIVAL_POSITION_M = 0.05
+"""Survival bound on the 3-D position error after the fault (m)."""
+
+SURVIVAL_YAW_DEG = 5.0
+"""Survival bound on the yaw error after the fault (deg)."""
+
+DEFAULT_FAULT_TIME_S = 12.0
+"""Fault onset of the campaign (Case 2's, s)."""
+
+DEFAULT_FAULT_MODE = "lost_propeller"
+"""Plant fault mode of the campaign's faulty thrusters unless told otherwise."""
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """How the control block meets a fault: the controller settings a method sets.
+
+    Attributes
+    ----------
+    allocator : str
+        ``ControllerSpec.allocator`` (see :mod:`ftc_component.controller`).
+    degrade : bool
+        ``ControllerSpec.degrade``: drop task axes an infeasible fault set cannot hold.
+    fault_belief : {"oracle", "detector"}
+        Where ``Psi`` comes from: the true faults, or the motor-current detector.
+    description : str
+        One line for reports.
+    """
+
+    allocator: str
+    degrade: bool
+    fault_belief: str
+    description: str
+
+    def controller_changes(self) -> dict[str, Any]:
+        """The ``controller`` fields this method overrides in a scenario."""
+        return {
+            "allocator": self.allocator,
+            "degrade": self.degrade,
+            "fault_belief": self.fault_belief,
+        }
+
+
+METHODS: dict[str, MethodSpec] = {
+    "paper": MethodSpec(
+        "pinv_fast", False, "oracle",
+        "the paper: Eq. 16, full 6-DOF task, oracle faults, no saturation handling",
+    ),
+    "best": MethodSpec(
+        "box_qp", True, "detector",
+        "the project's: current-based detector, box-constrained QP allocation, degradation",
+    ),
+    "redistributed": MethodSpec(
+        "redistributed", True, "detector",
+        "as 'best' with the redistributed pseudoinverse instead of the box QP",
+    ),
+}
+"""The campaign's methods by name.
+
+``best`` uses the box-constrained QP. Measured on the 92-set Case 2 campaign
+(``ftc-cosim campaign --methods paper best redistributed``): it and the
+redistributed pseudoinverse survive the same 58 sets with identical rows, since
+no step of any run saturates (the largest command is 32.1 N of 40 N) and both
+return Eq. 15 unchanged within the limits; a run costs the same with either
+(median 0.29 s). The QP is kept as ``best`` because it is the exact solution
+when a limit does bind; ``redistributed`` stays so the comparison can be rerun.
+"""
+
+DEFAULT_METHODS = ("paper", "best")
+"""Methods a campaign runs unless told otherwise."""
+
+def fault_sets(max_faults: int, min_faults: int = 1) -> list[tuple[int, ...]]:
+    """Every set of ``min_faults..max_faults`` thrusters (1-based), by size then lexically.
+
+    ``fault_sets(3)`` has ``8 + 28 + 56 = 92`` sets.
+    """
+    if not (1 <= min_faults <= max_faults <= N_THRUSTERS):
+        msg = (
+            f"fault set sizes must satisfy 1 <= min_faults <= max_faults <= {N_THRUSTERS}, "
+            f"got {min_faults}..{max_faults}"
+        )
+        raise UsageError(msg)
+    thrusters = range(1, N_THRUSTERS + 1)
+    return [
+        combo
+        for k in range(min_faults, max_faults + 1)
+        for combo in itertools.combinations(thrusters, k)
+    ]
+
+
+def row_key(faults: Sequence[int], method: str, seed: int) -> str:
+    """The key of a row: ``"1-8|paper|2"`` (fault set, method, seed)."""
+    return f"{'-'.join(str(int(i)) for i in faults)}|{method}|{int(seed)}"
+
+
+@dataclass(frozen=True)
+class CampaignFmu:
+    """The plant FMU a campaign runs, as its identity records it.
+
+    Attributes
+    ----------
+    path : Path
+        Absolute path of the FMU (every worker must be able to read it).
+    fmi_version : int or None
+        The FMI version when the FMU is this package's cached build, None for
+        an FMU given by path.
+    sha256 : str
+        Hex SHA-256 of the FMU file.
+    """
+
+    path: Path
+    fmi_version: int | None
+    sha256: str
+
+
+def campaign_fmu(fmu: Path | None = None, fmi_version: int = 2) -> CampaignFmu:
+    """The plant FMU of a campaign: the one at ``fmu``, or the cached build of ``fmi_version``.
+
+    Raises
+    ------
+    UsageError
+        If ``fmu`` is given and is not a file.
+    """
+    if fmu is not None:
+        if not fmu.is_file():
+            msg = f"FMU {str(fmu)!r} does not exist"
+            raise UsageError(msg)
+        path, version = fmu.resolve(), None
+    else:
+        from co_sim.fmu.build import ensure_fmu
+
+        path, version = ensure_fmu(fmi_version).resolve(), fmi_version
+    return CampaignFmu(path=path, fmi_version=version, sha256=file_sha256(path))
+
+
+@dataclass
+class CampaignPlan:
+    """Every task of a campaign, and what identifies the campaign's rows.
+
+    Attributes
+    ----------
+    identity : dict
+        What makes rows of two campaigns comparable: base scenario, fault time
+        and mode, plant, FMU hash, survival bounds, method definitions. Rows
+        are only resumed from a rows file with the same identity.
+    config : dict
+        ``identity`` plus the extent (fault sets, methods, seeds).
+    tasks : list of dict
+        One per (fault set, method, seed), in row order; the input of
+        :func:`co_sim.campaign.task.run_task`.
+    """
+
+    identity: dict[str, Any]
+    config: dict[str, Any]
+    tasks: list[dict[str, Any]]
+
+    @property
+    def keys(self) -> list[str]:
+        """The row keys, in row order."""
+        return [task["key"] for task in self.tasks]
+
+
+def _run_scenario(
+    base: Scenario, faults: tuple[int, ...], method: str, seed: int, onset: float, mode: str
+) -> Scenario:
+    """The base scenario with the fault set, the method's controller and the seed."""
+    controller = base.controller.model_dump(mode="json")
+    controller.update(METHODS[method].controller_changes())
+    events = [
+        {"thruster": i, "time_s": onset, "mode": mode, "efficiency": None} for i in faults
+    ]
+    name = f"{base.name}-{method}-faults-{'-'.join(map(str, faults))}-seed-{seed}"
+    return base.with_overrides(name=name, seed=seed, faults=events, controller=controller)
+
+
+def plan_campaign(
+    base: Scenario,
+    *,
+    max_faults: int = 3,
+    seeds: int = 1,
+    methods: Sequence[str] = DEFAULT_METHODS,
+    fault_time_s: float = DEFAULT_FAULT_TIME_S,
+    fault_mode: str = DEFAULT_FAULT_MODE,
+    plant: str = "fmu",
+    fmu_path: Path | None = None,
+    fmi_version: int | None = None,
+    fmu_sha256: str | None = None,
+) -> CampaignPlan:
+    """Every task of a campaign over ``base``.
+
+    Parameters
+    ----------
+    base : Scenario
+        The scenario the faults are injected into; its own faults are replaced.
+    max_faults : int
+        Largest fault set (1..8); every set of 1..``max_faults`` thrusters is run.
+    seeds : int
+        Noise seeds per fault set and method: ``base.seed + 0 .. seeds - 1``.
+    methods : sequence of str
+        Names in :data:`METHODS`.
+    fault_time_s : float
+        Fault onset (s), before the end of the run.
+    fault_mode : {"lost_propeller", "jammed"}
+        Plant fault mode of every faulty thruster.
+    plant : {"fmu", "python"}
+        The plant; ``fmu_path`` is then required for ``"fmu"``. The path must be
+        readable by every worker (on a cluster: a shared file system).
+    fmi_version, fmu_sha256 : optional
+        Recorded in the identity (rows of another FMU are not resumed).
+
+    Raises
+    ------
+    UsageError
+        For an unknown method, an out-of-range size or seed count, a fault time
+        outside the run, or a missing FMU path.
+    """
+    names = list(dict.fromkeys(methods))
+    unknown = [m for m in names if m not in METHODS]
+    if not names or unknown:
+        msg = f"unknown or no method(s) {unknown or names}; known: {list(METHODS)}"
+        raise UsageError(msg)
+    if not (isinstance(seeds, int) and seeds >= 1):
+        msg = f"seeds must be an integer >= 1, got {seeds!r}"
+        raise UsageError(msg)
+    if not (0.0 <= fault_time_s < base.duration_s):
+        msg = (
+            f"fault time {fault_time_s} s must lie in [0, {base.duration_s}) s, "
+            "the duration of the run"
+        )
+        raise UsageError(msg)
+    if fault_mode not in FAILURE_MODE_NAMES:
+        msg = f"fault mode must be one of {FAILURE_MODE_NAMES}, got {fault_mode!r}"
+        raise UsageError(msg)
+    if plant not in ("fmu", "python"):
+        msg = f"plant must be 'fmu' or 'python', got {plant!r}"
+        raise UsageError(msg)
+    if plant == "fmu" and fmu_path is None:
+        msg = "a campaign on the FMU plant needs the FMU's path (build it first)"
+        raise UsageError(msg)
+    sets = fault_sets(max_faults)
+    seed_list = [base.seed + i for i in range(seeds)]
+    identity = {
+        "format_version": CAMPAIGN_FORMAT_VERSION,
+        "scenario": base.to_dict(),
+        "fault_time_s": float(fault_time_s),
+        "fault_mode": fault_mode,
+        "plant": plant,
+        "fmi_version": fmi_version,
+        "fmu_sha256": fmu_sha256,
+        "survival": {
+            "position_error_max_m": SURVIVAL_POSITION_M,
+            "yaw_error_max_deg": SURVIVAL_YAW_DEG,
+        },
+        "methods": {
+            name: {**spec.controller_changes(), "description": spec.description}
+            for name, spec in METHODS.items()
+        },
+    }
+    config = {
+        **identity,
+        "max_faults": max_faults,
+        "fault_sets": len(sets),
+        "methods_run": names,
+        "seeds": seed_list,
+    }
+    tasks = []
+    for faults in sets:
+        for method in names:
+            for seed in seed_list:
+                scenario = _run_scenario(base, faults, method, seed, fault_time_s, fault_mode)
+                tasks.append(
+                    {
+                        "key": row_key(faults, method, seed),
+                        "faults": list(faults),
+                        "method": method,
+                        "seed": seed,
+                        "fault_time_s": float(fault_time_s),
+                        "scenario": scenario.to_dict(),
+                        "plant": plant,
+                        "fmu_path": None if fmu_path is None else str(fmu_path),
+                    }
+                )
+    return CampaignPlan(identity=identity, config=config, tasks=tasks)
