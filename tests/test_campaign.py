@@ -15,15 +15,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from co_sim.campaign.executors import InlineExecutor, LocalPoolExecutor
+from co_sim.campaign.executors import (
+    FORKSERVER_PRELOAD,
+    DaskExecutor,
+    InlineExecutor,
+    LocalPoolExecutor,
+    campaign_executor,
+)
 from co_sim.campaign.plan import (
     SURVIVAL_POSITION_M,
     SURVIVAL_YAW_DEG,
+    campaign_fmu,
     fault_sets,
     plan_campaign,
     row_key,
 )
-from co_sim.campaign.rows import CSV_COLUMNS, ROWS_FILE, read_rows
+from co_sim.campaign.rows import CSV_COLUMNS, ROWS_FILE, appending_rows, read_rows
 from co_sim.campaign.runner import run_campaign
 from co_sim.campaign.task import run_task
 from co_sim.cli import main
@@ -498,6 +505,95 @@ def test_cli_workers_with_a_scheduler_address_is_an_error(tmp_path, capsys):
                  "--out", str(tmp_path)])
     assert code == 2
     assert "--workers applies to the local pool" in capsys.readouterr().err
+
+
+# --- the rows file, the plant FMU, the executor ------------------------------------
+
+
+def test_rows_file_appends_after_a_cut_off_line(tmp_path):
+    path = tmp_path / ROWS_FILE
+    identity = {"format_version": 1, "fault_time_s": 12.0}
+    rows = [{"key": f"{i}|paper|2", "faults": [i], "survived": True} for i in (1, 2, 3)]
+    with appending_rows(path, identity) as append:
+        append(rows[0])
+        append(rows[1])
+    with open(path, "a", encoding="utf-8") as f:
+        f.write('{"row": {"key": "3|pa')  # a write killed half-way
+    assert read_rows(path) == (identity, {r["key"]: r for r in rows[:2]})
+    with appending_rows(path, {"ignored": "the header is kept"}) as append:
+        append(rows[2])
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert len(lines) == 4
+    assert json.loads(lines[0]) == {"header": identity}
+    assert read_rows(path) == (identity, {r["key"]: r for r in rows})
+
+
+def test_campaign_fmu_by_path(plant_fmu2, tmp_path):
+    fmu = campaign_fmu(plant_fmu2)
+    assert fmu.path == plant_fmu2.resolve() and fmu.path.is_absolute()
+    assert fmu.fmi_version is None
+    assert fmu.sha256 == file_sha256(plant_fmu2)
+    with pytest.raises(UsageError, match=r"FMU '.*missing\.fmu' does not exist"):
+        campaign_fmu(tmp_path / "missing.fmu")
+
+
+def test_campaign_fmu_cached_build(fmu_env, plant_fmu3):
+    fmu = campaign_fmu(fmi_version=3)
+    assert fmu.fmi_version == 3
+    assert fmu.sha256 == file_sha256(plant_fmu3)
+
+
+def test_campaign_executor_choice():
+    local = campaign_executor(None, 3)
+    assert isinstance(local, LocalPoolExecutor) and local.workers == 3
+    pytest.importorskip("distributed")
+    dask = campaign_executor("local", 2)
+    assert isinstance(dask, DaskExecutor)
+    assert dask.describe() == {"kind": "dask", "address": "local", "workers": 2}
+    with pytest.raises(UsageError, match="--workers applies to the local pool"):
+        campaign_executor("tcp://127.0.0.1:1", 2)
+
+
+def test_forkserver_preload_holds_the_imports_of_a_task():
+    """The fork server skips a module it cannot import silently: hold the name to a task's run.
+
+    After importing the preloaded modules, running a task (here one whose FMU is
+    missing, so it stops right after the simulator starts) must import none of
+    the heavy packages nor the co-simulation rooms again.
+    """
+    script = (
+        "import importlib, json, sys\n"
+        "from co_sim.campaign.executors import FORKSERVER_PRELOAD\n"
+        "for name in FORKSERVER_PRELOAD:\n"
+        "    importlib.import_module(name)\n"
+        "before = set(sys.modules)\n"
+        "from co_sim.campaign.plan import plan_campaign\n"
+        "from co_sim.campaign.task import run_task\n"
+        "from co_sim.scenario.spec import builtin_scenario\n"
+        "plan = plan_campaign(builtin_scenario('case2'), max_faults=1, methods=['best'],\n"
+        "                     fmu_path='missing.fmu')\n"
+        "row = run_task(plan.tasks[0])\n"
+        "print(json.dumps({'status': row['status'], 'new': sorted(set(sys.modules) - before)}))\n"
+    )
+    env = {**os.environ}
+    env["PYTHONPATH"] = os.pathsep.join([str(_REPO), env.get("PYTHONPATH", "")])
+    proc = subprocess.run(
+        [sys.executable, "-c", script],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
+    report = json.loads(proc.stdout)
+    assert report["status"].startswith("error: FileNotFoundError"), report["status"]
+    packages = ("numpy", "pydantic", "fmpy", "mcap")  # the packages (their lazy parts aside)
+    rooms = ("co_sim.run", "co_sim.fmu", "co_sim.log", "co_sim.scenario",
+             "ftc_component.controller", "ftc_component.allocation")
+    late = [m for m in report["new"] if m in packages or m.split(".")[:2] in
+            [r.split(".") for r in rooms]]
+    assert FORKSERVER_PRELOAD
+    assert late == []
 
 
 # --- executor details and the benchmark harness -------------------------------------

@@ -27,34 +27,27 @@ Run ``python -m co_sim.bench.campaign`` (options ``--max-faults``,
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from co_sim.bench.fmu import cpu_model
-from co_sim.campaign.executors import LocalPoolExecutor, available_cpus
-from co_sim.campaign.runner import (
-    DEFAULT_METHODS,
-    METHODS,
-    campaign_totals,
-    plan_campaign,
-    run_task,
-)
-from co_sim.fmu.build import ensure_fmu
-from co_sim.hashing import file_sha256
+from co_sim.bench.timing import command_line, machine_description, spread
+from co_sim.campaign.executors import LocalPoolExecutor
+from co_sim.campaign.plan import DEFAULT_METHODS, METHODS, campaign_fmu, plan_campaign
+from co_sim.campaign.runner import campaign_totals
+from co_sim.campaign.task import run_task
 from co_sim.scenario.spec import builtin_scenario
 
 __all__ = ["bench_campaign", "format_report", "main"]
 
 
+_PROG = "python -m co_sim.bench.campaign"
+
 _REFERENCE_CHUNKS = 16
 
 
 def _timed_task(task: dict) -> tuple[dict, float, float]:
-    """:func:`co_sim.campaign.runner.run_task` with its wall and CPU time in the worker (s)."""
+    """:func:`co_sim.campaign.task.run_task` with its wall and CPU time in the worker (s)."""
     wall, cpu = time.perf_counter(), time.process_time()
     row = run_task(task)
     return row, time.perf_counter() - wall, time.process_time() - cpu
@@ -77,20 +70,16 @@ def _reference_job(workers: int, iterations: int) -> float:
 
 
 def _speedups(samples: dict[int, list[float]], base: int) -> dict[int, dict[str, object]]:
+    """Each pool size's speed-up over ``base`` workers: of the medians, and paired per repeat."""
     out = {}
     for n, values in samples.items():
         ratios = [b / s for b, s in zip(samples[base], values, strict=True)]
         out[n] = {
-            "ratio_of_medians": statistics.median(samples[base]) / statistics.median(values),
-            "median_of_ratios": statistics.median(ratios),
+            "ratio_of_medians": spread(samples[base])["median"] / spread(values)["median"],
+            "median_of_ratios": spread(ratios)["median"],
             "ratios": ratios,
         }
     return out
-
-
-def _spread(values: list[float]) -> dict[str, float]:
-    ordered = sorted(values)
-    return {"median": statistics.median(ordered), "min": ordered[0], "max": ordered[-1]}
 
 
 def bench_campaign(
@@ -134,14 +123,14 @@ def bench_campaign(
         the survivors per method of the last repeat (a check that every repeat
         did the work).
     """
-    fmu_path = ensure_fmu(fmi_version)
+    fmu = campaign_fmu(fmi_version=fmi_version)
     plan = plan_campaign(
         builtin_scenario("case2"),
         max_faults=max_faults,
         methods=methods,
-        fmu_path=fmu_path,
-        fmi_version=fmi_version,
-        fmu_sha256=file_sha256(fmu_path),
+        fmu_path=fmu.path,
+        fmi_version=fmu.fmi_version,
+        fmu_sha256=fmu.sha256,
     )
     samples: dict[int, list[float]] = {n: [] for n in workers}
     efficiency: dict[int, list[float]] = {n: [] for n in workers}
@@ -171,14 +160,14 @@ def bench_campaign(
         "methods": list(methods),
         "repeats": repeats,
         "scratch": LocalPoolExecutor(1, scratch=scratch).scratch,
-        "wall_s": {n: {**_spread(v), "samples": v} for n, v in samples.items()},
+        "wall_s": {n: {**spread(v), "samples": v} for n, v in samples.items()},
         "speedup": _speedups(samples, workers[0]),
-        "pool_efficiency": {n: _spread(v) for n, v in efficiency.items()},
-        "task_cpu_s": {n: _spread(v) for n, v in task_cpu.items()},
+        "pool_efficiency": {n: spread(v) for n, v in efficiency.items()},
+        "task_cpu_s": {n: spread(v) for n, v in task_cpu.items()},
         "survived": survived,
     }
     if reference_iterations > 0:
-        report["reference_wall_s"] = {n: {**_spread(v), "samples": v} for n, v in reference.items()}
+        report["reference_wall_s"] = {n: {**spread(v), "samples": v} for n, v in reference.items()}
         report["reference_speedup"] = _speedups(reference, workers[0])
     return report
 
@@ -186,9 +175,7 @@ def bench_campaign(
 def format_report(result: dict[str, object], command: str) -> str:
     """A human-readable report of :func:`bench_campaign`'s result."""
     lines = [
-        f"machine: {cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs "
-        f"({available_cpus()} usable), {platform.system()} {platform.release()}, "
-        f"python {platform.python_version()}",
+        f"machine: {machine_description()}",
         f"command: {command}",
         f"campaign: {result['runs']} runs (--max-faults {result['max_faults']}, methods "
         f"{' '.join(result['methods'])}), {result['repeats']} repeats per pool size, "
@@ -233,7 +220,7 @@ def _positive_int(text: str) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the report."""
     parser = argparse.ArgumentParser(
-        prog="python -m co_sim.bench.campaign",
+        prog=_PROG,
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -257,8 +244,7 @@ def main(argv: list[str] | None = None) -> int:
         help="size of the CPU-only reference job (0: skip it)",
     )
     args = parser.parse_args(argv)
-    given = sys.argv[1:] if argv is None else argv
-    command = " ".join(["python -m co_sim.bench.campaign", *given])
+    command = command_line(_PROG, argv)
     result = bench_campaign(
         max_faults=args.max_faults,
         repeats=args.repeats,

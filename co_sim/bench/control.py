@@ -1,21 +1,20 @@
 """Benchmarks of the control block: controller step, allocators, QP solvers (median, spread).
 
-Run ``python -m co_sim.bench.control`` from the repository root. Every figure is
-per call, in microseconds: the median over ``repeat`` batches of ``number``
-calls, with the 25th-75th percentile range as the spread. These are figures of
-one shared machine; ratios measured side by side in one run are the robust part.
+Run ``python -m co_sim.bench.control`` (``--quick`` for fewer repetitions).
+Every figure is per call, in microseconds: the median over ``repeat`` batches
+of ``number`` calls, with the 25th-75th percentile range as the spread
+(:func:`co_sim.bench.timing.time_call`). These are figures of one shared
+machine; ratios measured side by side in one run are the robust part.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
-import platform
-import time
-from collections.abc import Callable
 
 import numpy as np
 
+from co_sim.bench.timing import command_line, machine_description, time_call
 from ftc_component.allocation import (
     ALLOCATOR_NAMES,
     WeightedPseudoinverse,
@@ -31,7 +30,6 @@ from ftc_component.parameters import N_THRUSTERS, OdinParameters
 from ftc_component.trajectory import CircleTrajectory
 
 __all__ = [
-    "time_call",
     "bench_controller_step",
     "bench_allocators",
     "qp_test_problems",
@@ -39,19 +37,7 @@ __all__ = [
     "main",
 ]
 
-
-def time_call(fn: Callable[[], object], *, number: int = 2000, repeat: int = 15) -> dict:
-    """Time ``fn()``: per-call median and 25th/75th percentiles (us) over ``repeat`` batches."""
-    fn()
-    per_call = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        per_call.append((time.perf_counter() - start) / number * 1e6)
-    q25, med, q75 = np.percentile(per_call, [25, 50, 75])
-    return {"median_us": float(med), "q25_us": float(q25), "q75_us": float(q75),
-            "number": number, "repeat": repeat}
+_PROG = "python -m co_sim.bench.control"
 
 
 def _on_circle_state(t: float = 7.3):
@@ -318,13 +304,12 @@ def _fmt(stats: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Print every benchmark; ``--quick`` for fewer repetitions."""
-    parser = argparse.ArgumentParser(prog="python -m co_sim.bench.control")
+    parser = argparse.ArgumentParser(prog=_PROG, description=__doc__)
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
     args = parser.parse_args(argv)
     scale = 5 if args.quick else 1
-    print(f"machine: {platform.machine()} {platform.processor() or ''} "
-          f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
-          f"numpy {np.__version__}")
+    print(f"machine: {machine_description()}")
+    print(f"command: {command_line(_PROG, argv)}")
     print("controller step (healthy, on the circle):")
     steps = bench_controller_step(number=2000 // scale)
     unit = steps["pinv_fast"]["median_us"]

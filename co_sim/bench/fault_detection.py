@@ -1,20 +1,21 @@
 """Benchmark of the current fault detector: update cost, latency per command level, false alarms.
 
-Run from the repository root::
-
-    PYTHONPATH=. /work/venv/bin/python co_sim/bench/fault_detection.py
-
-Prints medians and spread; no figure here is asserted by a test.
+Run ``python -m co_sim.bench.fault_detection``. It prints the update cost
+(median and spread over repeats), the simulated detection latency per fault
+mode and command level next to :func:`expected_detection_latency`, and the
+false-alarm bounds of a 1000 s nominal run; no figure here is asserted by a test.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
-import platform
+import sys
 import time
 
 import numpy as np
 
+from co_sim.bench.timing import command_line, machine_description, spread
 from ftc_component.fault_detection import (
     CurrentFaultDetector,
     expected_detection_latency,
@@ -26,8 +27,13 @@ from ftc_component.thrusters import motor_current, saturate
 
 __all__ = ["bench_update", "bench_latency", "main"]
 
+_PROG = "python -m co_sim.bench.fault_detection"
+
 SIGMA = 0.05
+"""Standard deviation of the motor-current noise the detector is tuned for (A)."""
+
 PERIOD = 0.01
+"""Sampling period of the detector (s)."""
 
 
 def bench_update(n_updates: int = 20_000, repeats: int = 9) -> np.ndarray:
@@ -78,24 +84,17 @@ def bench_latency(level: float, mode: int, n_trials: int = 100, seed: int = 1) -
     return np.asarray(out_lat)
 
 
-def _cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as info:
-            for line in info:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     """Print the benchmark."""
-    print(f"machine: {_cpu_name()}, python {platform.python_version()}, numpy {np.__version__}")
-    per = bench_update() * 1e6
-    q1, med, q3 = np.percentile(per, [25, 50, 75])
-    print(f"update: median {med:.2f} us, IQR {q1:.2f}-{q3:.2f} us, "
-          f"min {per.min():.2f}, max {per.max():.2f} us ({per.size} repeats x 20000 updates)")
+    parser = argparse.ArgumentParser(prog=_PROG, description=__doc__)
+    parser.parse_args(argv)
+    print(f"machine: {machine_description()}")
+    print(f"command: {command_line(_PROG, argv)}")
+    n_updates = 20_000
+    per = spread(bench_update(n_updates) * 1e6)
+    print(f"update: median {per['median']:.2f} us, IQR {per['q25']:.2f}-{per['q75']:.2f} us, "
+          f"min {per['min']:.2f}, max {per['max']:.2f} us ({per['n']} repeats x {n_updates} "
+          "updates)")
     print("latency from onset (s), 8 thrusters x 100 trials, sigma 0.05 A, period 10 ms:")
     print(f"{'mode':>5} {'cmd N':>6} {'expected':>9} {'mean':>7} {'median':>7} "
           f"{'p95':>7} {'max':>7}")
@@ -110,7 +109,8 @@ def main() -> None:
     worst = min(in_control_run_length(d) for d in np.linspace(0.05, 20.0, 4000))
     print(f"1000 s nominal run: Ville bound {false_alarm_bound(n):.2e}; "
           f"Siegmund: shortest ARL0 {worst:.2e} samples -> P ~ {8e5 / worst:.1e}")
+    return 0
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

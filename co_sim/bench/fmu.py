@@ -15,18 +15,19 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+from co_sim.bench.timing import command_line, machine_description, spread
 from co_sim.errors import FmuBuildError
 from co_sim.fmu.build import source_dir, source_files
 
 __all__ = ["bench_do_step", "format_report", "main"]
+
+_PROG = "python -m co_sim.bench.fmu"
 
 # The harness: argv = fmi_version rounds steps step_size. Prints one line per
 # round: "<ns per doStep> <ns per set-inputs + doStep + get-outputs>".
@@ -162,18 +163,6 @@ def _compile_harness(fmi_version: int, workdir: Path) -> Path:
     return exe
 
 
-def _spread(values: list[float]) -> dict[str, float]:
-    ordered = sorted(values)
-    q = statistics.quantiles(ordered, n=4) if len(ordered) >= 2 else [ordered[0]] * 3
-    return {
-        "median": statistics.median(ordered),
-        "q1": q[0],
-        "q3": q[2],
-        "min": ordered[0],
-        "max": ordered[-1],
-    }
-
-
 def bench_do_step(
     fmi_version: int = 2, rounds: int = 15, steps: int = 2000, step_size: float = 0.01
 ) -> dict[str, object]:
@@ -194,8 +183,9 @@ def bench_do_step(
     -------
     dict
         ``do_step_ns`` and ``exchange_ns`` (set 8 inputs + doStep + get 28
-        outputs), each with median, q1, q3, min, max in nanoseconds per call,
-        plus the configuration.
+        outputs), each :func:`co_sim.bench.timing.spread` over the rounds
+        (median, q25, q75, min, max, n) in nanoseconds per call, plus the
+        configuration.
     """
     with tempfile.TemporaryDirectory(prefix="odin-bench-") as tmp:
         exe = _compile_harness(fmi_version, Path(tmp))
@@ -214,20 +204,9 @@ def bench_do_step(
         "rounds": rounds,
         "steps": steps,
         "step_size": step_size,
-        "do_step_ns": _spread([r[0] for r in rows]),
-        "exchange_ns": _spread([r[1] for r in rows]),
+        "do_step_ns": spread([r[0] for r in rows]),
+        "exchange_ns": spread([r[1] for r in rows]),
     }
-
-
-def cpu_model() -> str:
-    """The CPU's model name (from /proc/cpuinfo where there is one), for benchmark reports."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def format_report(result: dict[str, object], command: str | None = None) -> str:
@@ -236,11 +215,9 @@ def format_report(result: dict[str, object], command: str | None = None) -> str:
     ``command`` is the command line to print (by default this process's).
     """
     if command is None:
-        command = " ".join([Path(sys.executable).name, *sys.argv])
+        command = command_line(_PROG)
     lines = [
-        f"machine: {cpu_model()} ({platform.machine()}), {os.cpu_count()} CPUs, "
-        f"{platform.system()} {platform.release()}, "
-        f"python {platform.python_version()}",
+        f"machine: {machine_description()}",
         f"command: {command}",
         f"FMI {result['fmi_version']} CS, step {result['step_size']} s, "
         f"{result['rounds']} rounds x {result['steps']} calls, timed in C (clock_gettime)",
@@ -252,7 +229,7 @@ def format_report(result: dict[str, object], command: str | None = None) -> str:
         s = result[key]
         lines.append(
             f"  {label}: median {s['median'] / 1e3:.3f} us  "
-            f"(IQR {s['q1'] / 1e3:.3f}-{s['q3'] / 1e3:.3f} us, "
+            f"(IQR {s['q25'] / 1e3:.3f}-{s['q75'] / 1e3:.3f} us, "
             f"min {s['min'] / 1e3:.3f}, max {s['max'] / 1e3:.3f} us)"
         )
     return "\n".join(lines)
@@ -260,14 +237,13 @@ def format_report(result: dict[str, object], command: str | None = None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark for the requested FMI versions and print the report."""
-    parser = argparse.ArgumentParser(prog="python -m co_sim.bench.fmu", description=__doc__)
+    parser = argparse.ArgumentParser(prog=_PROG, description=__doc__)
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), action="append")
     parser.add_argument("--rounds", type=int, default=15)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--step-size", type=float, default=0.01)
     args = parser.parse_args(argv)
-    given = sys.argv[1:] if argv is None else argv
-    command = " ".join(["python -m co_sim.bench.fmu", *given])
+    command = command_line(_PROG, argv)
     for version in args.fmi_version or [2, 3]:
         result = bench_do_step(version, args.rounds, args.steps, args.step_size)
         print(format_report(result, command))

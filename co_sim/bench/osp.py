@@ -11,20 +11,16 @@ interquartile range, and the libcosim / native ratio of each repeat.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+from co_sim.bench.timing import command_line, machine_description, machine_info, spread
 
 __all__ = ["bench_osp", "main"]
 
-
-def _stats(values: list[float]) -> dict[str, float]:
-    q25, med, q75 = np.percentile(values, [25, 50, 75])
-    return {"median": float(med), "q25": float(q25), "q75": float(q75), "n": len(values)}
+_PROG = "python -m co_sim.bench.osp"
 
 
 def bench_osp(scenario_name: str = "case1", duration: float = 5.0, repeat: int = 5) -> dict:
@@ -34,7 +30,8 @@ def bench_osp(scenario_name: str = "case1", duration: float = 5.0, repeat: int =
     -------
     dict
         ``native_sequential_us``, ``native_jacobi_us``, ``libcosim_us`` and
-        ``ratio_libcosim_native_jacobi`` (each median, q25, q75, n), the machine.
+        ``ratio_libcosim_native_jacobi`` (each :func:`co_sim.bench.timing.spread`),
+        the ``machine`` (:func:`co_sim.bench.timing.machine_info`).
     """
     from co_sim.fmu.build import ensure_fmu
     from co_sim.osp.system import export_system
@@ -59,26 +56,25 @@ def bench_osp(scenario_name: str = "case1", duration: float = 5.0, repeat: int =
     return {
         "scenario": scenario.name,
         "steps": scenario.steps,
-        "native_sequential_us": _stats(times["sequential"]),
-        "native_jacobi_us": _stats(times["jacobi"]),
-        "libcosim_us": _stats(times["libcosim"]),
-        "ratio_libcosim_native_jacobi": _stats(ratios),
-        "machine": f"{platform.processor() or platform.machine()}, Python "
-        f"{platform.python_version()}, {platform.system()} {platform.release()}",
+        "native_sequential_us": spread(times["sequential"]),
+        "native_jacobi_us": spread(times["jacobi"]),
+        "libcosim_us": spread(times["libcosim"]),
+        "ratio_libcosim_native_jacobi": spread(ratios),
+        "machine": machine_info(),
     }
 
 
 def main(argv: list[str] | None = None) -> int:
     """Print :func:`bench_osp`'s figures."""
-    parser = argparse.ArgumentParser(prog="python -m co_sim.bench.osp", description=__doc__)
+    parser = argparse.ArgumentParser(prog=_PROG, description=__doc__)
     parser.add_argument("--scenario", default="case1")
     parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run")
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     result = bench_osp(args.scenario, args.duration, args.repeat)
-    print(f"command: {' '.join(['python -m co_sim.bench.osp', *sys.argv[1:]])}")
-    print(f"machine: {result['machine']}")
+    print(f"command: {command_line(_PROG, argv)}")
+    print(f"machine: {machine_description(result['machine'])}")
     print(f"scenario {result['scenario']}, {result['steps']} steps per run, time per step:")
     for key in ("native_sequential_us", "native_jacobi_us", "libcosim_us"):
         s = result[key]

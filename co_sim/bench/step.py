@@ -1,9 +1,8 @@
-"""``ftc-cosim bench``: what a co-simulation step costs, piece by piece, in one process."""
+"""The figures of ``ftc-cosim bench``: what a co-simulation step costs, piece by piece."""
 
 from __future__ import annotations
 
 import ctypes
-import platform
 import shutil
 import tempfile
 import time
@@ -12,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from co_sim.bench.control import bench_allocators, bench_controller_step
-from co_sim.bench.fmu import cpu_model
+from co_sim.bench.timing import machine_info, spread
 from co_sim.fmu import variables as fv
 from co_sim.scenario.spec import builtin_scenario
 from ftc_component.parameters import N_THRUSTERS
@@ -26,11 +25,6 @@ __all__ = [
     "bench_replay",
     "run_benchmarks",
 ]
-
-
-def _spread(values: list[float]) -> dict[str, float]:
-    q25, med, q75 = np.percentile(values, [25, 50, 75])
-    return {"median_us": float(med), "q25_us": float(q25), "q75_us": float(q75), "n": len(values)}
 
 
 def bench_bare_exchange(
@@ -85,7 +79,7 @@ def bench_bare_exchange(
         fmu.freeInstance()
     finally:
         shutil.rmtree(unzipdir, ignore_errors=True)
-    return _spread(per_step)
+    return spread(per_step, suffix="_us")
 
 
 def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
@@ -117,7 +111,7 @@ def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
             finally:
                 log.close({"status": "completed"}, records=records, stop=steps)
             per_step.append((time.perf_counter() - start) / steps * 1e6)
-    return _spread(per_step)
+    return spread(per_step, suffix="_us")
 
 
 def bench_sensors(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
@@ -141,7 +135,7 @@ def bench_sensors(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
             row = current_meas[k]
             row += current
         per_step.append((time.perf_counter() - start) / steps * 1e6)
-    return _spread(per_step)
+    return spread(per_step, suffix="_us")
 
 
 def bench_cosim_step(
@@ -162,9 +156,11 @@ def bench_cosim_step(
             result = simulate(scenario, fmu_path=fmu_path, log_path=log_path)
             per_step.append(result.wall_time_s / result.steps * 1e6)
             rtf.append(result.summary["real_time_factor"])
-    stats = _spread(per_step)
-    q25, med, q75 = np.percentile(rtf, [25, 50, 75])
-    stats.update(real_time_factor=float(med), rtf_q25=float(q25), rtf_q75=float(q75))
+    stats = spread(per_step, suffix="_us")
+    factor = spread(rtf)
+    stats.update(
+        real_time_factor=factor["median"], rtf_q25=factor["q25"], rtf_q75=factor["q75"]
+    )
     return stats
 
 
@@ -180,8 +176,7 @@ def bench_step_ratio(fmu_path: Path, repeat: int = 7) -> dict[str, float]:
         bare = bench_bare_exchange(fmu_path, internal_step=0.01, n_outputs=12, repeat=1)
         whole = bench_cosim_step(fmu_path, repeat=1)
         ratios.append(whole["median_us"] / bare["median_us"])
-    q25, med, q75 = np.percentile(ratios, [25, 50, 75])
-    return {"median": float(med), "q25": float(q25), "q75": float(q75), "n": len(ratios)}
+    return spread(ratios)
 
 
 def bench_replay(fmu_path: Path, repeat: int = 5) -> dict[str, float]:
@@ -223,12 +218,7 @@ def run_benchmarks(quick: bool = False) -> dict:
     whole_1ms = bench_cosim_step(fmu, period=0.001, repeat=1 if quick else 3)
     ratio = bench_step_ratio(fmu, repeat=3 if quick else 9)
     return {
-        "machine": {
-            "processor": cpu_model(),
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "system": f"{platform.system()} {platform.release()}",
-        },
+        "machine": machine_info(),
         "seed": builtin_scenario("case2").seed,
         "bare_exchange_small_fmu_us": small,
         "bare_exchange_odin_plant_us": plant,

@@ -21,13 +21,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run every benchmark and print it."""
     from co_sim.bench.step import run_benchmarks
+    from co_sim.bench.timing import machine_description
 
     result = run_benchmarks(quick=args.quick)
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    m = result["machine"]
-    print(f"machine: {m['processor']}, {m['system']}, Python {m['python']}, numpy {m['numpy']}")
+    print(f"machine: {machine_description(result['machine'])}")
     print("per step, median (IQR) over repeated batches in this one process:")
     rows = [
         ("bare exchange, small FMU (8 in, 12 out, 1 RK4)", result["bare_exchange_small_fmu_us"]),
