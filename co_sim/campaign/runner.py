@@ -1,7 +1,7 @@
 """Running a campaign: its tasks on an executor, the rows file as they finish, the outputs.
 
-Rows are appended to ``campaign.jsonl`` (:mod:`co_sim.campaign.rows`) in the
-output directory as they finish; a campaign started again on the same
+Rows are appended to the rows file (:data:`co_sim.campaign.rows.ROWS_FILE`) in
+the output directory as they finish; a campaign started again on the same
 directory skips the rows already there, so an interrupted campaign resumes.
 :func:`run_campaign` then writes :data:`SUMMARY_FILE` (configuration, totals,
 rows), :data:`CSV_FILE` and the outcome grid :data:`FIGURE_FILE`.
