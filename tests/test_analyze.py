@@ -12,19 +12,20 @@ from numpy.testing import assert_allclose
 
 from co_sim.analysis import confirmations as cf
 from co_sim.analysis import plant_loop as pl
+from co_sim.analysis.figures import plot_bode, plot_nyquist
 from co_sim.cli import main
 from co_sim.cli.analyze import OUTPUT_FILES, analyze_scenario
 from co_sim.fmu.linearize import FmuModelExchange, linearize_fmu
 from co_sim.run.result import RunResult
 from co_sim.scenario.spec import builtin_scenario
-from ftc_component import linear_analysis as la
+from ftc_component import analysis as la
 from ftc_component.dynamics import mass_matrix, thruster_config_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
 ROTATION = slice(3, 6)
-
-
+DEFAULT_KP = np.array([4.0, 4.0, 4.0, 100.0, 100.0, 100.0])
+DEFAULT_KV = np.array([4.0, 4.0, 4.0, 20.0, 20.0, 20.0])
 
 
 # --------------------------------------------------------------------------- FMU linearisation
@@ -247,6 +248,42 @@ def test_confirmation_scenario_isolates_the_linear_question():
 def test_probes_are_0p8_and_1p25_of_the_bound(kind, value, inside, outside):
     assert_allclose(cf.probe_values(kind, value, cf.INSIDE_FACTOR), inside, rtol=1e-12)
     assert_allclose(cf.probe_values(kind, value, cf.OUTSIDE_FACTOR), outside, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def test_bode_and_nyquist_helpers_draw_the_loop():
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    ax_mag, ax_phase, ax_nyq = fig.subplots(3)
+    omega = np.array([0.5, 2.0, 8.0])
+    lines = plot_bode((ax_mag, ax_phase), DEFAULT_KP, DEFAULT_KV, task_axes=[0, 3], omega=omega)
+    assert len(lines) == 4
+    for line, kp, kv in ((lines[0], 4.0, 4.0), (lines[2], 100.0, 20.0)):
+        expected = 20.0 * np.log10(np.sqrt(kp**2 + (kv * omega) ** 2) / omega**2)
+        assert_allclose(line.get_ydata(), expected, rtol=1e-9)
+    nyq = plot_nyquist(ax_nyq, DEFAULT_KP, DEFAULT_KV, period=0.01, task_axes=[0], omega=omega)
+    loop = la.loop_transfer(4.0, 4.0, 0.01)
+    expected = np.array([complex(loop(np.exp(1j * w * 0.01))) for w in omega])
+    assert_allclose(nyq[0].get_xdata(), expected.real, rtol=1e-9)
+    assert_allclose(nyq[0].get_ydata(), expected.imag, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda ax: plot_bode([ax], 4.0, 4.0), "two Axes"),
+        (lambda ax: plot_nyquist(ax, 4.0, 4.0, radius=0.0), "radius must be"),
+        (lambda ax: plot_nyquist(ax, 4.0, 4.0, radius="3"), "radius must be"),
+    ],
+)
+def test_loop_plots_reject_bad_input(call, match):
+    from matplotlib.figure import Figure
+
+    with pytest.raises(ConfigurationError, match=match):
+        call(Figure().subplots())
 
 
 # --------------------------------------------------------------------------- the CLI

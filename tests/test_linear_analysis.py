@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from ftc_component import linear_analysis as la
+from ftc_component import analysis as la
 from ftc_component.dynamics import mass_matrix, thruster_config_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
 from ftc_component.kinematics import kinematics_matrix
@@ -202,22 +203,28 @@ def test_discrete_phase_margin_tends_to_continuous_minus_hold_lag(period):
     assert_allclose(disc["gain_margin"], 2.0 / (4.0 * period), rtol=1e-9)
 
 
-def test_bode_and_nyquist_helpers_draw_the_loop():
-    from matplotlib.figure import Figure
-
-    fig = Figure()
-    ax_mag, ax_phase, ax_nyq = fig.subplots(3)
+def test_frequency_responses_are_the_loop_transfer_at_each_frequency():
     omega = np.array([0.5, 2.0, 8.0])
-    lines = la.plot_bode((ax_mag, ax_phase), DEFAULT_KP, DEFAULT_KV, task_axes=[0, 3], omega=omega)
-    assert len(lines) == 4
-    for line, kp, kv in ((lines[0], 4.0, 4.0), (lines[2], 100.0, 20.0)):
-        expected = 20.0 * np.log10(np.sqrt(kp**2 + (kv * omega) ** 2) / omega**2)
-        assert_allclose(line.get_ydata(), expected, rtol=1e-9)
-    nyq = la.plot_nyquist(ax_nyq, DEFAULT_KP, DEFAULT_KV, period=0.01, task_axes=[0], omega=omega)
-    loop = la.loop_transfer(4.0, 4.0, 0.01)
+    w, curves = la.loop_frequency_responses(DEFAULT_KP, DEFAULT_KV, task_axes=[0, 3], omega=omega)
+    assert_allclose(w, omega, rtol=0, atol=0)
+    assert [name for name, _ in curves] == ["x", "roll"]
+    for (_, response), kp, kv in zip(curves, (4.0, 100.0), (4.0, 20.0), strict=True):
+        # L(s) = (Kp + Kv s) / s^2 at s = j w.
+        s = 1j * omega
+        assert_allclose(response, (kp + kv * s) / s**2, rtol=1e-12)
+    _, sampled = la.loop_frequency_responses(4.0, 4.0, period=0.01, delay_steps=1, omega=omega)
+    loop = la.loop_transfer(4.0, 4.0, 0.01, 1)
     expected = np.array([complex(loop(np.exp(1j * w * 0.01))) for w in omega])
-    assert_allclose(nyq[0].get_xdata(), expected.real, rtol=1e-9)
-    assert_allclose(nyq[0].get_ydata(), expected.imag, rtol=1e-9)
+    assert len(sampled) == 6
+    assert_allclose(sampled[5][1], expected, rtol=1e-9)
+
+
+def test_default_frequency_grid_ends_at_the_nyquist_frequency():
+    w, _ = la.loop_frequency_responses(DEFAULT_KP, DEFAULT_KV, period=0.01)
+    assert w.size == 600
+    assert_allclose(w[[0, -1]], [1e-2 * 2.0, math.pi / 0.01], rtol=1e-12)
+    w_cont, _ = la.loop_frequency_responses(DEFAULT_KP, DEFAULT_KV)
+    assert_allclose(w_cont[-1], 1e2 * 20.0, rtol=1e-12)
 
 
 # --------------------------------------------------------------------------- linearisation
@@ -231,6 +238,32 @@ def test_linearize_recovers_an_analytic_jacobian():
     a, b = la.linearize(f, x0, u0)
     assert_allclose(a, [[0.0, 2.0], [-math.cos(0.3) + 1.44, 2 * 0.3 * -1.2], [0.0, 0.0]], atol=1e-8)
     assert_allclose(b, [[-1.2, 0.0], [0.0, 0.0], [12.0, -1.0]], atol=1e-7)
+
+
+@pytest.mark.parametrize(("step", "text"), [(1e-6, "1e-6"), (2.5e-7, "2.5e-7"), (1e-3, "0.001")])
+def test_step_rule_states_the_perturbation_linearize_uses(step, text):
+    rule = la.linearization_step_rule(step)
+    assert rule == f"central differences, h_j = {text} * max(1, |x0_j|) per state and input"
+    x0, u0 = np.array([0.0, 3.0, -250.0]), np.array([0.5, -4.0])
+    calls = []
+
+    def f(x, u):
+        calls.append(np.concatenate([x, u]))
+        return np.concatenate([x, u])
+
+    la.linearize(f, x0, u0, step)
+    base = np.concatenate([x0, u0])
+    # After the call at the operating point, each coordinate is moved by +h_j, then -h_j.
+    offsets = np.array([p - base for p in calls[1:]])
+    expected = float(text) * np.maximum(1.0, np.abs(base))
+    assert_allclose(np.abs(offsets).sum(axis=1), np.repeat(expected, 2), rtol=1e-8)
+    assert_allclose(offsets[::2].sum(axis=0), expected, rtol=1e-8)
+
+
+def test_default_step_rule_is_the_default_step():
+    assert la.linearization_step_rule() == la.linearization_step_rule(la.DEFAULT_LINEARIZATION_STEP)
+    assert la.DEFAULT_LINEARIZATION_STEP == 1e-6
+    assert "h_j = 1e-6 * max(1, |x0_j|)" in la.linearization_step_rule()
 
 
 def test_python_plant_linearisation_at_rest_matches_the_model():
@@ -342,7 +375,7 @@ def test_effective_damping_follows_the_closed_form_per_axis():
 
 @pytest.fixture(scope="module")
 def default_report():
-    return la.analyze(DEFAULT_KP, DEFAULT_KV, period=0.01)
+    return la.analyze(DEFAULT_KP, DEFAULT_KV, period=0.01, hydro_scale=1.25)
 
 
 def test_analyze_report_is_json_ready_and_consistent(default_report):
@@ -364,6 +397,32 @@ def test_analyze_report_is_json_ready_and_consistent(default_report):
         m = report["margins"][axis]
         assert m["gain_margin"] > 1.0 and m["phase_margin_deg"] > 0.0
         assert m["crossover_rad_s"] > 0.0
+
+
+def test_analyze_assesses_the_exact_model_by_default(default_report):
+    report = la.analyze(DEFAULT_KP, DEFAULT_KV, period=0.01)
+    model_error = report["model_error"]
+    assert model_error["hydro_scale"] == 1.0
+    # With k = 1 each axis's block is Eq. 13 itself: Kv_eff = Kv, Kp_eff = Kp.
+    for axis, kp, kv in zip(AXIS_NAMES, DEFAULT_KP, DEFAULT_KV, strict=True):
+        coeff = model_error["axis_coefficients"][axis]
+        assert_allclose([coeff["Kv_eff"], coeff["Kp_eff"]], [kv, kp], rtol=1e-6)
+    # Only the model-error section depends on k.
+    assert {key: v for key, v in report.items() if key != "model_error"} == {
+        key: v for key, v in default_report.items() if key != "model_error"
+    }
+    assert default_report["model_error"]["axis_coefficients"] != model_error["axis_coefficients"]
+
+
+@pytest.mark.parametrize(
+    "module", ["error_dynamics", "sampled", "margins", "linearization", "model_error", "report"]
+)
+def test_the_package_re_exports_each_topic_module(module):
+    topic = importlib.import_module(f"ftc_component.analysis.{module}")
+    assert topic.__all__
+    for name in topic.__all__:
+        assert name in la.__all__, name
+        assert getattr(la, name) is getattr(topic, name)
 
 
 @pytest.mark.parametrize(
@@ -406,7 +465,8 @@ def test_analyze_rejects_bad_input(kwargs, error, match):
             "thrust0 must be 8 finite forces",
         ),
         (lambda: la.critical_model_factor(4.0, 4.0, cap=0.5), "model-factor cap"),
-        (lambda: la.plot_bode([None], 4.0, 4.0), "two Axes"),
+        (lambda: la.linearization_step_rule(-1e-6), "linearisation step"),
+        (lambda: la.loop_frequency_responses(4.0, 4.0, period=0.0), "control period"),
     ],
 )
 def test_helpers_reject_bad_input(call, match):

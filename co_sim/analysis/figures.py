@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from co_sim.plotting import pyplot
-from ftc_component import linear_analysis as la
+from ftc_component.analysis import loop_frequency_responses, sampled_closed_loop
+from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import AXIS_NAMES
 
 __all__ = [
     "ANALYSIS_FIGURES",
+    "plot_bode",
+    "plot_nyquist",
     "plot_pole_map",
     "plot_margins",
     "plot_root_locus",
@@ -78,6 +81,124 @@ def _zoom_limits(values: np.ndarray) -> tuple[tuple[float, float], tuple[float, 
     return (re_mid - half, re_mid + half), (im_mid - half, im_mid + half)
 
 
+def _view_radius(radius: Any) -> float:
+    """``radius`` as a finite float > 0 (strings refused)."""
+    try:
+        value = math.nan if isinstance(radius, (str, bytes)) else float(radius)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        msg = f"radius must be a finite number > 0, got {radius!r}"
+        raise ConfigurationError(msg)
+    return value
+
+
+def plot_bode(
+    axes: Sequence[Any],
+    kp: Any,
+    kv: Any,
+    period: float | None = None,
+    delay_steps: int = 0,
+    task_axes: Sequence[int] | None = None,
+    omega: np.ndarray | None = None,
+) -> list[Any]:
+    """Draw the Bode plot of each axis's loop transfer on two matplotlib Axes.
+
+    The curves are :func:`ftc_component.analysis.loop_frequency_responses`.
+
+    Parameters
+    ----------
+    axes : pair of matplotlib.axes.Axes
+        Magnitude (dB) and phase (deg) axes, frequency in rad/s.
+    kp, kv, period, delay_steps
+        As in :func:`ftc_component.analysis.loop_transfer`.
+    task_axes : sequence of int, optional
+        Indices into :data:`~ftc_component.parameters.AXIS_NAMES` to draw; all six by default.
+    omega : ndarray, optional
+        Frequencies (rad/s); by default 600 points from ``0.01 min(wn)`` to
+        ``100 max(wn, Kv)`` (continuous) or the Nyquist frequency (discrete).
+
+    Returns
+    -------
+    list of matplotlib.lines.Line2D
+        The magnitude and phase lines, in drawing order.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``axes`` is not two Axes.
+    """
+    if len(axes) != 2:
+        msg = f"plot_bode needs two Axes (magnitude, phase), got {len(axes)}"
+        raise ConfigurationError(msg)
+    ax_mag, ax_phase = axes
+    w, curves = loop_frequency_responses(kp, kv, period, delay_steps, task_axes, omega)
+    lines = []
+    for name, response in curves:
+        mag_db = 20.0 * np.log10(np.abs(response))
+        phase_deg = np.degrees(np.unwrap(np.angle(response)))
+        lines += ax_mag.semilogx(w, mag_db, label=name)
+        lines += ax_phase.semilogx(w, phase_deg, label=name)
+    ax_mag.axhline(0.0, color="0.5", linewidth=0.8)
+    ax_phase.axhline(-180.0, color="0.5", linewidth=0.8)
+    ax_mag.set_ylabel("|L| (dB)")
+    ax_phase.set_ylabel("phase of L (deg)")
+    ax_phase.set_xlabel("frequency (rad/s)")
+    ax_mag.legend(loc="best")
+    return lines
+
+
+def plot_nyquist(
+    ax: Any,
+    kp: Any,
+    kv: Any,
+    period: float | None = None,
+    delay_steps: int = 0,
+    task_axes: Sequence[int] | None = None,
+    omega: np.ndarray | None = None,
+    radius: float = 4.0,
+) -> list[Any]:
+    """Draw the Nyquist curve of each axis's loop transfer on a matplotlib Axes.
+
+    The positive-frequency branch is solid, its mirror dashed; the critical
+    point -1 is marked. Points farther than ``radius`` from the origin are
+    clipped to the view (the double integrator's curve starts at infinity).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Target axes (real and imaginary part of L).
+    kp, kv, period, delay_steps, task_axes, omega
+        As in :func:`plot_bode`.
+    radius : float, optional
+        Half-width of the view around the origin (> 0).
+
+    Returns
+    -------
+    list of matplotlib.lines.Line2D
+
+    Raises
+    ------
+    ConfigurationError
+        If ``radius`` is not a finite number > 0.
+    """
+    radius = _view_radius(radius)
+    w, curves = loop_frequency_responses(kp, kv, period, delay_steps, task_axes, omega)
+    lines = []
+    for name, response in curves:
+        (line,) = ax.plot(response.real, response.imag, label=name)
+        lines.append(line)
+        lines += ax.plot(response.real, -response.imag, linestyle="--", color=line.get_color())
+    lines += ax.plot([-1.0], [0.0], marker="+", color="r", markersize=12, linestyle="none")
+    ax.set_xlim(-radius, radius)
+    ax.set_ylim(-radius, radius)
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re L")
+    ax.set_ylabel("Im L")
+    ax.legend(loc="best")
+    return lines
+
+
 def plot_pole_map(analysis: Mapping[str, Any], path: Path) -> Path:
     """s-plane (Eq. 13 and the linearised loop at the scenario's k) and z-plane poles."""
     plt = pyplot()
@@ -114,7 +235,7 @@ def plot_pole_map(analysis: Mapping[str, Any], path: Path) -> Path:
     groups = loop["pole_groups"]
     kp, kv = _gains(analysis)
     h = float(analysis["period_s"])
-    ideal = {i: la.sampled_closed_loop(kp[i], kv[i], h).poles() for i in _distinct_axes(kp, kv)}
+    ideal = {i: sampled_closed_loop(kp[i], kv[i], h).poles() for i in _distinct_axes(kp, kv)}
     for ax in (ax_z, ax_zoom):
         for group, color in _GROUP_COLORS.items():
             sel = np.array([g == group for g in groups])
@@ -161,8 +282,8 @@ def plot_margins(analysis: Mapping[str, Any], path: Path) -> Path:
     ax_mag = fig.add_subplot(grid[0, 0])
     ax_phase = fig.add_subplot(grid[1, 0], sharex=ax_mag)
     ax_nyq = fig.add_subplot(grid[:, 1])
-    la.plot_bode((ax_mag, ax_phase), kp, kv, period=h, task_axes=axes_idx)
-    la.plot_nyquist(ax_nyq, kp, kv, period=h, task_axes=axes_idx, radius=3.0)
+    plot_bode((ax_mag, ax_phase), kp, kv, period=h, task_axes=axes_idx)
+    plot_nyquist(ax_nyq, kp, kv, period=h, task_axes=axes_idx, radius=3.0)
     lines = []
     for i in axes_idx:
         m = analysis["margins"][AXIS_NAMES[i]]

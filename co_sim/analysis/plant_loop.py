@@ -12,13 +12,13 @@ import numpy as np
 import scipy.linalg
 
 from co_sim.scenario.spec import Scenario
-from ftc_component.errors import ConfigurationError
-from ftc_component.linear_analysis import (
+from ftc_component.analysis import (
     DEFAULT_LINEARIZATION_STEP,
     DEFAULT_MODEL_FACTOR_CAP,
     linearize,
     linearize_python_plant,
 )
+from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import N_DOF, N_THRUSTERS
 
 __all__ = [
@@ -71,7 +71,7 @@ def controller_gain(
     co-simulation runs, with the scenario's gains, ``hydro_scale`` and
     allocator), healthy thrusters (``Psi = I``), the constant reference
     ``x_d = eta0``; its output is differentiated by central differences
-    (:func:`ftc_component.linear_analysis.linearize`) with respect to the
+    (:func:`ftc_component.analysis.linearize`) with respect to the
     measurement ``y = [eta, nu]``.
 
     Parameters
@@ -127,7 +127,7 @@ def linearize_scenario_plant(
         Commanded forces (N), e.g. from :func:`controller_gain`.
     plant : {"fmu", "python"}
         The FMU's Model Exchange interface (:func:`co_sim.fmu.linearize.linearize_fmu`)
-        or the Python model (:func:`ftc_component.linear_analysis.linearize_python_plant`).
+        or the Python model (:func:`ftc_component.analysis.linearize_python_plant`).
     fmu_path : Path, optional
         The plant FMU; required with ``plant="fmu"``.
     step : float, optional
@@ -184,7 +184,7 @@ def sampled_loop(plant: control.StateSpace, gain: Any, period: float) -> control
     ``F = thrust0 + gain (y_k - y0)`` is held over ``[t_k, t_k + h)`` (no extra
     delay, as in :func:`co_sim.run.master.simulate`); the plant is discretised
     exactly under that zero-order hold. Unlike the double integrator of
-    :func:`ftc_component.linear_analysis.sampled_closed_loop`, the plant's own
+    :func:`ftc_component.analysis.sampled_closed_loop`, the plant's own
     damping and restoring forces act between samples (the control law cancels
     them only at ``t_k``).
 

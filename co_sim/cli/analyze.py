@@ -27,7 +27,7 @@ from co_sim.errors import UsageError
 from co_sim.fmu import variables as fv
 from co_sim.outputs import fresh_dir, prepare_output_dir
 from co_sim.scenario.spec import Scenario, load_scenario
-from ftc_component import linear_analysis as la
+from ftc_component import analysis as la
 from ftc_component.kinematics import check_pitch
 from ftc_component.parameters import AXIS_NAMES, N_DOF
 

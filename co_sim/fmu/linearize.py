@@ -16,9 +16,9 @@ from fmpy.fmi1 import FMICallException
 
 from co_sim.errors import PlantError
 from co_sim.fmu import variables as fv
+from ftc_component.analysis import DEFAULT_LINEARIZATION_STEP, linearize
 from ftc_component.errors import ConfigurationError
 from ftc_component.kinematics import check_pitch
-from ftc_component.linear_analysis import DEFAULT_LINEARIZATION_STEP, linearize
 from ftc_component.parameters import N_DOF, N_THRUSTERS, OdinParameters
 
 __all__ = ["FmuModelExchange", "linearize_fmu"]

@@ -1,0 +1,80 @@
+"""Linear analysis of the task-space loop with python-control (SPEC sec. 5-6).
+
+One module per topic, as python-control splits ``statesp``, ``margins`` and
+``freqplot``:
+
+- :mod:`.error_dynamics`: Eq. 13 per axis (poles, frequency, damping, step response);
+- :mod:`.sampled`: the loop under a zero-order hold, largest stable control period
+  with and without one step of delay;
+- :mod:`.margins`: gain, phase and delay margins, and the loop's frequency response
+  as numbers (drawing it is ``co_sim.analysis.figures``' job);
+- :mod:`.linearization`: central-difference Jacobians of the plant model and of the
+  control block;
+- :mod:`.model_error`: the loop with the controller's ``M_A``, ``C_A``, ``D`` scaled
+  by k, and the critical k;
+- :mod:`.report`: all of it for one gain set as a JSON-ready dict.
+
+Importing this package imports python-control: only the analysis does, never a run.
+"""
+
+from __future__ import annotations
+
+from .error_dynamics import (
+    error_dynamics,
+    error_poles,
+    natural_frequency_damping,
+    step_response_info,
+)
+from .linearization import (
+    DEFAULT_LINEARIZATION_STEP,
+    DEFAULT_OPERATING_POINT,
+    checked_operating_point,
+    linearization_step_rule,
+    linearize,
+    linearize_python_plant,
+    linearize_task_space_law,
+)
+from .margins import loop_frequency_responses, loop_margins, loop_transfer
+from .model_error import (
+    DEFAULT_MODEL_FACTOR_CAP,
+    critical_model_factor,
+    critical_model_factor_closed_form,
+    critical_model_factor_coupled,
+    model_error_axis_coefficients,
+    model_error_axis_poles,
+    model_error_closed_loop,
+    model_error_eigenvalues,
+    validate_model_factor_cap,
+)
+from .report import analyze
+from .sampled import max_stable_period, sampled_closed_loop, sampled_spectral_radius
+
+__all__ = [
+    "DEFAULT_OPERATING_POINT",
+    "DEFAULT_LINEARIZATION_STEP",
+    "DEFAULT_MODEL_FACTOR_CAP",
+    "error_dynamics",
+    "error_poles",
+    "natural_frequency_damping",
+    "step_response_info",
+    "sampled_closed_loop",
+    "sampled_spectral_radius",
+    "max_stable_period",
+    "loop_transfer",
+    "loop_margins",
+    "loop_frequency_responses",
+    "checked_operating_point",
+    "linearization_step_rule",
+    "linearize",
+    "linearize_python_plant",
+    "linearize_task_space_law",
+    "model_error_closed_loop",
+    "model_error_eigenvalues",
+    "model_error_axis_coefficients",
+    "model_error_axis_poles",
+    "critical_model_factor",
+    "critical_model_factor_coupled",
+    "critical_model_factor_closed_form",
+    "validate_model_factor_cap",
+    "analyze",
+]

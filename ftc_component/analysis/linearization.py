@@ -1,0 +1,302 @@
+"""Numerical linearisation of the plant model and of the control block (central differences)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import control
+import numpy as np
+
+from ..angles import wrap_angle
+from ..dynamics import OdinModel
+from ..errors import ConfigurationError
+from ..kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
+from ..parameters import N_DOF, N_THRUSTERS, OdinParameters
+from ..reference_plant import plant_derivative
+from ._validation import validate_gains, validate_positive
+
+__all__ = [
+    "DEFAULT_OPERATING_POINT",
+    "DEFAULT_LINEARIZATION_STEP",
+    "linearization_step_rule",
+    "checked_operating_point",
+    "linearize",
+    "linearize_python_plant",
+    "linearize_task_space_law",
+]
+
+DEFAULT_OPERATING_POINT = (0.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2.0)
+"""Operating point ``eta0`` (NED m, rad): at rest, attitude ``[0, 0, 90 deg]`` (SPEC sec. 5)."""
+
+DEFAULT_LINEARIZATION_STEP = 1e-6
+"""Central-difference step (relative, see :func:`linearize`)."""
+
+
+def _perturbation(step: float, value: float) -> float:
+    """The central-difference step of one coordinate at ``value``: relative, at least ``step``."""
+    return step * max(1.0, abs(value))
+
+
+def _short_number(value: float) -> str:
+    """``value`` in the fewest digits that give it back, exponent unpadded (``1e-6``)."""
+    mantissa, _, exponent = repr(float(value)).partition("e")
+    return f"{mantissa}e{int(exponent)}" if exponent else mantissa
+
+
+def linearization_step_rule(step: float = DEFAULT_LINEARIZATION_STEP) -> str:
+    """The perturbation rule of :func:`linearize` in words, for records and reports.
+
+    Parameters
+    ----------
+    step : float, optional
+        Relative central-difference step; :data:`DEFAULT_LINEARIZATION_STEP` by default.
+
+    Returns
+    -------
+    str
+        E.g. ``"central differences, h_j = 1e-6 * max(1, |x0_j|) per state and input"``.
+    """
+    step = validate_positive(step, "linearisation step", "")
+    return f"central differences, h_j = {_short_number(step)} * max(1, |x0_j|) per state and input"
+
+
+def checked_operating_point(eta0: Any = None) -> np.ndarray:
+    """The operating point of a linearisation: ``eta0`` checked, or the default.
+
+    Parameters
+    ----------
+    eta0 : array_like, shape (6,), optional
+        Pose (NED m, rad); :data:`DEFAULT_OPERATING_POINT` when None.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+
+    Raises
+    ------
+    ConfigurationError
+        If ``eta0`` is not 6 finite values.
+    KinematicSingularityError
+        If ``|theta|`` is at the Euler singularity (90 deg).
+    """
+    eta = np.asarray(DEFAULT_OPERATING_POINT if eta0 is None else eta0, dtype=float)
+    if eta.shape != (N_DOF,) or not np.all(np.isfinite(eta)):
+        msg = f"operating point eta0 must be 6 finite values (m, rad), got {eta0!r}"
+        raise ConfigurationError(msg)
+    check_pitch(float(eta[4]))
+    return eta
+
+
+def linearize(
+    f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    x0: Any,
+    u0: Any,
+    step: float = DEFAULT_LINEARIZATION_STEP,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobians of ``y = f(x, u)`` at ``(x0, u0)`` by central differences.
+
+    Column ``j`` of ``A`` is ``(f(x0 + h_j e_j, u0) - f(x0 - h_j e_j, u0)) / (2 h_j)``
+    with ``h_j = step * max(1, |x0_j|)``, and likewise for ``B``
+    (:func:`linearization_step_rule` states the rule for records). The
+    truncation error is ``O(h^2)``; the default
+    :data:`DEFAULT_LINEARIZATION_STEP` balances it against round-off for O(1)
+    states in SI units. ``f`` is called ``1 + 2 (n + m)``
+    times and need not be smooth away from the operating point (the
+    ``|nu| nu`` damping is fine). For a vector field ``x_dot = f(x, u)``
+    (``p = n``) this is the state-space pair ``(A, B)``; for an output or a
+    control law it is the pair of feedthrough gains.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, u) -> ndarray (p,)``.
+    x0 : array_like, shape (n,)
+        State (or first argument) at the operating point.
+    u0 : array_like, shape (m,)
+        Input (or second argument) at the operating point; may be empty.
+    step : float, optional
+        Relative perturbation.
+
+    Returns
+    -------
+    A : ndarray, shape (p, n)
+    B : ndarray, shape (p, m)
+
+    Raises
+    ------
+    ConfigurationError
+        If ``step`` is not positive, or ``f`` returns a value of changing
+        shape or a non-finite value.
+    """
+    step = validate_positive(step, "linearisation step", "")
+    x0 = np.array(x0, dtype=float).ravel()
+    u0 = np.array(u0, dtype=float).ravel()
+    n, m = x0.size, u0.size
+    y0 = np.asarray(f(x0, u0), dtype=float)
+    if y0.ndim != 1 or not np.all(np.isfinite(y0)):
+        msg = f"f(x0, u0) must return a 1-D array of finite values, got {y0!r}"
+        raise ConfigurationError(msg)
+    p = y0.size
+
+    def evaluate(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        value = np.asarray(f(x, u), dtype=float)
+        if value.shape != (p,) or not np.all(np.isfinite(value)):
+            msg = f"f(x, u) must return {p} finite values near the operating point, got {value!r}"
+            raise ConfigurationError(msg)
+        return value
+
+    a = np.empty((p, n))
+    b = np.empty((p, m))
+    for j in range(n):
+        h = _perturbation(step, x0[j])
+        dx = np.zeros(n)
+        dx[j] = h
+        a[:, j] = (evaluate(x0 + dx, u0) - evaluate(x0 - dx, u0)) / (2.0 * h)
+    for j in range(m):
+        h = _perturbation(step, u0[j])
+        du = np.zeros(m)
+        du[j] = h
+        b[:, j] = (evaluate(x0, u0 + du) - evaluate(x0, u0 - du)) / (2.0 * h)
+    return a, b
+
+
+def linearize_python_plant(
+    eta0: Any,
+    nu0: Any,
+    thrust0: Any,
+    params: OdinParameters | None = None,
+    step: float = DEFAULT_LINEARIZATION_STEP,
+) -> control.StateSpace:
+    """Linearise the Python ODIN plant (true model, healthy thrusters).
+
+    The vector field is :func:`ftc_component.reference_plant.plant_derivative`
+    (the one the :class:`~ftc_component.reference_plant.ReferencePlant`
+    integrates, saturation included), differentiated by :func:`linearize`.
+    Keep ``thrust0`` inside ``+-thrust_max``: the clip is not differentiable
+    at the limit.
+
+    Parameters
+    ----------
+    eta0 : array_like, shape (6,)
+        Pose (NED m, rad).
+    nu0 : array_like, shape (6,)
+        Body velocity (m/s, rad/s).
+    thrust0 : array_like, shape (8,)
+        Commanded thruster forces (N).
+    params : OdinParameters, optional
+        Plant parameters. With ``thrust_tau > 0`` the 8 thruster efforts are
+        states too, at equilibrium with ``thrust0``.
+    step : float, optional
+        Relative central-difference step.
+
+    Returns
+    -------
+    control.StateSpace
+        States ``[eta, nu]`` (12, plus 8 efforts with a lag), inputs the 8
+        commanded forces (N), outputs ``[eta, nu]`` (12), ``D = 0``.
+
+    Raises
+    ------
+    KinematicSingularityError
+        If ``|theta0|`` is at the Euler singularity.
+    ConfigurationError
+        On wrong shapes or non-finite values.
+    """
+    params = params or OdinParameters()
+    eta0 = np.asarray(eta0, dtype=float)
+    nu0 = np.asarray(nu0, dtype=float)
+    thrust0 = np.asarray(thrust0, dtype=float)
+    for name, value, size in (("eta0", eta0, N_DOF), ("nu0", nu0, N_DOF)):
+        if value.shape != (size,) or not np.all(np.isfinite(value)):
+            msg = f"{name} must be {size} finite values, got {value.tolist()}"
+            raise ConfigurationError(msg)
+    if thrust0.shape != (N_THRUSTERS,) or not np.all(np.isfinite(thrust0)):
+        msg = f"thrust0 must be {N_THRUSTERS} finite forces (N), got {thrust0.tolist()}"
+        raise ConfigurationError(msg)
+    check_pitch(float(eta0[4]))
+    model = OdinModel(params)
+    fault = np.zeros(N_THRUSTERS, dtype=np.int64)
+    efficiency = np.ones(N_THRUSTERS)
+    parts = [eta0, nu0]
+    if params.thrust_tau > 0.0:
+        parts.append(np.clip(thrust0, -params.thrust_max, params.thrust_max))
+    x0 = np.concatenate(parts)
+
+    def field(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return plant_derivative(x, u, fault, efficiency, model)
+
+    a, b = linearize(field, x0, thrust0, step)
+    c = np.zeros((2 * N_DOF, x0.size))
+    c[:, : 2 * N_DOF] = np.eye(2 * N_DOF)
+    d = np.zeros((2 * N_DOF, N_THRUSTERS))
+    return control.ss(a, b, c, d, name="odin_plant")
+
+
+def _task_space_thrust(
+    y: np.ndarray, x_d: np.ndarray, kp: np.ndarray, kv: np.ndarray, model: OdinModel
+) -> np.ndarray:
+    """Eq. 12 (``Psi = I``, S = I) for a constant set-point ``x_d``, with ``model``.
+
+    ``F = mu^T (mu mu^T)^-1 [-beta + Kv (0 - x_dot) + Kp (x_d - x)]`` with
+    ``mu = B M^-1 E`` and ``beta = B_dot nu - B M^-1 zeta`` of the controller's
+    model; angle errors wrapped to (-pi, pi].
+    """
+    eta, nu = y[:N_DOF], y[N_DOF : 2 * N_DOF]
+    b = kinematics_matrix(eta)
+    b_dot = kinematics_matrix_dot(eta, nu)
+    b_minv = b @ model.mass_inv
+    mu = b_minv @ model.thruster_config
+    beta = b_dot @ nu - b_minv @ model.nonlinear_forces(eta, nu)
+    error = x_d - eta
+    error[3:] = wrap_angle(error[3:])
+    accel = kp * error - kv * (b @ nu)
+    return mu.T @ np.linalg.solve(mu @ mu.T, accel - beta)
+
+
+def linearize_task_space_law(
+    kp: Any,
+    kv: Any,
+    model: OdinModel,
+    eta0: Any = None,
+    step: float = DEFAULT_LINEARIZATION_STEP,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. 12 (``Psi = I``, S = I) with the controller's ``model``, linearised at rest at ``eta0``.
+
+    The law ``F(y, x_d)`` of the measurement ``y = [eta, nu]`` and a constant
+    set-point ``x_d`` is differentiated by :func:`linearize` about
+    ``y0 = [eta0, 0]``, ``x_d = eta0``, where its thrust balances the net weight.
+
+    Parameters
+    ----------
+    kp, kv : array_like
+        Gains (1/s^2, 1/s), 6 values or one scalar.
+    model : OdinModel
+        The controller's model of the vehicle (e.g. with ``hydro_scale`` != 1).
+    eta0 : array_like, shape (6,), optional
+        Operating point (NED m, rad); :data:`DEFAULT_OPERATING_POINT` by default.
+    step : float, optional
+        Relative central-difference step.
+
+    Returns
+    -------
+    thrust0 : ndarray, shape (8,)
+        The command at the operating point (N).
+    gain_y : ndarray, shape (8, 12)
+        ``dF / dy`` (N per m, rad, m/s, rad/s).
+    gain_r : ndarray, shape (8, 6)
+        ``dF / dx_d`` (N per m, rad).
+    """
+    kp, kv = validate_gains(kp, kv)
+    eta0 = checked_operating_point(eta0)
+    y0 = np.concatenate([eta0, np.zeros(N_DOF)])
+
+    def law(y: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        return _task_space_thrust(y, x_d, kp, kv, model)
+
+    thrust0 = law(y0, eta0)
+    # linearize() treats its first argument as a state: here it is the
+    # controller's measurement y, and the "input" is the set-point.
+    gain_y, gain_r = linearize(law, y0, eta0, step)
+    return thrust0, gain_y, gain_r

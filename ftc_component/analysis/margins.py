@@ -1,0 +1,225 @@
+"""Loop margins of each task axis broken at the plant input, and its frequency response."""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import control
+import numpy as np
+
+from ..errors import ConfigurationError
+from ..parameters import AXIS_NAMES, N_DOF
+from ._blocks import double_integrator, pd_gain, unit_delay
+from ._validation import validate_delay, validate_gains, validate_positive
+
+__all__ = ["loop_transfer", "loop_margins", "loop_frequency_responses"]
+
+_DC_ASYMPTOTE_FRACTION = 1e-3  # phase crossings below this * wn are the -180 deg DC asymptote
+_MARGIN_GRID_POINTS = 500
+
+
+def loop_transfer(
+    kp: float, kv: float, period: float | None = None, delay_steps: int = 0
+) -> control.StateSpace:
+    """Loop transfer of one axis broken at the plant input.
+
+    ``L = K P`` with ``P`` the double integrator (outputs ``x``, ``x_dot``) and
+    ``K = [Kp, Kv]``, in the negative-feedback convention of
+    :func:`control.stability_margins`: ``L(s) = (Kp + Kv s) / s^2``
+    continuous, or its zero-order-hold discretisation at ``period`` followed
+    by ``delay_steps`` samples of delay.
+
+    Parameters
+    ----------
+    kp, kv : float
+        Gains (1/s^2, 1/s).
+    period : float, optional
+        Control period (s); None for the continuous-time loop.
+    delay_steps : int, optional
+        Steps of delay (discrete loop only).
+    """
+    kp = validate_positive(kp, "Kp", "(1/s^2)")
+    kv = validate_positive(kv, "Kv", "(1/s)")
+    delay_steps = validate_delay(delay_steps)
+    plant = double_integrator()
+    if period is None:
+        if delay_steps:
+            msg = "delay_steps needs a control period (the delay is whole samples)"
+            raise ConfigurationError(msg)
+        return control.series(plant, pd_gain(kp, kv, None))
+    period = validate_positive(period, "control period", "(s)")
+    plant_d = control.c2d(plant, period, method="zoh")
+    return control.series(plant_d, pd_gain(kp, kv, period), unit_delay(delay_steps, period))
+
+
+def _finite_or_inf(value: Any) -> float:
+    value = float(value)
+    return value if math.isfinite(value) else math.inf
+
+
+def _evaluate_siso(sys: control.StateSpace, points: np.ndarray) -> np.ndarray:
+    """``C (p I - A)^-1 B + D`` of a SISO system at each complex point, batched."""
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    points = np.asarray(points, dtype=complex).ravel()
+    if a.size == 0:
+        return np.full(points.shape, complex(d[0, 0]))
+    eye = np.eye(a.shape[0])
+    resolvent = points[:, None, None] * eye - a
+    x = np.linalg.solve(resolvent, np.broadcast_to(b, (points.size, *b.shape)))
+    return (c @ x)[:, 0, 0] + d[0, 0]
+
+
+def _discrete_response_data(
+    loop: control.StateSpace, kp: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(|L|, phase deg, omega)`` of a discrete loop on a dense grid below Nyquist."""
+    w_nyquist = math.pi / loop.dt
+    w_lo = min(_DC_ASYMPTOTE_FRACTION * math.sqrt(kp), 1e-3 * w_nyquist)
+    omega = np.geomspace(w_lo, (1.0 - 1e-6) * w_nyquist, _MARGIN_GRID_POINTS)
+    response = _evaluate_siso(loop, np.exp(1j * omega * loop.dt))
+    return np.abs(response), np.degrees(np.unwrap(np.angle(response))), omega
+
+
+@functools.lru_cache(maxsize=1024)
+def _axis_margins(kp: float, kv: float, period: float | None, delay_steps: int) -> dict:
+    loop = loop_transfer(kp, kv, period, delay_steps)
+    # For a discrete loop the 'poly' method is ill-conditioned at the double
+    # integrator's double pole z = 1 once h sqrt(Kp) is small (spurious
+    # crossings, or a UserWarning and a coarse fallback): stability_margins
+    # gets the loop's exact frequency response on a dense grid instead.
+    discrete = loop.isdtime(strict=True)
+    sysdata = _discrete_response_data(loop, kp) if discrete else loop
+    with np.errstate(all="ignore"):
+        gm, pm, sm, wpc, wgc, _ = control.stability_margins(
+            sysdata, epsw=_DC_ASYMPTOTE_FRACTION * math.sqrt(kp)
+        )
+    gm = _finite_or_inf(gm) if gm is not None else math.inf
+    wpc = float(wpc) if wpc is not None and math.isfinite(float(wpc)) else math.nan
+    if discrete:
+        # The grid stops short of the Nyquist frequency: a loop whose phase
+        # is -180 deg exactly there (z = -1, as for the double integrator
+        # under ZOH without delay) has its gain margin at z = -1.
+        # The same end point bounds the least distance to -1.
+        at_nyquist = complex(_evaluate_siso(loop, np.array([-1.0]))[0])
+        if at_nyquist.real < 0.0 and abs(at_nyquist.imag) <= 1e-9 * abs(at_nyquist):
+            gm_nyquist = 1.0 / abs(at_nyquist)
+            if gm_nyquist < gm:
+                gm, wpc = gm_nyquist, math.pi / loop.dt
+        sm = min(float(sm), abs(1.0 + at_nyquist))
+    else:
+        # |1 + L| tends to |1 + D| at infinite frequency; when that limit is
+        # the infimum stability_margins finds no minimum and returns inf.
+        sm = min(float(sm), abs(1.0 + float(np.asarray(loop.D)[0, 0])))
+    pm = float(pm)
+    wgc = float(wgc)
+    delay_margin = math.radians(pm) / wgc if wgc > 0.0 and math.isfinite(pm) else math.nan
+    return {
+        "gain_margin": gm,
+        "gain_margin_db": 20.0 * math.log10(gm) if math.isfinite(gm) else math.inf,
+        "phase_margin_deg": pm,
+        "crossover_rad_s": wgc,
+        "phase_crossover_rad_s": wpc,
+        "stability_margin": float(sm),
+        "delay_margin_s": delay_margin,
+    }
+
+
+def loop_margins(
+    kp: Any, kv: Any, period: float | None = None, delay_steps: int = 0
+) -> list[dict[str, float]]:
+    """Gain and phase margins of each axis's loop broken at the plant input.
+
+    From :func:`control.stability_margins` on :func:`loop_transfer`. Phase
+    crossings below ``1e-3 sqrt(Kp)`` rad/s are excluded (``epsw``): they are
+    the double integrator's -180 deg asymptote at DC, not a margin. For a
+    discrete loop the Nyquist frequency is checked too (see the code).
+
+    Parameters
+    ----------
+    kp, kv : array_like
+        Gains (1/s^2, 1/s), 6 values or one scalar.
+    period : float, optional
+        Control period (s); None for the continuous loop, whose gain margin
+        is infinite.
+    delay_steps : int, optional
+        Steps of delay in the discrete loop.
+
+    Returns
+    -------
+    list of dict
+        Per axis: ``gain_margin`` (absolute, inf when none), ``gain_margin_db``,
+        ``phase_margin_deg``, ``crossover_rad_s`` (gain crossover, where the
+        phase margin is read), ``phase_crossover_rad_s`` (NaN when none),
+        ``stability_margin`` (least distance of the Nyquist curve to -1) and
+        ``delay_margin_s`` (phase margin / crossover).
+    """
+    kp, kv = validate_gains(kp, kv)
+    delay_steps = validate_delay(delay_steps)
+    if period is not None:
+        period = validate_positive(period, "control period", "(s)")
+    return [
+        dict(_axis_margins(float(p), float(v), period, delay_steps))
+        for p, v in zip(kp, kv, strict=True)
+    ]
+
+
+_FREQUENCY_GRID_POINTS = 600
+
+
+def _frequency_grid(kp: np.ndarray, kv: np.ndarray, period: float | None) -> np.ndarray:
+    w_lo = 1e-2 * float(np.min(np.sqrt(kp)))
+    w_hi = 1e2 * float(np.max(np.concatenate([np.sqrt(kp), kv])))
+    if period is not None:
+        w_hi = math.pi / period
+    return np.logspace(math.log10(w_lo), math.log10(w_hi), _FREQUENCY_GRID_POINTS)
+
+
+def loop_frequency_responses(
+    kp: Any,
+    kv: Any,
+    period: float | None = None,
+    delay_steps: int = 0,
+    task_axes: Sequence[int] | None = None,
+    omega: Any = None,
+) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
+    """Frequency response of each axis's :func:`loop_transfer`, as numbers (for Bode, Nyquist).
+
+    ``L(j w)`` for the continuous loop, ``L(e^{j w h})`` for the loop sampled
+    at ``period``; drawing them is the caller's job (``co_sim.analysis.figures``).
+
+    Parameters
+    ----------
+    kp, kv : array_like
+        Gains (1/s^2, 1/s), 6 values or one scalar.
+    period : float, optional
+        Control period h (s); None for the continuous-time loop.
+    delay_steps : int, optional
+        Steps of delay (discrete loop only).
+    task_axes : sequence of int, optional
+        Indices into :data:`~ftc_component.parameters.AXIS_NAMES`; all six by default.
+    omega : array_like, optional
+        Frequencies (rad/s); by default 600 points, logarithmically spaced, from
+        ``0.01 min(wn)`` to ``100 max(wn, Kv)`` (continuous) or to the Nyquist
+        frequency ``pi / h`` (discrete).
+
+    Returns
+    -------
+    omega : ndarray
+        The frequencies (rad/s).
+    curves : list of (str, ndarray of complex)
+        Per selected axis, its name and ``L`` at each frequency (dimensionless).
+    """
+    kp, kv = validate_gains(kp, kv)
+    if period is not None:
+        period = validate_positive(period, "control period", "(s)")
+    w = _frequency_grid(kp, kv, period) if omega is None else np.asarray(omega, dtype=float)
+    selected = range(N_DOF) if task_axes is None else task_axes
+    curves = []
+    for i in selected:
+        loop = loop_transfer(kp[i], kv[i], period, delay_steps)
+        z = 1j * w if period is None else np.exp(1j * w * period)
+        curves.append((AXIS_NAMES[i], _evaluate_siso(loop, z)))
+    return w, curves
