@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import control
 import numpy as np
@@ -12,9 +17,18 @@ from numpy.testing import assert_allclose
 
 from co_sim.analysis import confirmations as cf
 from co_sim.analysis import plant_loop as pl
-from co_sim.analysis.figures import plot_bode, plot_nyquist
+from co_sim.analysis import records
+from co_sim.analysis.analyze import (
+    ANALYSIS_FILE,
+    OUTPUT_FILES,
+    analysis_scenario,
+    analyze_scenario,
+    write_analysis,
+)
+from co_sim.analysis.figures import ANALYSIS_FIGURES, plot_bode, plot_nyquist
+from co_sim.analysis.report import REPORT_FILE
 from co_sim.cli import main
-from co_sim.cli.analyze import OUTPUT_FILES, analyze_scenario
+from co_sim.errors import UsageError
 from co_sim.fmu.linearize import FmuModelExchange, linearize_fmu
 from co_sim.run.result import RunResult
 from co_sim.scenario.spec import builtin_scenario
@@ -80,6 +94,20 @@ def test_fmu_linearisation_recovers_the_model_at_rest(plant_fmu2):
     h = la.DEFAULT_LINEARIZATION_STEP
     d_fd = np.diag([params.dt2 + params.dt1 * h] * 3 + [params.d2 + params.d1 * h] * 3)
     assert_allclose(sys.A[6:, 6:], -m_inv @ d_fd, rtol=1e-8, atol=1e-12)
+
+
+def test_plant_record_states_the_step_it_was_linearised_with():
+    scenario = builtin_scenario("case1")
+    eta0 = pl.operating_point(scenario)
+    thrust0, gain = pl.controller_gain(scenario, eta0)
+    plant = pl.linearize_scenario_plant(scenario, eta0, thrust0, plant="python")
+    record = records.plant_record(scenario, eta0, thrust0, gain, plant, "python", None, None)
+    assert record["step_relative"] == la.DEFAULT_LINEARIZATION_STEP
+    assert record["step_rule"] == la.linearization_step_rule(record["step_relative"])
+    assert record["step_rule"] == (
+        "central differences, h_j = 1e-6 * max(1, |x0_j|) per state and input"
+    )
+    assert "python_agreement" not in record and record["fmi_version"] is None
 
 
 @pytest.mark.parametrize(
@@ -286,6 +314,21 @@ def test_loop_plots_reject_bad_input(call, match):
         call(Figure().subplots())
 
 
+def test_output_files_name_each_file_once():
+    assert (ANALYSIS_FILE, REPORT_FILE, *ANALYSIS_FIGURES.values()) == OUTPUT_FILES
+    assert len(set(OUTPUT_FILES)) == len(OUTPUT_FILES)
+
+
+def test_write_analysis_writes_only_output_files(tmp_path):
+    analysis = analyze_scenario(builtin_scenario("case1"), plant="python", confirm_bounds=False)
+    written = write_analysis(analysis, tmp_path)
+    names = [p.name for p in written]
+    assert sorted(names) == sorted(p.name for p in tmp_path.iterdir())
+    # Without confirmations, every output file but the confirmations figure.
+    assert sorted(names) == sorted(set(OUTPUT_FILES) - {ANALYSIS_FIGURES["confirmations"]})
+    assert json.loads((tmp_path / ANALYSIS_FILE).read_text())["figures"] == names[2:]
+
+
 # --------------------------------------------------------------------------- the CLI
 
 
@@ -446,6 +489,8 @@ def test_python_plant_gives_the_same_bounds_as_the_fmu(plant_fmu2):
         else:
             assert_allclose(a["value"], b["value"], rtol=1e-5)
     # Case 2's k = 1.25 lies inside the rotational bound of the default gains.
+    assert by_fmu["model_error"]["hydro_scale"] == 1.25
+    assert by_fmu["linearised_plant_loop"]["hydro_scale"] == 1.25
     assert by_fmu["model_error"]["stable"] is True
     assert by_fmu["linearised_plant_loop"]["stable"] is True
 
@@ -470,6 +515,65 @@ def test_cli_rejects_bad_input_with_exit_code_2(tmp_path, capsys, extra, match):
     assert "ftc-cosim analyze: error:" in err and match in err
     assert "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        ({"period": 0.0}, "control period must be a finite number > 0 s"),
+        ({"period": math.nan}, "control period must be"),
+        ({"hydro_scale": -1.0}, "hydro_scale (model-error factor k) must be"),
+        ({"kp": [4.0] * 5 + [math.inf]}, "Kp must be finite"),
+        ({"pose_deg": [0.0, 0.0, math.nan, 0.0, 0.0, 0.0]}, "operating point must be finite"),
+    ],
+)
+def test_analysis_scenario_rejects_bad_overrides(overrides, match):
+    with pytest.raises(UsageError, match=re.escape(match)):
+        analysis_scenario(builtin_scenario("case1"), **overrides)
+
+
+@pytest.mark.parametrize(("name", "k"), [("case1", 1.0), ("case2", 1.25)])
+def test_analysis_scenario_keeps_the_scenarios_model_factor(name, k):
+    scenario, eta0 = analysis_scenario(builtin_scenario(name))
+    assert scenario.controller.hydro_scale == k
+    assert_allclose(eta0, pl.operating_point(builtin_scenario(name)), rtol=0, atol=0)
+    overridden, _ = analysis_scenario(builtin_scenario(name), hydro_scale=1.5)
+    assert overridden.controller.hydro_scale == 1.5
+
+
+def test_analysis_scenario_applies_gains_period_and_pose():
+    scenario, eta0 = analysis_scenario(
+        builtin_scenario("case1"),
+        kp=[1.0, 4.0, 9.0, 16.0, 25.0, 36.0],
+        kv=[2.0, 4.0, 6.0, 4.0, 5.0, 6.0],
+        period=0.07,
+        pose_deg=[3.0, 4.0, 1.5, 10.0, -20.0, 45.0],
+    )
+    assert_allclose(scenario.controller.wn, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], rtol=1e-12)
+    assert_allclose(scenario.controller.zeta, [1.0, 1.0, 1.0, 0.5, 0.5, 0.5], rtol=1e-12)
+    assert scenario.control_period_s == 0.07
+    assert_allclose(scenario.duration_s, round(30.0 / 0.07) * 0.07, rtol=1e-12)
+    assert_allclose(eta0, [3.0, 4.0, 1.5, *np.radians([10.0, -20.0, 45.0])], rtol=1e-12)
+    assert scenario.trajectory.depth_m == 1.5
+    assert_allclose(scenario.trajectory.attitude_deg, [10.0, -20.0, 45.0], rtol=1e-12)
+
+
+def test_the_run_path_imports_neither_the_analysis_nor_python_control():
+    # Every command's parser, and a run's modules: no python-control, no analysis.
+    script = (
+        "import sys\n"
+        "from co_sim.cli import build_parser\n"
+        "import co_sim.cli.run, co_sim.run.master\n"
+        "build_parser()\n"
+        "bad = sorted(m for m in sys.modules if m == 'control' or m.startswith(('control.', "
+        "'ftc_component.analysis', 'co_sim.analysis.', 'scipy.signal')))\n"
+        "print(bad)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "[]"
 
 
 def test_cli_rejects_an_unknown_scenario(tmp_path, capsys):

@@ -8,7 +8,10 @@ from typing import Any
 
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
-__all__ = ["render_report", "write_report"]
+__all__ = ["REPORT_FILE", "render_report", "write_report"]
+
+REPORT_FILE = "report.md"
+"""The report's file name in an analysis directory."""
 
 _MODEL_NAMES = {
     "double_integrator": "double integrator behind a ZOH (SPEC sec. 6)",

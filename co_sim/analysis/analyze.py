@@ -1,0 +1,312 @@
+"""A scenario's whole analysis: linear bounds, the linearised plant's loop, co-simulation checks."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from co_sim import __version__
+from co_sim.analysis.bounds import GroupBounds, find_bounds
+from co_sim.analysis.confirmations import BOUND_KINDS, METHOD, confirm
+from co_sim.analysis.figures import ANALYSIS_FIGURES, write_analysis_figures
+from co_sim.analysis.plant_loop import (
+    ScenarioLoop,
+    controller_gain,
+    linearize_scenario_plant,
+    operating_point,
+)
+from co_sim.analysis.records import jsonable, plant_loop_record, plant_record
+from co_sim.analysis.report import REPORT_FILE, write_report
+from co_sim.analysis.sweeps import factor_sweep, period_sweep
+from co_sim.errors import UsageError
+from co_sim.scenario.spec import Scenario
+from ftc_component import analysis as la
+from ftc_component.kinematics import check_pitch
+
+__all__ = [
+    "ANALYSIS_FILE",
+    "OUTPUT_FILES",
+    "analysis_scenario",
+    "scenario_gains",
+    "analyze_scenario",
+    "disagreements",
+    "write_analysis",
+]
+
+ANALYSIS_FILE = "analysis.json"
+"""The analysis's every number, in its output directory."""
+
+OUTPUT_FILES = (ANALYSIS_FILE, REPORT_FILE, *ANALYSIS_FIGURES.values())
+"""Files ``ftc-cosim analyze`` writes; an existing one is never overwritten silently."""
+
+
+def _finite(values: Sequence[float] | None, name: str) -> np.ndarray | None:
+    if values is None:
+        return None
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        msg = f"{name} must be finite, got {values}"
+        raise UsageError(msg)
+    return arr
+
+
+def _check_gains(kp: np.ndarray, kv: np.ndarray) -> None:
+    for name, gains, unit in (("Kp", kp, "1/s^2"), ("Kv", kv, "1/s")):
+        if np.any(gains <= 0.0):
+            msg = f"{name} must be > 0 ({unit}) on every axis, got {gains.tolist()}"
+            raise UsageError(msg)
+
+
+def _check_positive(value: float, message: str) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise UsageError(message)
+    return value
+
+
+def scenario_gains(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The scenario's task-space gains: ``Kp = wn^2`` (1/s^2), ``Kv = 2 zeta wn`` (1/s)."""
+    wn = np.array(scenario.controller.wn)
+    return wn**2, 2.0 * np.array(scenario.controller.zeta) * wn
+
+
+def analysis_scenario(
+    scenario: Scenario,
+    *,
+    kp: Sequence[float] | None = None,
+    kv: Sequence[float] | None = None,
+    period: float | None = None,
+    hydro_scale: float | None = None,
+    pose_deg: Sequence[float] | None = None,
+) -> tuple[Scenario, np.ndarray]:
+    """The scenario to analyse, with overrides, and its operating point.
+
+    ``kp``/``kv`` become ``wn = sqrt(Kp)``, ``zeta = Kv / (2 sqrt(Kp))``;
+    ``period`` also sets the duration to a whole number of periods; the
+    operating point's depth and attitude become the trajectory's (its x and y
+    do not matter: the dynamics are invariant under horizontal translation).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario as loaded.
+    kp, kv : sequence of 6 float, optional
+        Gains (1/s^2, 1/s); the scenario's by default.
+    period : float, optional
+        Control period h (s).
+    hydro_scale : float, optional
+        Model-error factor k on ``M_A``, ``C_A``, ``D`` (the controller's).
+    pose_deg : sequence of 6 float, optional
+        Linearisation pose ``x, y, z`` (NED m), ``roll, pitch, yaw`` (deg);
+        by default the scenario's hold pose (:func:`operating_point`).
+
+    Returns
+    -------
+    scenario : Scenario
+        Resolved and validated.
+    eta0 : ndarray, shape (6,)
+        Operating point (NED m, rad).
+
+    Raises
+    ------
+    UsageError
+        Gains <= 0, a period <= 0, a factor <= 0, or a value not finite.
+    KinematicSingularityError
+        An operating point with ``|pitch|`` at 90 deg.
+    """
+    spec = scenario.controller
+    kp_new = _finite(kp, "Kp")
+    kv_new = _finite(kv, "Kv")
+    wn, zeta = np.array(spec.wn), np.array(spec.zeta)
+    kp_new = wn**2 if kp_new is None else kp_new
+    kv_new = 2.0 * zeta * wn if kv_new is None else kv_new
+    _check_gains(kp_new, kv_new)
+    h = scenario.control_period_s if period is None else period
+    h = _check_positive(h, f"control period must be a finite number > 0 s, got {period!r}")
+    k = spec.hydro_scale if hydro_scale is None else hydro_scale
+    k = _check_positive(
+        k, f"hydro_scale (model-error factor k) must be a finite number > 0, got {k!r}"
+    )
+    pose = _finite(pose_deg, "operating point")
+    if pose is None:
+        eta0 = operating_point(scenario)
+    else:
+        eta0 = np.concatenate([pose[:3], np.radians(pose[3:])])
+    check_pitch(float(eta0[4]))
+    controller = spec.model_dump(mode="json")
+    wn_new = np.sqrt(kp_new)
+    controller.update(wn=wn_new.tolist(), zeta=(kv_new / (2.0 * wn_new)).tolist(), hydro_scale=k)
+    steps = max(1, round(scenario.duration_s / h))
+    trajectory = scenario.trajectory.model_dump(mode="json")
+    trajectory.update(depth_m=float(eta0[2]), attitude_deg=np.degrees(eta0[3:]).tolist())
+    resolved = scenario.with_overrides(
+        controller=controller,
+        control_period_s=h,
+        duration_s=steps * h,
+        trajectory=trajectory,
+    )
+    return resolved, eta0
+
+
+def _hold_thrust_and_gain(scenario: Scenario, eta0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`controller_gain`, refused when the hold thrust reaches the limit (no derivative)."""
+    thrust0, gain = controller_gain(scenario, eta0)
+    thrust_max = scenario.plant_parameters().thrust_max
+    if np.any(np.abs(thrust0) >= thrust_max):
+        msg = (
+            f"the hold thrust {np.round(thrust0, 3).tolist()} N reaches thrust_max "
+            f"{thrust_max} N: the plant cannot be linearised there"
+        )
+        raise UsageError(msg)
+    return thrust0, gain
+
+
+def _sweeps(
+    kp: np.ndarray, kv: np.ndarray, eta0: np.ndarray, loop: ScenarioLoop, bounds: GroupBounds
+) -> dict[str, Any]:
+    period_kind, factor_kind = BOUND_KINDS
+    return {
+        "period": period_sweep(
+            kp, kv, loop, bounds.variants[period_kind], bounds.values(period_kind)
+        ),
+        "factor": factor_sweep(
+            kp, kv, eta0, loop, bounds.variants[factor_kind], bounds.values(factor_kind)
+        ),
+    }
+
+
+def analyze_scenario(
+    scenario: Scenario,
+    eta0: Any = None,
+    *,
+    plant: str = "fmu",
+    fmi_version: int = 2,
+    fmu_path: Path | None = None,
+    confirm_bounds: bool = True,
+    simulate_run: Callable[[Scenario], Any] | None = None,
+) -> dict[str, Any]:
+    """The whole analysis of a scenario's loop, as a JSON-ready dict.
+
+    1. :func:`ftc_component.analysis.analyze` of the scenario's gains,
+       control period and ``hydro_scale``: Eq. 13 poles, the double-integrator
+       sampled bounds (SPEC sec. 6), loop margins, critical model factors.
+    2. The plant linearised at the operating point (the FMU's Model Exchange
+       interface, or the Python model) and the control block linearised
+       there (:mod:`co_sim.analysis.plant_loop`); their zero-order-hold sampled loop
+       gives the largest stable period per axis group (exact model) and the
+       critical factor per group at the scenario's period
+       (:func:`co_sim.analysis.bounds.find_bounds`).
+    3. For every finite bound, a co-simulation just inside and just outside
+       (:func:`co_sim.analysis.confirmations.confirm`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario (:func:`analysis_scenario`).
+    eta0 : array_like, optional
+        Operating point (NED m, rad); the scenario's hold pose by default.
+    plant : {"fmu", "python"}
+        Plant to linearise and to co-simulate.
+    fmi_version : {2, 3}
+        FMI version of the FMU when ``fmu_path`` is not given.
+    fmu_path : Path, optional
+        The plant FMU; built or taken from the cache by default.
+    confirm_bounds : bool, optional
+        Run the confirmation co-simulations.
+    simulate_run : callable, optional
+        ``simulate_run(scenario) -> RunResult``; :func:`co_sim.run.master.simulate`
+        on ``plant`` by default.
+
+    Raises
+    ------
+    UsageError
+        If the hold thrust reaches ``thrust_max`` (the plant is not differentiable there).
+    """
+    from co_sim.run.master import simulate
+
+    eta0 = operating_point(scenario) if eta0 is None else np.asarray(eta0, dtype=float)
+    kp, kv = scenario_gains(scenario)
+    ideal = la.analyze(
+        kp,
+        kv,
+        scenario.control_period_s,
+        params=scenario.plant_parameters(),
+        hydro_scale=scenario.controller.hydro_scale,
+        eta0=eta0,
+    )
+
+    if plant == "fmu" and fmu_path is None:
+        from co_sim.fmu.build import ensure_fmu
+
+        fmu_path = ensure_fmu(fmi_version)
+    if simulate_run is None:
+
+        def simulate_run(run_scenario: Scenario):
+            return simulate(run_scenario, plant=plant, fmu_path=fmu_path)
+
+    thrust0, gain = _hold_thrust_and_gain(scenario, eta0)
+    plant_ss = linearize_scenario_plant(scenario, eta0, thrust0, plant=plant, fmu_path=fmu_path)
+    version = None
+    if plant == "fmu":
+        from fmpy import read_model_description
+
+        version = int(read_model_description(str(fmu_path)).fmiVersion[0])
+    loop = ScenarioLoop(scenario, plant_ss, eta0)
+    bounds = find_bounds(loop, ideal)
+    loop_record = plant_loop_record(loop, bounds)
+    confirmations = []
+    if confirm_bounds:
+        confirmations = [confirm(b, loop, simulate_run) for b in bounds.to_confirm]
+
+    analysis = {
+        "scenario": scenario.name,
+        "package_version": __version__,
+        "scenario_config": scenario.to_dict(),
+        **ideal,
+        "plant_linearization": plant_record(
+            scenario, eta0, thrust0, gain, plant_ss, plant, fmu_path, version
+        ),
+        "linearised_plant_loop": loop_record,
+        "bounds": bounds.entries,
+        "confirmation_method": {**METHOD, "plant": plant, "fmi_version": version},
+        "confirmations": confirmations,
+        "notes": bounds.notes,
+        "sweeps": _sweeps(kp, kv, eta0, loop, bounds),
+    }
+    return jsonable(analysis)
+
+
+def disagreements(analysis: Mapping[str, Any]) -> list[str]:
+    """``bound/group/model`` of each confirmation with a run the linearised loop mispredicts."""
+    return [
+        f"{c['bound']}/{c['group']}/{c['model']}"
+        for c in analysis["confirmations"]
+        if not (
+            c["inside_run"]["agrees_with_linearised_plant"]
+            and c["outside_run"]["agrees_with_linearised_plant"]
+        )
+    ]
+
+
+def write_analysis(analysis: dict[str, Any], out_dir: Path) -> list[Path]:
+    """Write :data:`ANALYSIS_FILE`, the figures and the report into ``out_dir``.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out_dir = Path(out_dir)
+    figures = write_analysis_figures(analysis, out_dir)
+    analysis["figures"] = [p.name for p in figures]
+    json_path = out_dir / ANALYSIS_FILE
+    with open(json_path, "w", encoding="utf-8") as f:
+        json.dump(analysis, f, indent=2, allow_nan=False)
+        f.write("\n")
+    report = write_report(analysis, out_dir / REPORT_FILE)
+    return [json_path, report, *figures]

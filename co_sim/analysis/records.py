@@ -1,0 +1,164 @@
+"""JSON records of an analysis: the plant's linearisation, the sampled plant loop, numpy to JSON."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import control
+import numpy as np
+
+from co_sim.analysis.bounds import GroupBounds
+from co_sim.analysis.plant_loop import AXIS_GROUPS, ScenarioLoop, mode_groups, with_controller
+from co_sim.fmu import variables as fv
+from co_sim.scenario.spec import Scenario
+from ftc_component.analysis import (
+    DEFAULT_LINEARIZATION_STEP,
+    linearization_step_rule,
+    linearize_python_plant,
+)
+from ftc_component.parameters import N_DOF
+
+__all__ = ["jsonable", "complex_pairs", "plant_record", "plant_loop_record"]
+
+PLANT_LOOP_MODEL = (
+    "plant linearised at rest at the operating point, discretised exactly under "
+    "the zero-order hold of the thrust command, closed with the linearised "
+    "control block; no measurement delay (as in the co-simulation)"
+)
+"""What ``linearised_plant_loop`` describes, as recorded in ``analysis.json``."""
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with numpy types converted, complex numbers as ``[re, im]``, non-finite as None."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    if isinstance(value, complex):
+        return [value.real, value.imag]
+    return value
+
+
+def complex_pairs(values: Any) -> list[list[float]]:
+    """Complex numbers (e.g. poles, 1/s or z) as a list of ``[re, im]`` pairs."""
+    return [[float(np.real(v)), float(np.imag(v))] for v in np.asarray(values).ravel()]
+
+
+def _relative_difference(a: np.ndarray, b: np.ndarray) -> float:
+    scale = float(np.max(np.abs(b)))
+    return float(np.max(np.abs(a - b))) / scale if scale > 0.0 else float(np.max(np.abs(a)))
+
+
+def _python_agreement(
+    scenario: Scenario, eta0: np.ndarray, thrust0: np.ndarray, plant_ss: control.StateSpace
+) -> dict[str, float]:
+    """How far the plant's linearisation lies from the Python model's (max |d| / max |.|)."""
+    python_ss = linearize_python_plant(eta0, np.zeros(N_DOF), thrust0, scenario.plant_parameters())
+    return {
+        "A_max_abs_diff_over_max_abs": _relative_difference(
+            np.asarray(plant_ss.A), np.asarray(python_ss.A)
+        ),
+        "B_max_abs_diff_over_max_abs": _relative_difference(
+            np.asarray(plant_ss.B), np.asarray(python_ss.B)
+        ),
+    }
+
+
+def plant_record(
+    scenario: Scenario,
+    eta0: np.ndarray,
+    thrust0: np.ndarray,
+    gain: np.ndarray,
+    plant_ss: control.StateSpace,
+    plant: str,
+    fmu_path: Path | None,
+    fmi_version: int | None,
+) -> dict[str, Any]:
+    """The ``plant_linearization`` record: operating point, matrices, the controller's gain.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The analysed scenario (its plant parameters).
+    eta0 : ndarray, shape (6,)
+        Operating point (NED m, rad).
+    thrust0 : ndarray, shape (8,)
+        Hold thrust (N).
+    gain : ndarray, shape (8, 12)
+        The control block's ``dF / dy`` (N per m, rad, m/s, rad/s).
+    plant_ss : control.StateSpace
+        The linearised plant (linearised with
+        :data:`~ftc_component.analysis.DEFAULT_LINEARIZATION_STEP`).
+    plant : {"fmu", "python"}
+        Where it was linearised; for the FMU the record holds its agreement
+        with the Python model.
+    fmu_path : Path or None
+        The plant FMU.
+    fmi_version : int or None
+        The FMU's FMI major version (None for the Python plant).
+    """
+    n = plant_ss.nstates
+    record = {
+        "source": plant,
+        "fmi_version": fmi_version if plant == "fmu" else None,
+        "fmu": str(fmu_path) if fmu_path is not None else None,
+        "operating_point": eta0.tolist(),
+        "operating_point_units": "m, m, m, rad, rad, rad",
+        "thrust0_N": thrust0.tolist(),
+        "step_relative": DEFAULT_LINEARIZATION_STEP,
+        "step_rule": linearization_step_rule(DEFAULT_LINEARIZATION_STEP),
+        "states": list(fv.STATE_NAMES[:n]),
+        "inputs": list(fv.THRUST_CMD_NAMES),
+        "A": np.asarray(plant_ss.A).tolist(),
+        "B": np.asarray(plant_ss.B).tolist(),
+        "open_loop_poles": complex_pairs(plant_ss.poles()),
+        "controller_gain": np.asarray(gain).tolist(),
+        "controller_gain_units": "N per (m, rad, m/s, rad/s) of y = [eta, nu]",
+    }
+    if plant == "fmu":
+        record["python_agreement"] = _python_agreement(scenario, eta0, thrust0, plant_ss)
+    return record
+
+
+def plant_loop_record(loop: ScenarioLoop, bounds: GroupBounds) -> dict[str, Any]:
+    """The ``linearised_plant_loop`` record: the sampled loop at the scenario's h and k.
+
+    Its poles with their axis group, spectral radius (all modes and per
+    group), and the largest period and critical factor with the scenario's own
+    gains next to those per group of ``bounds``.
+    """
+    scenario = loop.scenario
+    period = scenario.control_period_s
+    poles, pole_groups = mode_groups(loop.loop(None, period).A)
+    radius = {g: loop.radius(None, period, g) for g in AXIS_GROUPS}
+    radius_all = float(np.max(np.abs(poles)))
+    coupled_period = loop.max_period(with_controller(scenario, hydro_scale=1.0))
+    coupled_factor = loop.critical_factor(scenario)
+    return {
+        "period_s": period,
+        "hydro_scale": scenario.controller.hydro_scale,
+        "poles": complex_pairs(poles),
+        "pole_groups": pole_groups,
+        "spectral_radius": {"all": radius_all, **radius},
+        "stable": radius_all < 1.0,
+        "max_period_s": {
+            "scenario_gains": coupled_period,
+            **bounds.linearised_plant["max_period_no_delay"],
+        },
+        "critical_model_factor": {
+            "scenario_gains": coupled_factor,
+            **bounds.linearised_plant["critical_model_factor"],
+        },
+        "model": PLANT_LOOP_MODEL,
+    }
