@@ -500,10 +500,6 @@ def test_python_plant_gives_the_same_bounds_as_the_fmu(plant_fmu2):
     [
         (["--kp", "4", "4", "4", "0", "100", "100"], "Kp must be > 0"),
         (["--kv", "4", "4", "4", "20", "-20", "20"], "Kv must be > 0"),
-        (["--period", "0"], "control period must be"),
-        (["--period", "-0.01"], "control period must be"),
-        (["--period", "nan"], "control period must be"),
-        (["--hydro-scale", "0"], "hydro_scale"),
         (["--operating-point", "0", "0", "0", "0", "90", "0"], "Euler singularity"),
         (["--operating-point", "0", "0", "0", "0", "-90", "0"], "Euler singularity"),
     ],
@@ -511,6 +507,34 @@ def test_python_plant_gives_the_same_bounds_as_the_fmu(plant_fmu2):
 def test_cli_rejects_bad_input_with_exit_code_2(tmp_path, capsys, extra, match):
     out = tmp_path / "out"
     assert main(["analyze", "case1", "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "ftc-cosim analyze: error:" in err and match in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--period", "0"], "argument --period: '0' must be a time > 0 s"),
+        (["--period", "-0.01"], "argument --period: '-0.01' must be a time > 0 s"),
+        (["--period", "nan"], "argument --period: 'nan' must be a time > 0 s"),
+        (["--period", "fast"], "argument --period: 'fast' is not a number of seconds"),
+        (
+            ["--hydro-scale", "0"],
+            "argument --hydro-scale: hydro_scale (model-error factor k) must be a finite "
+            "number > 0, got '0'",
+        ),
+        (["--hydro-scale", "inf"], "hydro_scale (model-error factor k) must be a finite"),
+        (["--hydro-scale", "k"], "argument --hydro-scale: 'k' is not a number"),
+    ],
+)
+def test_cli_rejects_a_bad_period_or_factor_when_parsing(tmp_path, capsys, extra, match):
+    # The shared command-line types (co_sim.cli.types) refuse them before anything runs.
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exc:
+        main(["analyze", "case1", "--out", str(out), *extra])
+    assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "ftc-cosim analyze: error:" in err and match in err
     assert "Traceback" not in err

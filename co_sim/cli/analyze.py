@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from co_sim.cli.types import positive_float, seconds
 from ftc_component.parameters import N_DOF
 
 __all__ = ["configure", "run", "resolve_analysis_scenario"]
@@ -43,13 +44,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
     parser.add_argument(
         "--period",
-        type=float,
+        type=seconds(allow_zero=False),
         metavar="S",
         help="control period h (s; overrides the scenario's)",
     )
     parser.add_argument(
         "--hydro-scale",
-        type=float,
+        type=positive_float("hydro_scale (model-error factor k)"),
         metavar="K",
         help="model-error factor k on M_A, C_A, D (overrides controller.hydro_scale)",
     )

@@ -6,7 +6,7 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["int_at_least", "seconds"]
+__all__ = ["int_at_least", "positive_float", "seconds"]
 
 
 def int_at_least(low: int, what: str) -> Callable[[str], int]:
@@ -39,6 +39,23 @@ def seconds(*, allow_zero: bool) -> Callable[[str], float]:
         if not (ok and math.isfinite(value)):
             bound = ">= 0" if allow_zero else "> 0"
             msg = f"{text!r} must be a time {bound} s"
+            raise argparse.ArgumentTypeError(msg)
+        return value
+
+    return parse
+
+
+def positive_float(what: str) -> Callable[[str], float]:
+    """An argparse type: a finite number > 0 (no unit); ``what`` names it in messages."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            msg = f"{text!r} is not a number"
+            raise argparse.ArgumentTypeError(msg) from None
+        if not (value > 0.0 and math.isfinite(value)):
+            msg = f"{what} must be a finite number > 0, got {text!r}"
             raise argparse.ArgumentTypeError(msg)
         return value
 
