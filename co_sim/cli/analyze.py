@@ -5,10 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from co_sim.cli.types import positive_float, seconds
 from ftc_component.parameters import N_DOF
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from co_sim.scenario.spec import Scenario
 
 __all__ = ["configure", "run", "resolve_analysis_scenario"]
 
@@ -74,7 +79,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def resolve_analysis_scenario(args: argparse.Namespace):
+def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.ndarray]:
     """The scenario and operating point (NED m, rad) that ``args`` asks to analyse.
 
     See :func:`co_sim.analysis.analyze.analysis_scenario`.
