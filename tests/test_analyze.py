@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import control
 import numpy as np
@@ -12,19 +17,29 @@ from numpy.testing import assert_allclose
 
 from co_sim.analysis import confirmations as cf
 from co_sim.analysis import plant_loop as pl
+from co_sim.analysis import records
+from co_sim.analysis.analyze import (
+    ANALYSIS_FILE,
+    OUTPUT_FILES,
+    analysis_scenario,
+    analyze_scenario,
+    write_analysis,
+)
+from co_sim.analysis.figures import ANALYSIS_FIGURES, plot_bode, plot_nyquist
+from co_sim.analysis.report import REPORT_FILE
 from co_sim.cli import main
-from co_sim.cli.analyze import OUTPUT_FILES, analyze_scenario
+from co_sim.errors import UsageError
 from co_sim.fmu.linearize import FmuModelExchange, linearize_fmu
 from co_sim.run.result import RunResult
 from co_sim.scenario.spec import builtin_scenario
-from ftc_component import linear_analysis as la
+from ftc_component import analysis as la
 from ftc_component.dynamics import mass_matrix, thruster_config_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
 ROTATION = slice(3, 6)
-
-
+DEFAULT_KP = np.array([4.0, 4.0, 4.0, 100.0, 100.0, 100.0])
+DEFAULT_KV = np.array([4.0, 4.0, 4.0, 20.0, 20.0, 20.0])
 
 
 # --------------------------------------------------------------------------- FMU linearisation
@@ -79,6 +94,20 @@ def test_fmu_linearisation_recovers_the_model_at_rest(plant_fmu2):
     h = la.DEFAULT_LINEARIZATION_STEP
     d_fd = np.diag([params.dt2 + params.dt1 * h] * 3 + [params.d2 + params.d1 * h] * 3)
     assert_allclose(sys.A[6:, 6:], -m_inv @ d_fd, rtol=1e-8, atol=1e-12)
+
+
+def test_plant_record_states_the_step_it_was_linearised_with():
+    scenario = builtin_scenario("case1")
+    eta0 = pl.operating_point(scenario)
+    thrust0, gain = pl.controller_gain(scenario, eta0)
+    plant = pl.linearize_scenario_plant(scenario, eta0, thrust0, plant="python")
+    record = records.plant_record(scenario, eta0, thrust0, gain, plant, "python", None, None)
+    assert record["step_relative"] == la.DEFAULT_LINEARIZATION_STEP
+    assert record["step_rule"] == la.linearization_step_rule(record["step_relative"])
+    assert record["step_rule"] == (
+        "central differences, h_j = 1e-6 * max(1, |x0_j|) per state and input"
+    )
+    assert "python_agreement" not in record and record["fmi_version"] is None
 
 
 @pytest.mark.parametrize(
@@ -249,6 +278,57 @@ def test_probes_are_0p8_and_1p25_of_the_bound(kind, value, inside, outside):
     assert_allclose(cf.probe_values(kind, value, cf.OUTSIDE_FACTOR), outside, rtol=1e-12)
 
 
+# --------------------------------------------------------------------------- figures
+
+
+def test_bode_and_nyquist_helpers_draw_the_loop():
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    ax_mag, ax_phase, ax_nyq = fig.subplots(3)
+    omega = np.array([0.5, 2.0, 8.0])
+    lines = plot_bode((ax_mag, ax_phase), DEFAULT_KP, DEFAULT_KV, task_axes=[0, 3], omega=omega)
+    assert len(lines) == 4
+    for line, kp, kv in ((lines[0], 4.0, 4.0), (lines[2], 100.0, 20.0)):
+        expected = 20.0 * np.log10(np.sqrt(kp**2 + (kv * omega) ** 2) / omega**2)
+        assert_allclose(line.get_ydata(), expected, rtol=1e-9)
+    nyq = plot_nyquist(ax_nyq, DEFAULT_KP, DEFAULT_KV, period=0.01, task_axes=[0], omega=omega)
+    loop = la.loop_transfer(4.0, 4.0, 0.01)
+    expected = np.array([complex(loop(np.exp(1j * w * 0.01))) for w in omega])
+    assert_allclose(nyq[0].get_xdata(), expected.real, rtol=1e-9)
+    assert_allclose(nyq[0].get_ydata(), expected.imag, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda ax: plot_bode([ax], 4.0, 4.0), "two Axes"),
+        (lambda ax: plot_nyquist(ax, 4.0, 4.0, radius=0.0), "radius must be"),
+        (lambda ax: plot_nyquist(ax, 4.0, 4.0, radius="3"), "radius must be"),
+    ],
+)
+def test_loop_plots_reject_bad_input(call, match):
+    from matplotlib.figure import Figure
+
+    with pytest.raises(ConfigurationError, match=match):
+        call(Figure().subplots())
+
+
+def test_output_files_name_each_file_once():
+    assert (ANALYSIS_FILE, REPORT_FILE, *ANALYSIS_FIGURES.values()) == OUTPUT_FILES
+    assert len(set(OUTPUT_FILES)) == len(OUTPUT_FILES)
+
+
+def test_write_analysis_writes_only_output_files(tmp_path):
+    analysis = analyze_scenario(builtin_scenario("case1"), plant="python", confirm_bounds=False)
+    written = write_analysis(analysis, tmp_path)
+    names = [p.name for p in written]
+    assert sorted(names) == sorted(p.name for p in tmp_path.iterdir())
+    # Without confirmations, every output file but the confirmations figure.
+    assert sorted(names) == sorted(set(OUTPUT_FILES) - {ANALYSIS_FIGURES["confirmations"]})
+    assert json.loads((tmp_path / ANALYSIS_FILE).read_text())["figures"] == names[2:]
+
+
 # --------------------------------------------------------------------------- the CLI
 
 
@@ -409,6 +489,8 @@ def test_python_plant_gives_the_same_bounds_as_the_fmu(plant_fmu2):
         else:
             assert_allclose(a["value"], b["value"], rtol=1e-5)
     # Case 2's k = 1.25 lies inside the rotational bound of the default gains.
+    assert by_fmu["model_error"]["hydro_scale"] == 1.25
+    assert by_fmu["linearised_plant_loop"]["hydro_scale"] == 1.25
     assert by_fmu["model_error"]["stable"] is True
     assert by_fmu["linearised_plant_loop"]["stable"] is True
 
@@ -418,10 +500,6 @@ def test_python_plant_gives_the_same_bounds_as_the_fmu(plant_fmu2):
     [
         (["--kp", "4", "4", "4", "0", "100", "100"], "Kp must be > 0"),
         (["--kv", "4", "4", "4", "20", "-20", "20"], "Kv must be > 0"),
-        (["--period", "0"], "control period must be"),
-        (["--period", "-0.01"], "control period must be"),
-        (["--period", "nan"], "control period must be"),
-        (["--hydro-scale", "0"], "hydro_scale"),
         (["--operating-point", "0", "0", "0", "0", "90", "0"], "Euler singularity"),
         (["--operating-point", "0", "0", "0", "0", "-90", "0"], "Euler singularity"),
     ],
@@ -433,6 +511,93 @@ def test_cli_rejects_bad_input_with_exit_code_2(tmp_path, capsys, extra, match):
     assert "ftc-cosim analyze: error:" in err and match in err
     assert "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--period", "0"], "argument --period: '0' must be a time > 0 s"),
+        (["--period", "-0.01"], "argument --period: '-0.01' must be a time > 0 s"),
+        (["--period", "nan"], "argument --period: 'nan' must be a time > 0 s"),
+        (["--period", "fast"], "argument --period: 'fast' is not a number of seconds"),
+        (
+            ["--hydro-scale", "0"],
+            "argument --hydro-scale: hydro_scale (model-error factor k) must be a finite "
+            "number > 0, got '0'",
+        ),
+        (["--hydro-scale", "inf"], "hydro_scale (model-error factor k) must be a finite"),
+        (["--hydro-scale", "k"], "argument --hydro-scale: 'k' is not a number"),
+    ],
+)
+def test_cli_rejects_a_bad_period_or_factor_when_parsing(tmp_path, capsys, extra, match):
+    # The shared command-line types (co_sim.cli.types) refuse them before anything runs.
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exc:
+        main(["analyze", "case1", "--out", str(out), *extra])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "ftc-cosim analyze: error:" in err and match in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        ({"period": 0.0}, "control period must be a finite number > 0 s"),
+        ({"period": math.nan}, "control period must be"),
+        ({"hydro_scale": -1.0}, "hydro_scale (model-error factor k) must be"),
+        ({"kp": [4.0] * 5 + [math.inf]}, "Kp must be finite"),
+        ({"pose_deg": [0.0, 0.0, math.nan, 0.0, 0.0, 0.0]}, "operating point must be finite"),
+    ],
+)
+def test_analysis_scenario_rejects_bad_overrides(overrides, match):
+    with pytest.raises(UsageError, match=re.escape(match)):
+        analysis_scenario(builtin_scenario("case1"), **overrides)
+
+
+@pytest.mark.parametrize(("name", "k"), [("case1", 1.0), ("case2", 1.25)])
+def test_analysis_scenario_keeps_the_scenarios_model_factor(name, k):
+    scenario, eta0 = analysis_scenario(builtin_scenario(name))
+    assert scenario.controller.hydro_scale == k
+    assert_allclose(eta0, pl.operating_point(builtin_scenario(name)), rtol=0, atol=0)
+    overridden, _ = analysis_scenario(builtin_scenario(name), hydro_scale=1.5)
+    assert overridden.controller.hydro_scale == 1.5
+
+
+def test_analysis_scenario_applies_gains_period_and_pose():
+    scenario, eta0 = analysis_scenario(
+        builtin_scenario("case1"),
+        kp=[1.0, 4.0, 9.0, 16.0, 25.0, 36.0],
+        kv=[2.0, 4.0, 6.0, 4.0, 5.0, 6.0],
+        period=0.07,
+        pose_deg=[3.0, 4.0, 1.5, 10.0, -20.0, 45.0],
+    )
+    assert_allclose(scenario.controller.wn, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], rtol=1e-12)
+    assert_allclose(scenario.controller.zeta, [1.0, 1.0, 1.0, 0.5, 0.5, 0.5], rtol=1e-12)
+    assert scenario.control_period_s == 0.07
+    assert_allclose(scenario.duration_s, round(30.0 / 0.07) * 0.07, rtol=1e-12)
+    assert_allclose(eta0, [3.0, 4.0, 1.5, *np.radians([10.0, -20.0, 45.0])], rtol=1e-12)
+    assert scenario.trajectory.depth_m == 1.5
+    assert_allclose(scenario.trajectory.attitude_deg, [10.0, -20.0, 45.0], rtol=1e-12)
+
+
+def test_the_run_path_imports_neither_the_analysis_nor_python_control():
+    # Every command's parser, and a run's modules: no python-control, no analysis.
+    script = (
+        "import sys\n"
+        "from co_sim.cli import build_parser\n"
+        "import co_sim.cli.run, co_sim.run.master\n"
+        "build_parser()\n"
+        "bad = sorted(m for m in sys.modules if m == 'control' or m.startswith(('control.', "
+        "'ftc_component.analysis', 'co_sim.analysis.', 'scipy.signal')))\n"
+        "print(bad)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "[]"
 
 
 def test_cli_rejects_an_unknown_scenario(tmp_path, capsys):
