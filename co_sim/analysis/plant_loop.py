@@ -15,8 +15,11 @@ from co_sim.scenario.spec import Scenario
 from ftc_component.analysis import (
     DEFAULT_LINEARIZATION_STEP,
     DEFAULT_MODEL_FACTOR_CAP,
+    bisect_stability_boundary,
+    first_unstable_factor,
     linearize,
     linearize_python_plant,
+    validate_model_factor_cap,
 )
 from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import N_DOF, N_THRUSTERS
@@ -46,8 +49,6 @@ PERIOD_SEARCH_MAX_S = 100.0
 _PERIOD_START_S = 1e-3
 _PERIOD_GROWTH = 1.25
 _BISECTION_RTOL = 1e-6
-_FACTOR_START = 1e-3
-_FACTOR_SCAN_POINTS = 40
 _ZOH_CACHE_SIZE = 256
 
 
@@ -271,16 +272,6 @@ def group_spectral_radius(
     return _group_radius(_closed_matrix(plant, np.asarray(gain, dtype=float), period), group)
 
 
-def _bisect(is_stable: Callable[[float], bool], lo: float, hi: float) -> float:
-    while hi - lo > _BISECTION_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if is_stable(mid):
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
 def max_stable_period(
     plant: control.StateSpace,
     gain: Any,
@@ -312,7 +303,7 @@ def max_stable_period(
         h *= _PERIOD_GROWTH
         if h > search_max:
             return math.inf
-    return _bisect(is_stable, h, h * _PERIOD_GROWTH)
+    return bisect_stability_boundary(is_stable, h, h * _PERIOD_GROWTH, _BISECTION_RTOL)
 
 
 def critical_model_factor(
@@ -348,9 +339,7 @@ def critical_model_factor(
     """
     period = _validate_period(period)
     group = _validate_group(group)
-    if not (math.isfinite(cap) and cap > 1.0 + _FACTOR_START):
-        msg = f"model-factor cap must be finite and exceed {1.0 + _FACTOR_START}, got {cap!r}"
-        raise ConfigurationError(msg)
+    cap = validate_model_factor_cap(cap)
     ad, bd = zoh_discretize(plant.A, plant.B, period)
     c = np.asarray(plant.C)
 
@@ -360,13 +349,7 @@ def critical_model_factor(
     if not is_stable(1.0):
         msg = "the sampled loop is unstable with an exact model (k = 1): check gains and period"
         raise ConfigurationError(msg)
-    lo = 1.0
-    for dk in np.geomspace(_FACTOR_START, cap - 1.0, _FACTOR_SCAN_POINTS):
-        k = 1.0 + float(dk)
-        if not is_stable(k):
-            return _bisect(is_stable, lo, k)
-        lo = k
-    return math.inf
+    return first_unstable_factor(is_stable, cap)
 
 
 def with_controller(scenario: Scenario, **changes: Any) -> Scenario:

@@ -178,12 +178,13 @@ def linearize_fmu(
     """Linearise the plant FMU (healthy thrusters) at an operating point.
 
     The FMU's Model Exchange derivatives are differentiated by central
-    differences with :func:`ftc_component.linear_analysis.linearize`: column
+    differences with :func:`ftc_component.analysis.linearize`: column
     ``j`` is ``(f(x0 + h_j e_j) - f(x0 - h_j e_j)) / (2 h_j)`` with
-    ``h_j = step * max(1, |x0_j|)``. The default relative step 1e-6 makes the
+    ``h_j = step * max(1, |x0_j|)``. The default relative step
+    (``DEFAULT_LINEARIZATION_STEP``, 1e-6) makes the
     truncation error ``O(h^2) ~ 1e-12`` and the round-off ``eps / h ~ 1e-10``
     relative to the entries, for O(1) states in SI units. The result has the
-    layout of :func:`ftc_component.linear_analysis.linearize_python_plant`,
+    layout of :func:`ftc_component.analysis.linearize_python_plant`,
     with which it agrees to round-off (the same equations in C).
 
     Parameters

@@ -12,6 +12,7 @@ One module per topic, as python-control splits ``statesp``, ``margins`` and
   control block;
 - :mod:`.model_error`: the loop with the controller's ``M_A``, ``C_A``, ``D`` scaled
   by k, and the critical k;
+- :mod:`.boundary`: the bisection every stability bound ends with;
 - :mod:`.report`: all of it for one gain set as a JSON-ready dict.
 
 Importing this package imports python-control: only the analysis does, never a run.
@@ -19,6 +20,7 @@ Importing this package imports python-control: only the analysis does, never a r
 
 from __future__ import annotations
 
+from .boundary import bisect_stability_boundary
 from .error_dynamics import (
     error_dynamics,
     error_poles,
@@ -40,6 +42,7 @@ from .model_error import (
     critical_model_factor,
     critical_model_factor_closed_form,
     critical_model_factor_coupled,
+    first_unstable_factor,
     model_error_axis_coefficients,
     model_error_axis_poles,
     model_error_closed_loop,
@@ -50,6 +53,7 @@ from .report import analyze
 from .sampled import max_stable_period, sampled_closed_loop, sampled_spectral_radius
 
 __all__ = [
+    "bisect_stability_boundary",
     "DEFAULT_OPERATING_POINT",
     "DEFAULT_LINEARIZATION_STEP",
     "DEFAULT_MODEL_FACTOR_CAP",
@@ -75,6 +79,7 @@ __all__ = [
     "critical_model_factor",
     "critical_model_factor_coupled",
     "critical_model_factor_closed_form",
+    "first_unstable_factor",
     "validate_model_factor_cap",
     "analyze",
 ]

@@ -16,6 +16,7 @@ from ..errors import ConfigurationError
 from ..kinematics import kinematics_matrix
 from ..parameters import N_DOF, OdinParameters
 from ._validation import validate_gains, validate_positive
+from .boundary import bisect_stability_boundary
 from .linearization import (
     DEFAULT_LINEARIZATION_STEP,
     checked_operating_point,
@@ -26,6 +27,7 @@ from .linearization import (
 __all__ = [
     "DEFAULT_MODEL_FACTOR_CAP",
     "validate_model_factor_cap",
+    "first_unstable_factor",
     "model_error_closed_loop",
     "model_error_eigenvalues",
     "model_error_axis_coefficients",
@@ -224,7 +226,7 @@ def critical_model_factor_closed_form(
     return out
 
 
-def _first_unstable_factor(is_stable: Callable[[float], bool], cap: float) -> float:
+def first_unstable_factor(is_stable: Callable[[float], bool], cap: float) -> float:
     """Smallest k in (1, cap] with ``is_stable(k)`` false; +inf if none on the scan.
 
     A geometric scan of ``k - 1`` from 1e-3 to ``cap - 1`` (40 points)
@@ -244,13 +246,7 @@ def _first_unstable_factor(is_stable: Callable[[float], bool], cap: float) -> fl
         lo = k
     if math.isnan(hi):
         return math.inf
-    while hi - lo > _FACTOR_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if is_stable(mid):
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return bisect_stability_boundary(is_stable, lo, hi, _FACTOR_RTOL)
 
 
 def validate_model_factor_cap(cap: Any) -> float:
@@ -307,7 +303,7 @@ def critical_model_factor(
 
     return np.array(
         [
-            _first_unstable_factor(lambda k, i=i: bool(np.all(coefficients(k)[i] > 0.0)), cap)
+            first_unstable_factor(lambda k, i=i: bool(np.all(coefficients(k)[i] > 0.0)), cap)
             for i in range(N_DOF)
         ]
     )
@@ -334,4 +330,4 @@ def critical_model_factor_coupled(
         poles = model_error_closed_loop(kp, kv, k, params, eta0).poles()
         return bool(np.max(poles.real) < 0.0)
 
-    return _first_unstable_factor(is_stable, cap)
+    return first_unstable_factor(is_stable, cap)

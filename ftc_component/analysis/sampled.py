@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from ._blocks import double_integrator, pd_gain, unit_delay
 from ._validation import validate_delay, validate_gains, validate_positive
+from .boundary import bisect_stability_boundary
 
 __all__ = ["sampled_closed_loop", "sampled_spectral_radius", "max_stable_period"]
 
@@ -81,13 +82,9 @@ def _max_stable_period_axis(kp: float, kv: float, delay_steps: int) -> float:
         lo, hi = hi, hi * _PERIOD_SCAN_GROWTH
         if hi > 1e6:
             return math.inf
-    while hi - lo > _PERIOD_RTOL * hi:
-        mid = 0.5 * (lo + hi)
-        if _spectral_radius(kp, kv, mid, delay_steps) < 1.0:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return bisect_stability_boundary(
+        lambda period: _spectral_radius(kp, kv, period, delay_steps) < 1.0, lo, hi, _PERIOD_RTOL
+    )
 
 
 def max_stable_period(kp: Any, kv: Any, delay_steps: int = 0) -> np.ndarray:
