@@ -214,12 +214,14 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
         fmu_log(INST, FMU_ERROR, LOG_STATUS_ERROR, "fmi2NewDiscreteStates: eventInfo is NULL");
         return fmi2Error;
     }
-    const FmuStatus status = fmu_update_discrete_states(INST, "fmi2NewDiscreteStates");
+    int values_changed = 0;
+    const FmuStatus status =
+        fmu_update_discrete_states(INST, "fmi2NewDiscreteStates", &values_changed);
     if (status != FMU_OK) return (fmi2Status)status;
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
-    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
+    eventInfo->valuesOfContinuousStatesChanged = values_changed ? fmi2True : fmi2False;
     eventInfo->nextEventTimeDefined = fmi2False;
     eventInfo->nextEventTime = 0.0;
     return fmi2OK;

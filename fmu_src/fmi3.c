@@ -456,12 +456,15 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
     RETURN_IF_NULL(instance);
-    const FmuStatus status = fmu_update_discrete_states(INST, "fmi3UpdateDiscreteStates");
+    int values_changed = 0;
+    const FmuStatus status =
+        fmu_update_discrete_states(INST, "fmi3UpdateDiscreteStates", &values_changed);
     if (status != FMU_OK) return (fmi3Status)status;
     if (discreteStatesNeedUpdate != NULL) *discreteStatesNeedUpdate = fmi3False;
     if (terminateSimulation != NULL) *terminateSimulation = fmi3False;
     if (nominalsOfContinuousStatesChanged != NULL) *nominalsOfContinuousStatesChanged = fmi3False;
-    if (valuesOfContinuousStatesChanged != NULL) *valuesOfContinuousStatesChanged = fmi3False;
+    if (valuesOfContinuousStatesChanged != NULL)
+        *valuesOfContinuousStatesChanged = values_changed ? fmi3True : fmi3False;
     if (nextEventTimeDefined != NULL) *nextEventTimeDefined = fmi3False;
     if (nextEventTime != NULL) *nextEventTime = 0.0;
     return fmi3OK;

@@ -9,7 +9,8 @@
 
 #define FMU_MESSAGE_SIZE 1024
 #define FMU_STATE_MAGIC 0x4F44494Eu /* "ODIN" */
-#define FMU_STATE_LAYOUT 1u
+#define FMU_STATE_LAYOUT 2u
+#define FMU_STATE_CRC_SIZE 4u       /* bytes of the CRC-32 after a serialized snapshot */
 
 /* A snapshot of everything that evolves in an instance. Plain data only, so
  * that serialization is a copy. */
@@ -21,6 +22,7 @@ typedef struct {
     int kind;
     double time, start_time, stop_time, last_successful_time;
     int stop_time_defined;
+    int dynamics_changed;
     ModelData md;
 } FmuSnapshot;
 
@@ -242,6 +244,7 @@ FmuStatus fmu_reset(FmuInstance *inst, const char *fn) {
     inst->stop_time = 0.0;
     inst->stop_time_defined = 0;
     inst->last_successful_time = 0.0;
+    inst->dynamics_changed = 0;
     fmu_log(inst, FMU_OK, LOG_EVENTS, "%s: reset to the start values", fn);
     return FMU_OK;
 }
@@ -294,6 +297,13 @@ static FmuStatus check_settable(FmuInstance *inst, const char *fn, unsigned vr,
     return FMU_OK;
 }
 
+/* In Event Mode, an accepted set that makes the dynamics jump is remembered until the
+ * next discrete update reports it (valuesOfContinuousStatesChanged). */
+static void note_dynamics_change(FmuInstance *inst, const ModelData *trial) {
+    if (inst->state == ST_EVENT && model_dynamics_inputs_differ(&inst->md, trial))
+        inst->dynamics_changed = 1;
+}
+
 FmuStatus fmu_get_real(FmuInstance *inst, const char *fn, const unsigned vr[], size_t nvr,
                        double value[]) {
     char msg[FMU_MESSAGE_SIZE];
@@ -330,6 +340,7 @@ FmuStatus fmu_set_real(FmuInstance *inst, const char *fn, const unsigned vr[], s
             return FMU_ERROR;
         }
     }
+    note_dynamics_change(inst, &trial);
     inst->md = trial;
     return FMU_OK;
 }
@@ -360,6 +371,7 @@ FmuStatus fmu_set_integer(FmuInstance *inst, const char *fn, const unsigned vr[]
             return FMU_ERROR;
         }
     }
+    note_dynamics_change(inst, &trial);
     inst->md = trial;
     return FMU_OK;
 }
@@ -464,14 +476,23 @@ FmuStatus fmu_enter_event_mode(FmuInstance *inst, const char *fn) {
     return FMU_OK;
 }
 
-FmuStatus fmu_update_discrete_states(FmuInstance *inst, const char *fn) {
-    /* ODIN has no discrete states and no events: nothing to update. */
-    return check_me(inst, fn, ST_EVENT);
+FmuStatus fmu_update_discrete_states(FmuInstance *inst, const char *fn, int *values_changed) {
+    /* ODIN has no discrete states and no events: nothing to update, but a fault or
+     * efficiency set in this Event Mode changed the dynamics, which importers that
+     * restart their integrator only on valuesOfContinuousStatesChanged must see. */
+    if (check_me(inst, fn, ST_EVENT) != FMU_OK) return FMU_ERROR;
+    *values_changed = inst->dynamics_changed;
+    if (inst->dynamics_changed)
+        fmu_log(inst, FMU_OK, LOG_EVENTS, "%s: a fault or efficiency input changed at "
+                "t = %.17g s: valuesOfContinuousStatesChanged", fn, inst->time);
+    inst->dynamics_changed = 0;
+    return FMU_OK;
 }
 
 FmuStatus fmu_enter_continuous_time_mode(FmuInstance *inst, const char *fn) {
     if (check_me(inst, fn, ST_EVENT) != FMU_OK) return FMU_ERROR;
     inst->state = ST_CONTINUOUS;
+    inst->dynamics_changed = 0;
     fmu_log(inst, FMU_OK, LOG_EVENTS, "%s: entered Continuous-Time Mode at t = %.17g s", fn,
             inst->time);
     return FMU_OK;
@@ -560,6 +581,7 @@ static void snapshot_of(const FmuInstance *inst, FmuSnapshot *s) {
     s->stop_time = inst->stop_time;
     s->last_successful_time = inst->last_successful_time;
     s->stop_time_defined = inst->stop_time_defined;
+    s->dynamics_changed = inst->dynamics_changed;
     s->md = inst->md;
 }
 
@@ -569,6 +591,7 @@ static int snapshot_valid(const FmuSnapshot *s) {
         return 0;
     /* exactly one known machine state */
     if ((s->state & ST_ANY) == 0 || (s->state & (s->state - 1u)) != 0) return 0;
+    if (s->dynamics_changed != 0 && s->dynamics_changed != 1) return 0;
     for (int i = 0; i < ODIN_NX; i++) {
         if (!isfinite(s->md.x[i])) return 0;
     }
@@ -613,6 +636,7 @@ FmuStatus fmu_set_fmu_state(FmuInstance *inst, const char *fn, const void *state
     inst->stop_time = s->stop_time;
     inst->last_successful_time = s->last_successful_time;
     inst->stop_time_defined = s->stop_time_defined;
+    inst->dynamics_changed = s->dynamics_changed;
     inst->md = s->md;
     return FMU_OK;
 }
@@ -629,32 +653,63 @@ FmuStatus fmu_free_fmu_state(FmuInstance *inst, const char *fn, void **state) {
     return FMU_OK;
 }
 
+/* CRC-32 of the zlib and IEEE 802.3 (reflected polynomial 0xEDB88320, initial and
+ * final XOR 0xFFFFFFFF): it detects every error burst of up to 32 bits. Bitwise, as
+ * it runs only when a state is (de)serialized. */
+static unsigned long crc32_of(const unsigned char *bytes, size_t n) {
+    unsigned long crc = 0xFFFFFFFFul;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= bytes[i];
+        for (int bit = 0; bit < 8; bit++)
+            crc = (crc >> 1) ^ (0xEDB88320ul & (0ul - (crc & 1ul)));
+    }
+    return crc ^ 0xFFFFFFFFul;
+}
+
+static unsigned long stored_crc(const unsigned char *bytes) {
+    return (unsigned long)bytes[0] | (unsigned long)bytes[1] << 8 |
+           (unsigned long)bytes[2] << 16 | (unsigned long)bytes[3] << 24;
+}
+
 size_t fmu_serialized_state_size(void) {
-    return sizeof(FmuSnapshot);
+    return sizeof(FmuSnapshot) + FMU_STATE_CRC_SIZE;
 }
 
 FmuStatus fmu_serialize_fmu_state(FmuInstance *inst, const char *fn, const void *state,
                                   unsigned char buffer[], size_t size) {
+    const size_t needed = fmu_serialized_state_size();
     if (!snapshot_valid((const FmuSnapshot *)state)) {
         fmu_log(inst, FMU_ERROR, LOG_STATUS_ERROR, "%s: not an FMU state of this FMU", fn);
         return FMU_ERROR;
     }
-    if (buffer == NULL || size < sizeof(FmuSnapshot)) {
+    if (buffer == NULL || size < needed) {
         fmu_log(inst, FMU_ERROR, LOG_STATUS_ERROR, "%s: buffer of %zu bytes, need %zu", fn, size,
-                sizeof(FmuSnapshot));
+                needed);
         return FMU_ERROR;
     }
     memcpy(buffer, state, sizeof(FmuSnapshot));
+    const unsigned long crc = crc32_of(buffer, sizeof(FmuSnapshot));
+    for (unsigned i = 0; i < FMU_STATE_CRC_SIZE; i++)
+        buffer[sizeof(FmuSnapshot) + i] = (unsigned char)((crc >> (8u * i)) & 0xFFu);
     return FMU_OK;
 }
 
 FmuStatus fmu_deserialize_fmu_state(FmuInstance *inst, const char *fn,
                                     const unsigned char buffer[], size_t size, void **state) {
     FmuSnapshot tmp;
-    if (buffer == NULL || state == NULL || size != sizeof(FmuSnapshot)) {
+    const size_t expected = fmu_serialized_state_size();
+    if (buffer == NULL || state == NULL || size != expected) {
         fmu_log(inst, FMU_ERROR, LOG_STATUS_ERROR,
-                "%s: a serialized state of this FMU has %zu bytes, got %zu", fn,
-                sizeof(FmuSnapshot), size);
+                "%s: a serialized state of this FMU has %zu bytes, got %zu", fn, expected,
+                size);
+        return FMU_ERROR;
+    }
+    const unsigned long crc = crc32_of(buffer, sizeof(FmuSnapshot));
+    const unsigned long stored = stored_crc(buffer + sizeof(FmuSnapshot));
+    if (crc != stored) {
+        fmu_log(inst, FMU_ERROR, LOG_STATUS_ERROR,
+                "%s: the serialized state is damaged: its CRC-32 is 0x%08lx, the stored one "
+                "0x%08lx; no state was created", fn, crc, stored);
         return FMU_ERROR;
     }
     memcpy(&tmp, buffer, sizeof(tmp));

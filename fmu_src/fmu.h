@@ -63,6 +63,8 @@ struct FmuInstance {
     double start_time, stop_time;
     int stop_time_defined;
     double last_successful_time;        /* s, CS */
+    int dynamics_changed;               /* ME: an input set in Event Mode made the dynamics
+                                           jump; reported once by the next discrete update */
     ModelData md;
 };
 
@@ -115,7 +117,9 @@ FmuStatus fmu_get_derivatives(FmuInstance *inst, const char *fn, double dx[], si
 FmuStatus fmu_get_nominals(FmuInstance *inst, const char *fn, double x[], size_t nx);
 FmuStatus fmu_get_event_indicators(FmuInstance *inst, const char *fn, double z[], size_t nz);
 FmuStatus fmu_enter_event_mode(FmuInstance *inst, const char *fn);
-FmuStatus fmu_update_discrete_states(FmuInstance *inst, const char *fn);
+/* *values_changed: whether the importer must treat the continuous states as changed
+ * (an input set in this Event Mode made the dynamics jump); reported once. */
+FmuStatus fmu_update_discrete_states(FmuInstance *inst, const char *fn, int *values_changed);
 FmuStatus fmu_enter_continuous_time_mode(FmuInstance *inst, const char *fn);
 FmuStatus fmu_completed_integrator_step(FmuInstance *inst, const char *fn);
 
@@ -124,7 +128,9 @@ FmuStatus fmu_completed_integrator_step(FmuInstance *inst, const char *fn);
 int fmu_substep_count(double h, double internal_step);
 FmuStatus fmu_do_step(FmuInstance *inst, const char *fn, double tc, double h);
 
-/* FMU state: a plain copy of the instance's data. */
+/* FMU state: a plain copy of the instance's data. Serialized, it is that copy
+ * followed by its CRC-32 (the zlib/IEEE 802.3 CRC of the preceding bytes, 4 bytes
+ * little-endian); a serialized state whose CRC does not match is refused. */
 FmuStatus fmu_get_fmu_state(FmuInstance *inst, const char *fn, void **state);
 FmuStatus fmu_set_fmu_state(FmuInstance *inst, const char *fn, const void *state);
 FmuStatus fmu_free_fmu_state(FmuInstance *inst, const char *fn, void **state);

@@ -146,6 +146,14 @@ int model_check_initial(const ModelData *md, char *msg, size_t n) {
     return MODEL_OK;
 }
 
+int model_dynamics_inputs_differ(const ModelData *before, const ModelData *after) {
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        if (before->fault[i] != after->fault[i] || before->efficiency[i] != after->efficiency[i])
+            return 1;
+    }
+    return 0;
+}
+
 static OdinInputs inputs_of(const ModelData *md) {
     OdinInputs in;
     in.thrust_cmd = md->thrust_cmd;

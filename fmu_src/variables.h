@@ -56,6 +56,12 @@ int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n
 int model_get_integer(const ModelData *md, unsigned vr, int *value, char *msg, size_t n);
 int model_set_integer(ModelData *md, unsigned vr, int value, char *msg, size_t n);
 
+/* 1 if an input whose change makes the dynamics jump (fault, efficiency) differs
+ * between `before` and `after`: set in Event Mode, such a change is reported to a
+ * Model Exchange importer as valuesOfContinuousStatesChanged, so that an importer
+ * which restarts its integrator only on that flag restarts it. */
+int model_dynamics_inputs_differ(const ModelData *before, const ModelData *after);
+
 /* Model Exchange: the ODIN_NX continuous states and their derivatives. */
 void model_get_states(const ModelData *md, double x[ODIN_NX]);
 int model_set_states(ModelData *md, const double x[ODIN_NX], char *msg, size_t n);
