@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
+import re
 import shutil
 import subprocess
 import sys
 import tempfile
 import uuid
 import zipfile
+import zlib
 from pathlib import Path
 
 from co_sim.errors import FmuBuildError, UsageError
@@ -59,6 +62,25 @@ build_platform_binary(args["unzipdir"], build_dir=args["build_dir"],
 """
 
 _BUILD_TIMEOUT_S = 600.0
+
+# A reproducible FMU: the same sources, compiler and options give the same bytes
+# wherever and whenever they are built (so its SHA-256, which logs and campaign
+# rows record, survives a rebuild of the cache). Members are stored in name
+# order with this timestamp (the earliest a zip can hold) and fixed permissions;
+# the build directories are mapped out of anything the compiler records.
+_ZIP_DATE_TIME = (1980, 1, 1, 0, 0, 0)
+_ZIP_FILE_MODE = 0o644
+_ZIP_BINARY_MODE = 0o755  # members under binaries/, as CMake installs the library
+_ZIP_SYSTEM_UNIX = 3
+# characters a path may hold to be passed in CMAKE_C_FLAGS, which the generated
+# build splits at spaces and hands to a shell (and GCC splits old=new at '=')
+_SHELL_SAFE_PATH = re.compile(r"[A-Za-z0-9_./+-]+")
+
+_LOG = logging.getLogger(__name__)
+
+_PACKAGING = "reproducible-zip-1"
+"""Names how an FMU is assembled from its inputs; part of the cache key, so that a
+change of the packaging (not only of the sources) builds a new FMU."""
 
 
 def _check_version(fmi_version: int) -> int:
@@ -125,12 +147,32 @@ def _build_env() -> dict[str, str]:
     return env
 
 
+def _prefix_map_flags(*directories: Path) -> str:
+    """``-ffile-prefix-map`` flags mapping each build directory to ``.``.
+
+    The Release build has no debug information and the sources use no
+    ``__FILE__``, so the binary holds no path today; the flags keep it so if
+    either changes. A directory whose path could not pass through the flags
+    unquoted is left out.
+    """
+    flags = []
+    for directory in directories:
+        path = str(directory)
+        if _SHELL_SAFE_PATH.fullmatch(path):
+            flags.append(f"-ffile-prefix-map={path}=.")
+    return " ".join(flags)
+
+
 def _compile(unzipdir: Path, build_dir: Path) -> None:
+    options = dict(_CMAKE_OPTIONS)
+    prefix_map = _prefix_map_flags(unzipdir, build_dir)
+    if prefix_map:
+        options["CMAKE_C_FLAGS:STRING"] = f"{options['CMAKE_C_FLAGS:STRING']} {prefix_map}"
     args = json.dumps(
         {
             "unzipdir": str(unzipdir),
             "build_dir": str(build_dir),
-            "cmake_options": _CMAKE_OPTIONS,
+            "cmake_options": options,
         }
     )
     try:
@@ -154,10 +196,18 @@ def _compile(unzipdir: Path, build_dir: Path) -> None:
 
 
 def _zip_dir(root: Path, target: Path) -> None:
+    """Zip the files under ``root`` reproducibly: name order, fixed time and mode."""
+    members = sorted(
+        (path.relative_to(root).as_posix(), path) for path in root.rglob("*") if path.is_file()
+    )
     with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        for path in sorted(root.rglob("*")):
-            if path.is_file():
-                zf.write(path, path.relative_to(root).as_posix())
+        for name, path in members:
+            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.create_system = _ZIP_SYSTEM_UNIX
+            mode = _ZIP_BINARY_MODE if name.startswith("binaries/") else _ZIP_FILE_MODE
+            info.external_attr = (0o100000 | mode) << 16  # a regular file
+            zf.writestr(info, path.read_bytes())
 
 
 def build_fmu(
@@ -246,11 +296,35 @@ def _cache_key(src: Path, version: int) -> str:
 
     digest = hashlib.sha256()
     digest.update(f"fmi{version};{_binary_dir(version)};fmpy {fmpy.__version__};".encode())
+    digest.update(f"{_PACKAGING};".encode())
     digest.update(json.dumps(_CMAKE_OPTIONS, sort_keys=True).encode())
     for path, name in _fmu_inputs(src, version):
         digest.update(f";{name};{path.stat().st_size};".encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
+
+
+def _fmu_problem(path: Path, version: int) -> str | None:
+    """Why the cached FMU at ``path`` cannot be used; None if it is intact.
+
+    Every member is read and its CRC-32 checked (a few milliseconds), and the
+    model description and the binary must be present.
+    """
+    required = ("modelDescription.xml", f"binaries/{_binary_dir(version)}/{MODEL_IDENTIFIER}.so")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+            names = set(archive.namelist())
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError, NotImplementedError) as exc:
+        return f"not a readable zip file: {exc}"
+    except zlib.error as exc:
+        return f"a member cannot be decompressed: {exc}"
+    if bad is not None:
+        return f"member {bad} fails its CRC-32 check"
+    missing = [name for name in required if name not in names]
+    if missing:
+        return f"{', '.join(missing)} missing"
+    return None
 
 
 def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
@@ -260,7 +334,14 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
     (or ``cache``), the hash covering the C sources, the XML files, the FMI
     version, the platform and the compiler options; an edited source therefore
     builds a new FMU. A build is written under a unique name and renamed into
-    place, so concurrent builds never leave a partial file behind.
+    place, so concurrent builds never leave a partial file behind. The build is
+    reproducible: the same inputs give the same bytes, so a rebuilt cache holds
+    the same FMU (same SHA-256).
+
+    A cached FMU is checked on every call (each member's CRC-32, the model
+    description and the binary present); a damaged one is rebuilt, and the
+    rebuild is logged once as a warning on the ``co_sim.fmu.build`` logger
+    (on stderr when logging is not configured).
 
     Parameters
     ----------
@@ -278,8 +359,11 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
     src = source_dir()
     directory = Path(cache) if cache is not None else cache_dir()
     target = directory / f"odin-fmi{version}-{_cache_key(src, version)[:24]}.fmu"
-    if target.is_file() and zipfile.is_zipfile(target):
-        return target
+    if target.is_file() or target.is_symlink():
+        problem = _fmu_problem(target, version)
+        if problem is None:
+            return target
+        _LOG.warning("FMU cache: the cached FMU %s is damaged (%s); rebuilding it", target, problem)
     directory.mkdir(parents=True, exist_ok=True)
     partial = directory / f".{target.name}.{os.getpid()}.{uuid.uuid4().hex}.build"
     try:
