@@ -5,17 +5,15 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import itertools
-import os
-import shutil
-import tempfile
 from functools import partial
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 
 from co_sim.errors import PlantError
 from co_sim.fmu import variables as fv
+from co_sim.fmu.unpack import unpacked_fmu
 from co_sim.hashing import file_sha256
 from ftc_component.errors import FtcError
 from ftc_component.parameters import N_THRUSTERS, OdinParameters
@@ -65,42 +63,39 @@ def _fmi2_callbacks(plant: FmuPlant):
 # FMUs are unpacked once into the user cache, keyed by their SHA-256, and the
 # directory is shared by every instance and process (each instance has its own
 # FMI component): a campaign or a test session does not unzip per run, and
-# nothing is left to clean up at exit. Unpacking goes to a temporary directory
-# renamed into place, so concurrent processes never see half an FMU.
-_EXTRACTED: dict[tuple[str, int, int], tuple[str, object]] = {}
+# nothing is left to clean up at exit. co_sim.fmu.unpack checks the directory
+# against the manifest written when it was unpacked before every load, and
+# unpacks it again if it is damaged.
+_FMU_SHA: dict[tuple[str, int, int], str] = {}
+"""SHA-256 of the FMUs loaded by this process, by (path, size, mtime)."""
+_DESCRIPTIONS: dict[str, object] = {}
+"""Model descriptions by FMU SHA-256 (the same bytes describe the same model)."""
 
 
 def _extracted(fmu_path: Path) -> tuple[str, object]:
-    """``(unzip directory, model description)`` of an FMU, unpacked once."""
-    from co_sim.fmu.build import cache_dir
-
+    """``(unzip directory, model description)`` of an FMU, unpacked once and verified."""
     try:
         stat = fmu_path.stat()
     except OSError as exc:
         msg = f"cannot read FMU {str(fmu_path)!r}: {exc}"
         raise PlantError(msg) from None
     key = (str(fmu_path.resolve()), stat.st_size, stat.st_mtime_ns)
-    if key in _EXTRACTED:
-        return _EXTRACTED[key]
-    target = cache_dir() / "unpacked" / file_sha256(fmu_path)[:32]
     try:
-        if not (target / "modelDescription.xml").is_file():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            staging = tempfile.mkdtemp(prefix=".unpacking-", dir=target.parent)
-            try:
-                extract(str(fmu_path), staging)
-                os.rename(staging, target)
-            except OSError:
-                if not (target / "modelDescription.xml").is_file():
-                    raise
-            finally:  # another process may have won the rename: drop ours
-                shutil.rmtree(staging, ignore_errors=True)
-        md = read_model_description(str(target))
-    except Exception as exc:
-        msg = f"{str(fmu_path)!r} is not a readable FMU: {exc}"
+        sha = _FMU_SHA.get(key) or file_sha256(fmu_path)
+    except OSError as exc:
+        msg = f"cannot read FMU {str(fmu_path)!r}: {exc}"
         raise PlantError(msg) from None
-    _EXTRACTED[key] = (str(target), md)
-    return _EXTRACTED[key]
+    target = unpacked_fmu(fmu_path, sha)
+    md = _DESCRIPTIONS.get(sha)
+    if md is None:
+        try:
+            md = read_model_description(str(target))
+        except Exception as exc:
+            msg = f"{str(fmu_path)!r} is not a readable FMU: {exc}"
+            raise PlantError(msg) from None
+        _DESCRIPTIONS[sha] = md
+    _FMU_SHA[key] = sha
+    return str(target), md
 
 
 _OUTPUT_NAMES = fv.ETA_NAMES + fv.NU_NAMES + fv.THRUST_NAMES + fv.CURRENT_NAMES
