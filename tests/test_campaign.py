@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -626,3 +627,63 @@ def test_bench_campaign_harness_reports(fmu_env, capsys):
     assert re.search(r"2 workers: median \d+\.\d\d s", out)
     assert re.search(r"2 workers: pool efficiency median \d\.\d{3}", out)
     assert "reference (CPU only):" in out
+
+
+def _descendants(pid: int) -> set[int]:
+    """Live descendants of ``pid``, from /proc (Linux)."""
+    parents: dict[int, int] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] != "Z":
+            parents[int(stat.parent.name)] = int(fields[1])
+    found, frontier = set(), {pid}
+    while frontier:
+        children = {p for p, parent in parents.items() if parent in frontier} - found
+        found |= children
+        frontier = children
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_pool_workers_exit_when_the_campaign_process_is_killed(fmu_env, tmp_path):
+    out = tmp_path / "orphans"
+    args = ["campaign", "--max-faults", "2", "--methods", "paper", "--workers", "2",
+            "--out", str(out), "--no-figure"]
+    env = {**os.environ, "ODIN_FTC_CACHE_DIR": str(fmu_env)}
+    env["PYTHONPATH"] = os.pathsep.join([str(_REPO), env.get("PYTHONPATH", "")])
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "co_sim.cli", *args],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    rows_file = out / ROWS_FILE
+    try:
+        deadline = time.monotonic() + 60.0
+        while not (rows_file.exists() and rows_file.read_text().count("\n") >= 3):
+            assert proc.poll() is None, "the campaign ended before it could be killed"
+            assert time.monotonic() < deadline, "no row within 60 s"
+            time.sleep(0.02)
+        workers = _descendants(proc.pid)
+        assert len(workers) >= 2, workers  # the fork server and its workers
+        os.kill(proc.pid, signal.SIGKILL)  # the campaign process alone, not its group
+        proc.wait()
+        deadline = time.monotonic() + 10.0
+        while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not [p for p in workers if _alive(p)], "pool processes outlived the campaign"
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)

@@ -14,6 +14,8 @@ import multiprocessing
 import os
 import signal
 import tempfile
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
@@ -108,11 +110,38 @@ def ram_scratch_dir() -> str | None:
     return _RAM_DIR
 
 
-def _init_worker(scratch: str | None) -> None:
-    """Pool worker initializer: Ctrl-C is the parent's to handle; temporary files in ``scratch``."""
+_PARENT_CHECK_S = 0.5
+"""How often (s) a pool worker checks that the campaign process that started it lives."""
+
+
+def _exit_when_gone(parent_pid: int) -> None:
+    """End this worker once process ``parent_pid`` is gone (killed, crashed, ended)."""
+    server_pid = os.getppid()  # the fork server (or the campaign itself under spawn)
+    while True:
+        time.sleep(_PARENT_CHECK_S)
+        if os.getppid() != server_pid:
+            os._exit(1)  # re-parented: whoever started this worker is gone
+        try:
+            os.kill(parent_pid, 0)
+        except ProcessLookupError:
+            os._exit(1)  # nobody is left to take the result
+        except PermissionError:  # pragma: no cover - the pid was reused by another user
+            os._exit(1)
+
+
+def _init_worker(scratch: str | None, parent_pid: int) -> None:
+    """Pool worker initializer: Ctrl-C is the parent's to handle; temporary files in ``scratch``.
+
+    Workers are children of the fork server, not of the campaign process, so they
+    would not notice its death until their next task; a daemon thread ends the
+    worker within :data:`_PARENT_CHECK_S` of the campaign process's end instead.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if scratch is not None:
         tempfile.tempdir = scratch
+    threading.Thread(
+        target=_exit_when_gone, args=(parent_pid,), name="parent-watch", daemon=True
+    ).start()
 
 
 def _mp_context():
@@ -153,7 +182,7 @@ class LocalPoolExecutor:
             max_workers=min(self.workers, len(tasks)),
             mp_context=_mp_context(),
             initializer=_init_worker,
-            initargs=(self.scratch,),
+            initargs=(self.scratch, os.getpid()),
         )
         futures = {}
         try:
