@@ -23,6 +23,7 @@ from typing import Any
 
 from co_sim.campaign.rows import CAMPAIGN_FORMAT_VERSION
 from co_sim.errors import UsageError
+from co_sim.fmu.plant import PLANT_KINDS
 from co_sim.hashing import file_sha256
 from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
@@ -276,8 +277,8 @@ def plan_campaign(
     if fault_mode not in FAILURE_MODE_NAMES:
         msg = f"fault mode must be one of {FAILURE_MODE_NAMES}, got {fault_mode!r}"
         raise UsageError(msg)
-    if plant not in ("fmu", "python"):
-        msg = f"plant must be 'fmu' or 'python', got {plant!r}"
+    if plant not in PLANT_KINDS:
+        msg = f"plant must be one of {PLANT_KINDS}, got {plant!r}"
         raise UsageError(msg)
     if plant == "fmu" and fmu_path is None:
         msg = "a campaign on the FMU plant needs the FMU's path (build it first)"

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from co_sim.cli.types import positive_float, seconds
+from co_sim.fmu.plant import PLANT_KINDS
 from ftc_component.parameters import N_DOF
 
 if TYPE_CHECKING:
@@ -42,7 +43,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--plant",
-        choices=("fmu", "python"),
+        choices=PLANT_KINDS,
         default="fmu",
         help="plant to linearise and co-simulate: the FMU (default) or the Python model",
     )

@@ -19,7 +19,18 @@ from ftc_component.errors import FtcError
 from ftc_component.parameters import N_THRUSTERS, OdinParameters
 from ftc_component.reference_plant import ReferencePlant
 
-__all__ = ["N_OUTPUTS", "ETA_NU", "THRUST_CURRENT", "CURRENT", "FmuPlant", "PythonPlant"]
+__all__ = [
+    "PLANT_KINDS",
+    "N_OUTPUTS",
+    "ETA_NU",
+    "THRUST_CURRENT",
+    "CURRENT",
+    "FmuPlant",
+    "PythonPlant",
+]
+
+PLANT_KINDS = ("fmu", "python")
+"""The plants a run can use: the C model as an FMU, or the Python reference plant."""
 
 _STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
