@@ -9,10 +9,17 @@ import pytest
 from co_sim.fmu.build import ensure_fmu
 
 
-@pytest.fixture(scope="session")
-def fmu_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A per-session FMU cache directory, so tests never touch the user's cache."""
-    return tmp_path_factory.mktemp("odin-fmu-cache")
+@pytest.fixture(scope="session", autouse=True)
+def fmu_cache(tmp_path_factory: pytest.TempPathFactory):
+    """A per-session FMU cache directory, so tests never touch the user's cache.
+
+    ``ODIN_FTC_CACHE_DIR`` points at it for the whole session: FMUs built or
+    unpacked by any test, in-process or in a child process, land there.
+    """
+    cache = tmp_path_factory.mktemp("odin-fmu-cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ODIN_FTC_CACHE_DIR", str(cache))
+        yield cache
 
 
 @pytest.fixture(scope="session")
@@ -38,11 +45,9 @@ def plant_fmu(request: pytest.FixtureRequest) -> Path:
 
 @pytest.fixture(scope="session")
 def fmu_env(fmu_cache: Path, plant_fmu2: Path, plant_fmu3: Path):
-    """Point the CLI's FMU cache (``ODIN_FTC_CACHE_DIR``) at the session's built FMUs.
+    """The session's FMU cache with both plant FMUs built in it.
 
-    Commands run in-process or as subprocesses then find the FMUs instead of
-    building them again; the variable is restored when the session ends.
+    ``ODIN_FTC_CACHE_DIR`` already points there (:func:`fmu_cache`), so commands
+    run in-process or as subprocesses find the FMUs instead of building them again.
     """
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ODIN_FTC_CACHE_DIR", str(fmu_cache))
-        yield fmu_cache
+    return fmu_cache
