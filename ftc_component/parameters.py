@@ -37,7 +37,7 @@ PITCH_LIMIT_DEG = 89.5
 PITCH_LIMIT_RAD = math.radians(PITCH_LIMIT_DEG)
 """Largest ``|theta|`` (rad) accepted before the Euler kinematics count as singular.
 
-The same value is ``ODIN_PITCH_LIMIT_RAD`` in ``fmu_src/config.h``: both the FMU
+The same value is ``ODIN_PITCH_LIMIT_RAD`` in ``fmu_src/model/config.h``: both the FMU
 and the Python model refuse states with ``cos(theta) <= cos(PITCH_LIMIT_RAD)``.
 """
 

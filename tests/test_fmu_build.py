@@ -26,13 +26,13 @@ SRC = Path(__file__).resolve().parent.parent / "fmu_src"
 
 
 def _config_defines() -> dict[str, str]:
-    text = (SRC / "config.h").read_text()
+    text = (SRC / "model" / "config.h").read_text()
     return dict(re.findall(r"^#define[ \t]+(\w+)[ \t]+(.+?)[ \t]*(?:/\*.*)?$", text, flags=re.M))
 
 
 def _xml_variables(version: int) -> dict[str, dict[str, str]]:
     """name -> attributes (merged with the FMI 2 type element) of the source XML."""
-    root = ET.parse(SRC / f"fmi{version}" / "modelDescription.xml").getroot()
+    root = ET.parse(fmu_build.description_path(SRC, version)).getroot()
     out = {}
     if version == 2:
         for sv in root.iter("ScalarVariable"):
@@ -94,11 +94,11 @@ def test_only_fmi_entry_points_are_exported(plant_fmu: Path, symbol: str, export
 
 
 def test_model_descriptions_use_the_documented_sources() -> None:
-    root2 = ET.parse(SRC / "fmi2" / "modelDescription.xml").getroot()
+    root2 = ET.parse(fmu_build.description_path(SRC, 2)).getroot()
     for kind in ("ModelExchange", "CoSimulation"):
         files = [f.get("name") for f in root2.find(kind).iter("File")]
         assert tuple(files) == fmu_build.source_files(2)
-    build3 = ET.parse(SRC / "fmi3" / "buildDescription.xml").getroot()
+    build3 = ET.parse(fmu_build.description_path(SRC, 3, "buildDescription.xml")).getroot()
     files = [f.get("name") for f in build3.iter("SourceFile")]
     assert tuple(files) == fmu_build.source_files(3)
 
@@ -219,7 +219,7 @@ def test_built_description_is_the_source_description(
     path = plant_fmu2 if version == 2 else plant_fmu3
     with zipfile.ZipFile(path) as zf:
         packed = zf.read("modelDescription.xml")
-    assert packed == (SRC / f"fmi{version}" / "modelDescription.xml").read_bytes()
+    assert packed == (fmu_build.description_path(SRC, version)).read_bytes()
     md = fmpy.read_model_description(str(path))
     assert md.coSimulation.modelIdentifier == fv.MODEL_IDENTIFIER
     assert md.modelExchange.modelIdentifier == fv.MODEL_IDENTIFIER
@@ -329,7 +329,7 @@ def test_unknown_fmi_version_is_refused() -> None:
 def test_compiler_errors_are_reported(tmp_path: Path) -> None:
     broken = tmp_path / "src"
     shutil.copytree(SRC, broken)
-    model_c = broken / "model.c"
+    model_c = broken / "model" / "model.c"
     model_c.write_text(
         model_c.read_text() + "\nint odin_broken(void) { return undeclared_name; }\n"
     )
@@ -342,7 +342,7 @@ def test_compiler_errors_are_reported(tmp_path: Path) -> None:
 def test_missing_source_is_reported(tmp_path: Path) -> None:
     partial = tmp_path / "src"
     shutil.copytree(SRC, partial)
-    (partial / "fmu.c").unlink()
+    (partial / "fmi" / "fmu.c").unlink()
     with pytest.raises(FmuBuildError, match="fmu.c is missing"):
         fmu_build.build_fmu(2, tmp_path / "out.fmu", sources=partial)
 
@@ -356,7 +356,8 @@ def test_sources_are_found_installed_first(
 ) -> None:
     for directory in present:
         (tmp_path / directory).mkdir(parents=True)
-        (tmp_path / directory / "config.h").write_text("/* */\n")
+        (tmp_path / directory / "model").mkdir()
+        (tmp_path / directory / "model" / "config.h").write_text("/* */\n")
     (tmp_path / "co_sim" / "fmu").mkdir(parents=True, exist_ok=True)
     monkeypatch.setattr(fmu_build, "__file__", str(tmp_path / "co_sim" / "fmu" / "build.py"))
     if expected is None:

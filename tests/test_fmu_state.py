@@ -13,7 +13,7 @@ from numpy.testing import assert_array_equal
 from co_sim.fmu import variables as fv
 
 _CRC_SIZE = 4
-"""Bytes of the CRC-32 that ends a serialized state (fmu_src/fmu.h)."""
+"""Bytes of the CRC-32 that ends a serialized state (fmu_src/fmi/fmu.h)."""
 
 
 def _stepped_plant(path: Path) -> tuple[Plant, float]:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from co_sim.bench.timing import command_line, machine_description, spread
 from co_sim.errors import FmuBuildError
-from co_sim.fmu.build import source_dir, source_files
+from co_sim.fmu.build import include_dirs, source_dir, source_files, source_path
 
 __all__ = ["bench_do_step", "format_report", "main"]
 
@@ -148,10 +148,10 @@ def _compile_harness(fmi_version: int, workdir: Path) -> Path:
         "-fno-math-errno",
         "-fvisibility=hidden",
         f"-DODIN_BENCH_FMI={fmi_version}",
-        f"-I{src}",
+        *(f"-I{d}" for d in include_dirs(src)),
         f"-I{_fmi_headers()}",
         str(harness),
-        *(str(src / name) for name in source_files(fmi_version)),
+        *(str(source_path(src, name)) for name in source_files(fmi_version)),
         "-lm",
         "-o",
         str(exe),

@@ -24,6 +24,9 @@ __all__ = [
     "CACHE_ENV_VAR",
     "source_dir",
     "source_files",
+    "source_path",
+    "include_dirs",
+    "description_path",
     "cache_dir",
     "build_fmu",
     "ensure_fmu",
@@ -37,6 +40,13 @@ CACHE_ENV_VAR = "ODIN_FTC_CACHE_DIR"
 
 _HEADERS = ("config.h", "model.h", "variables.h", "fmu.h")
 _COMMON_SOURCES = ("model.c", "variables.c", "fmu.c")
+
+# Where each file lives in fmu_src/: the vehicle model's equations and its variable
+# table in model/ (with the model descriptions), the model-agnostic FMI 2/3 layer in
+# fmi/. Inside the FMU, sources/ is flat, so every #include is a plain file name.
+_MODEL_DIR = "model"
+_FMI_LAYER_DIR = "fmi"
+_FMI_LAYER_FILES = frozenset({"fmu.h", "fmu.c", "fmi2.c", "fmi3.c"})
 
 # Compiler settings, written into the CMake cache by fmpy. The build type is
 # Release (-O3). -ffp-contract=off keeps a*b+c from being fused, so that the
@@ -99,12 +109,12 @@ def source_dir() -> Path:
     Raises
     ------
     FmuBuildError
-        If neither directory holds ``config.h``.
+        If neither directory holds ``model/config.h``.
     """
     here = Path(__file__).resolve().parents[1]  # the co_sim package
     candidates = (here / "_fmu_src", here.parent / "fmu_src")
     for candidate in candidates:
-        if (candidate / "config.h").is_file():
+        if (candidate / _MODEL_DIR / "config.h").is_file():
             return candidate
     msg = f"the FMU sources were not found in {' or '.join(str(c) for c in candidates)}"
     raise FmuBuildError(msg)
@@ -116,13 +126,30 @@ def source_files(fmi_version: int = 2) -> tuple[str, ...]:
     return (*_COMMON_SOURCES, f"fmi{version}.c")
 
 
+def source_path(src: Path, name: str) -> Path:
+    """Where the C file ``name`` (its name in the FMU's ``sources/``) lives under ``src``."""
+    folder = _FMI_LAYER_DIR if name in _FMI_LAYER_FILES else _MODEL_DIR
+    return src / folder / name
+
+
+def include_dirs(src: Path) -> tuple[Path, Path]:
+    """The two directories of ``src`` that a compiler of the sources needs on its path."""
+    return src / _MODEL_DIR, src / _FMI_LAYER_DIR
+
+
+def description_path(src: Path, version: int, name: str = "modelDescription.xml") -> Path:
+    """The FMI ``version`` model (or build) description under ``src``."""
+    return src / _MODEL_DIR / f"fmi{version}" / name
+
+
 def _fmu_inputs(src: Path, version: int) -> list[tuple[Path, str]]:
     """(file, name inside the FMU) for everything the FMU is assembled from."""
-    files = [(src / f"fmi{version}" / "modelDescription.xml", "modelDescription.xml")]
+    files = [(description_path(src, version), "modelDescription.xml")]
     if version == 3:
-        files.append((src / "fmi3" / "buildDescription.xml", "sources/buildDescription.xml"))
+        build_description = description_path(src, 3, "buildDescription.xml")
+        files.append((build_description, "sources/buildDescription.xml"))
     for name in (*_HEADERS, *source_files(version)):
-        files.append((src / name, f"sources/{name}"))
+        files.append((source_path(src, name), f"sources/{name}"))
     files.append((src / "README.md", "documentation/README.md"))
     for path, _ in files:
         if not path.is_file():

@@ -1,7 +1,7 @@
 """Names and value references of the ODIN plant FMU's variables (SPEC sec. 3).
 
 This module is the one Python definition of the FMU's interface; the C side is
-``fmu_src/config.h`` and the XML side the two hand-kept ``modelDescription.xml``
+``fmu_src/model/config.h`` and the XML side the two hand-kept ``modelDescription.xml``
 files. ``tests/test_fmu_build.py`` checks that all of them agree.
 
 Value references are unique across types and identical in FMI 2.0 and FMI 3.0.
