@@ -9,12 +9,10 @@ from functools import partial
 import numpy as np
 
 from .allocation import (
-    ALLOCATOR_NAMES,
     DEFAULT_ALLOCATOR,
     FULL_TASK,
-    allocate_box_qp,
-    allocate_pinv,
-    allocate_redistributed,
+    Allocator,
+    allocator_by_name,
     check_feasible,
     held_task_axes,
     validate_psi,
@@ -309,9 +307,11 @@ class TaskSpaceController:
         ``Gains.default()`` when omitted.
     hydro_scale : float, optional
         Factor on the model's ``M_A``, ``C_A``, ``D`` (Case 2: 1.25), > 0.
-    allocator : {"pinv", "pinv_fast", "redistributed", "box_qp"}, optional
-        ``pinv``: Eq. 16 evaluated directly in task space; ``pinv_fast``: the
-        same through the cached weighted pseudoinverse of the constant ``E``
+    allocator : str or Allocator, optional
+        A name of :data:`allocation.ALLOCATOR_NAMES` (looked up in the
+        registry) or an :class:`allocation.Allocator`. ``pinv``: Eq. 16
+        evaluated directly in task space; ``pinv_fast``: the same through the
+        cached weighted pseudoinverse of the constant ``E``
         (``tau = M B^-1 (v - B_dot nu) + zeta``, ``F = E_Psi^+ tau``);
         ``redistributed`` / ``box_qp``: Eq. 16 whenever it is within
         ``thrust_limit``, else :func:`allocate_redistributed` /
@@ -324,12 +324,24 @@ class TaskSpaceController:
         Per-thruster limit (N) of the saturation-aware allocators;
         ``params.thrust_max`` by default.
 
+    Attributes
+    ----------
+    allocator : Allocator
+        The allocator the controller was built with (read-only).
+    allocator_name : str
+        Its public name.
+
     Notes
     -----
-    The six-axis ``pinv_fast`` step evaluates ``B``, ``B_dot nu`` and ``zeta`` in
-    plain floats and multiplies by the pseudoinverse cached per ``psi``. With
-    fewer held axes ``mu`` is no longer ``T E`` with ``T`` square, and every
-    allocator works on ``mu`` directly.
+    How a step allocates is read from the allocator's properties, never from
+    its name: with ``uses_constant_e_fast_path`` the six-axis step goes through
+    the cached pseudoinverse of ``E``, and with ``handles_saturation`` a step
+    whose answer exceeds ``thrust_limit`` is re-allocated by
+    :meth:`Allocator.allocate` on ``mu``; otherwise every step calls
+    :meth:`Allocator.allocate` on ``mu``. The six-axis fast step evaluates
+    ``B``, ``B_dot nu`` and ``zeta`` in plain floats and multiplies by the
+    pseudoinverse cached per ``psi``. With fewer held axes ``mu`` is no longer
+    ``T E`` with ``T`` square, and every allocator works on ``mu`` directly.
     """
 
     def __init__(
@@ -338,13 +350,12 @@ class TaskSpaceController:
         *,
         gains: Gains | None = None,
         hydro_scale: float = 1.0,
-        allocator: str = DEFAULT_ALLOCATOR,
+        allocator: str | Allocator = DEFAULT_ALLOCATOR,
         degrade: bool = False,
         thrust_limit: float | None = None,
     ):
-        if allocator not in ALLOCATOR_NAMES:
-            msg = f"allocator must be one of {ALLOCATOR_NAMES}, got {allocator!r}"
-            raise ConfigurationError(msg)
+        if not isinstance(allocator, Allocator):
+            allocator = allocator_by_name(allocator)
         if not (math.isfinite(hydro_scale) and hydro_scale > 0.0):
             msg = f"hydro_scale must be a finite number > 0, got {hydro_scale!r}"
             raise ConfigurationError(msg)
@@ -355,7 +366,10 @@ class TaskSpaceController:
             msg = f"gains must be a Gains instance, got {type(self.gains).__name__}"
             raise ConfigurationError(msg)
         self.hydro_scale = float(hydro_scale)
-        self.allocator = allocator
+        self._allocator = allocator
+        # The allocator's properties, read once: the per-step branches test these bools.
+        self._fast_path = allocator.uses_constant_e_fast_path
+        self._handles_saturation = allocator.handles_saturation
         self.degrade = bool(degrade)
         limit = self.params.thrust_max if thrust_limit is None else thrust_limit
         if not (math.isfinite(limit) and limit > 0.0):
@@ -372,6 +386,16 @@ class TaskSpaceController:
         self._minv_blocks = _mass_inverse_blocks(self._mass_inv)
         self._pinv = _WeightedPseudoinverse(self._config)
         self.reset()
+
+    @property
+    def allocator(self) -> Allocator:
+        """The allocator this controller was built with."""
+        return self._allocator
+
+    @property
+    def allocator_name(self) -> str:
+        """The allocator's public name (a value of :data:`allocation.ALLOCATOR_NAMES`)."""
+        return self._allocator.name
 
     def reset(self) -> None:
         """Forget the fault belief and the last command (a fresh controller)."""
@@ -430,7 +454,7 @@ class TaskSpaceController:
         psi = np.asarray(psi, dtype=float)
         if psi.tobytes() != self._psi_key:
             self._update_fault_belief(psi)
-        if self.allocator == "pinv" or self._held != FULL_TASK:
+        if not self._fast_path or self._held != FULL_TASK:
             out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
         else:
             out = self._step_fast(_packed(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot))
@@ -451,7 +475,7 @@ class TaskSpaceController:
         psi = np.asarray(psi, dtype=float)
         if psi.tobytes() != self._psi_key:
             self._update_fault_belief(psi)
-        if self.allocator == "pinv" or self._held != FULL_TASK:
+        if not self._fast_path or self._held != FULL_TASK:
             out = self._step_direct(v[0:6], v[6:12], v[12:18], v[18:24], v[24:30])
         else:
             out = self._step_fast(v.tolist())
@@ -490,9 +514,10 @@ class TaskSpaceController:
         limit = self.thrust_limit
         saturated = max(forces) > limit or min(forces) < -limit
         diagnostics = partial(self._fast_diagnostics, cf, sf, ct, st, j1, bdn, zeta)
-        if saturated and self.allocator != "pinv_fast":
+        if saturated and self._handles_saturation:
             beta, mu = diagnostics()
-            res = self._saturating(mu, np.array([c0, c1, c2, c3, c4, c5]) - beta, FULL_TASK)
+            demand = np.array([c0, c1, c2, c3, c4, c5]) - beta
+            res = self._allocator.allocate(mu, demand, self._psi, limit, task_axes=FULL_TASK)
             return ControlOutput(res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated)
         return ControlOutput(thrust, FULL_TASK, None, None, _ZERO_WRENCH, saturated, diagnostics)
 
@@ -522,11 +547,6 @@ class TaskSpaceController:
         b.flat[_B_FLAT] = (*j1, 1.0, j2_01, j2_02, cf, -sf, j2_21, j2_22)
         return beta, b @ self._minv_e
 
-    def _saturating(self, mu, demand, axes):
-        if self.allocator == "box_qp":
-            return allocate_box_qp(mu, demand, self._psi, self.thrust_limit, task_axes=axes)
-        return allocate_redistributed(mu, demand, self._psi, self.thrust_limit, task_axes=axes)
-
     def _step_direct(self, eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot) -> ControlOutput:
         eta = np.asarray(eta_meas, dtype=float)
         nu = np.asarray(nu_meas, dtype=float)
@@ -540,11 +560,8 @@ class TaskSpaceController:
         demand = cmd - beta
         axes = self._held
         rows = list(axes)
-        if self.allocator in ("pinv", "pinv_fast"):
-            res = allocate_pinv(mu[rows], demand[rows], self._psi, limit=self.thrust_limit,
-                                task_axes=axes)
-        else:
-            res = self._saturating(mu[rows], demand[rows], axes)
+        res = self._allocator.allocate(mu[rows], demand[rows], self._psi, self.thrust_limit,
+                                       task_axes=axes)
         unallocated = np.zeros(N_DOF)
         unallocated[rows] = res.unallocated
         return ControlOutput(res.thrust, axes, beta, mu, unallocated, res.saturated)

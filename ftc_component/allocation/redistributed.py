@@ -1,0 +1,83 @@
+"""``redistributed``: the redistributed pseudoinverse, Eq. 15 then saturate, fix and re-solve."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interface import AllocationResult, Allocator
+from .linalg import _weighted_min_norm
+from .pinv import _eq15
+from .problem import _as_limits, _as_problem, _as_task_axes, _within
+
+__all__ = ["allocate_redistributed", "RedistributedAllocator"]
+
+
+def allocate_redistributed(
+    mu: np.ndarray,
+    demand: np.ndarray,
+    psi: np.ndarray,
+    limit: float | np.ndarray,
+    *,
+    task_axes=None,
+) -> AllocationResult:
+    """Redistributed pseudoinverse: Eq. 15, then saturate, fix and re-solve.
+
+    Returns Eq. 15's answer itself when it is within the limits. Otherwise every
+    thruster beyond its limit is set to the limit (keeping its sign) and fixed,
+    the demand those fixed thrusters leave is re-allocated over the free ones
+    by the same weighted minimum-norm rule (least squares if they no longer
+    span the task), and this repeats until no free thruster exceeds its limit.
+    At most ``n`` rounds; fast, not optimal (see :func:`allocate_box_qp`).
+
+    Saturation-aware allocators keep every ``|F_i| <= limit_i``, hold failed
+    thrusters at exactly 0 and report ``unallocated = a - mu F``. They never
+    raise for a rank-deficient task: they return the best effort and report
+    the rest.
+
+    Parameters
+    ----------
+    mu, demand, psi
+        As in :func:`allocate_pinv`.
+    limit : float or ndarray, shape (n,)
+        Per-thruster limit (N), > 0.
+    task_axes : sequence of int, optional
+        As in :func:`allocate_pinv`.
+    """
+    mu, a, weights = _as_problem(mu, demand, psi)
+    axes = _as_task_axes(task_axes, mu.shape[0])
+    lim = _as_limits(limit, mu.shape[1])
+    first = _eq15(mu, a, weights)
+    if first is not None and _within(first, lim):
+        return AllocationResult(first, np.zeros(mu.shape[0]), False, axes)
+    thrust = np.zeros(mu.shape[1])
+    free = weights > 0.0
+    while np.any(free):
+        rest = a - mu[:, ~free] @ thrust[~free]
+        sub, _, _ = _weighted_min_norm(mu[:, free], rest, weights[free])
+        over = np.abs(sub) > lim[free]
+        index = np.flatnonzero(free)
+        if not np.any(over):
+            thrust[index] = sub
+            break
+        hit = index[over]
+        thrust[hit] = np.copysign(lim[hit], sub[over])
+        free[hit] = False
+    return AllocationResult(thrust, a - mu @ thrust, True, axes)
+
+
+class RedistributedAllocator(Allocator):
+    """``redistributed``: Eq. 16 when within the limit, else :func:`allocate_redistributed`.
+
+    The six-axis step goes through the constant-``E`` fast path; only a step
+    whose Eq. 16 answer exceeds the limit is re-allocated on ``mu``.
+    """
+
+    __slots__ = ()
+
+    name = "redistributed"
+    handles_saturation = True
+    uses_constant_e_fast_path = True
+
+    def allocate(self, mu, demand, psi, limit, *, task_axes=None) -> AllocationResult:
+        """:func:`allocate_redistributed`."""
+        return allocate_redistributed(mu, demand, psi, limit, task_axes=task_axes)
