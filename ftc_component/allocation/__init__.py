@@ -3,7 +3,8 @@
 One module per method behind one interface (:class:`Allocator`), and a registry
 by public name:
 
-- :mod:`.interface`: :class:`Allocator` and :class:`AllocationResult`;
+- :mod:`.interface`: :class:`Allocator`, :class:`AllocationResult` and the
+  checks of an allocation problem's inputs (:func:`validate_psi`);
 - :mod:`.pinv`: ``pinv``, Eq. 15 evaluated directly on ``mu``;
 - :mod:`.pinv_fast`: ``pinv_fast``, through the weighted pseudoinverse of the
   constant ``E`` (:class:`WeightedPseudoinverse`);
@@ -12,8 +13,8 @@ by public name:
 - :mod:`.feasibility`: rank tests, graceful degradation, tolerable fault sets;
 - :mod:`.registry`: :data:`ALLOCATORS`, :data:`ALLOCATOR_NAMES`,
   :data:`DEFAULT_ALLOCATOR`;
-- :mod:`.problem` and :mod:`.linalg`: the checked inputs, the SVD of
-  ``mu Psi^(1/2)`` and :data:`RANK_RTOL`.
+- :mod:`.linalg`: the SVD of ``mu Psi^(1/2)``, its rank (:data:`RANK_RTOL`)
+  and weighted minimum-norm solutions.
 
 Every allocator is a function of arrays. The task-space map ``mu`` (m x n,
 Eq. 10) takes thruster forces ``F`` (N) to task accelerations (m/s^2, rad/s^2);
@@ -41,11 +42,10 @@ from .feasibility import (
     tolerable_fault_sets,
     wrench_task_matrix,
 )
-from .interface import AllocationResult, Allocator
+from .interface import AllocationResult, Allocator, validate_psi
 from .linalg import RANK_RTOL
 from .pinv import PseudoinverseAllocator, allocate_pinv
 from .pinv_fast import ConstantEPseudoinverseAllocator, WeightedPseudoinverse
-from .problem import validate_psi
 from .redistributed import RedistributedAllocator, allocate_redistributed
 from .registry import ALLOCATOR_NAMES, ALLOCATORS, DEFAULT_ALLOCATOR, allocator_by_name
 

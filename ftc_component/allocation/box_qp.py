@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import math
 
-import daqp
 import numpy as np
 
 from ..errors import AllocationError, ConfigurationError
-from .interface import AllocationResult, Allocator
+from .interface import AllocationResult, Allocator, _as_limits, _as_problem, _as_task_axes, _within
 from .linalg import _lapack, _weighted_min_norm
 from .pinv import _eq15
-from .problem import _as_limits, _as_problem, _as_task_axes, _within
 
 __all__ = ["allocate_box_qp", "BoxQpAllocator"]
 
@@ -142,6 +140,8 @@ def _box_qp_working(mu, a, psi, lim, wv, regularization, attainable=True) -> np.
     ``wv`` is ``diag(W_v)``, or None for all ones. ``attainable=False`` (proven
     by :func:`_certainly_unattainable`) skips step 2.
     """
+    import daqp  # on first use, as scipy's LAPACK: importing the allocators stays light
+
     m, n = mu.shape
     sense_eq, sense_box, zero, no_rows = _qp_constants(m, n)
     inv_w = 1.0 / psi

@@ -32,8 +32,8 @@ import numpy as np
 from ..dynamics import thruster_config_matrix
 from ..errors import ConfigurationError, InfeasibleTaskError
 from ..parameters import AXIS_NAMES, N_THRUSTERS, OdinParameters
+from .interface import _as_task_axes, validate_psi
 from .linalg import RANK_RTOL, _rank_from_singular_values, _scaled_svd
-from .problem import _as_task_axes, validate_psi
 
 __all__ = [
     "FULL_TASK",

@@ -6,9 +6,8 @@ import numpy as np
 
 from ..errors import InfeasibleTaskError
 from .feasibility import _infeasible_message
-from .interface import AllocationResult, Allocator
+from .interface import AllocationResult, Allocator, _as_limits, _as_problem, _as_task_axes, _within
 from .linalg import _weighted_min_norm
-from .problem import _as_limits, _as_problem, _as_task_axes, _within
 
 __all__ = ["allocate_pinv", "PseudoinverseAllocator"]
 

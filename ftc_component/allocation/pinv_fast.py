@@ -8,9 +8,9 @@ from ..dynamics import thruster_config_matrix
 from ..errors import ConfigurationError, InfeasibleTaskError
 from ..parameters import OdinParameters
 from .feasibility import _infeasible_message
+from .interface import validate_psi
 from .linalg import _rank_from_singular_values, _scaled_svd
 from .pinv import PseudoinverseAllocator
-from .problem import validate_psi
 
 __all__ = ["WeightedPseudoinverse", "ConstantEPseudoinverseAllocator"]
 

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interface import AllocationResult, Allocator
+from .interface import AllocationResult, Allocator, _as_limits, _as_problem, _as_task_axes, _within
 from .linalg import _weighted_min_norm
 from .pinv import _eq15
-from .problem import _as_limits, _as_problem, _as_task_axes, _within
 
 __all__ = ["allocate_redistributed", "RedistributedAllocator"]
 
