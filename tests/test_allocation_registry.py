@@ -1,6 +1,7 @@
 """The allocator registry is the one source of allocator names; the controller reads properties."""
 
 import argparse
+import importlib
 import math
 import typing
 
@@ -180,3 +181,32 @@ def test_the_controller_follows_the_allocator_properties_not_its_name(psi):
     assert out.thrust_cmd.tobytes() == direct.thrust_cmd.tobytes()
     fast = TaskSpaceController(allocator="pinv_fast").step(0.0, ETA, NU, *ref, psi)
     assert_allclose(out.thrust_cmd, fast.thrust_cmd, rtol=1e-9, atol=1e-9)
+
+
+# --------------------------------------------------------------------------- the package
+
+MODULES = ("interface", "linalg", "feasibility", "pinv", "pinv_fast", "redistributed", "box_qp",
+           "registry")
+NAMES_BEFORE_THE_PACKAGE = (
+    "RANK_RTOL", "ALLOCATOR_NAMES", "DEFAULT_ALLOCATOR", "FULL_TASK", "DEGRADATION_ORDER",
+    "AllocationResult", "validate_psi", "failed_thrusters", "describe_fault_set", "task_rank",
+    "is_feasible", "check_feasible", "allocate_pinv", "WeightedPseudoinverse",
+    "allocate_redistributed", "allocate_box_qp", "wrench_task_matrix", "held_task_axes",
+    "tolerable_fault_sets",
+)
+
+
+def test_the_package_exports_the_public_names_of_its_modules_and_the_old_ones():
+    package = importlib.import_module("ftc_component.allocation")
+    defined = {}
+    for module in MODULES:
+        for name in importlib.import_module(f"ftc_component.allocation.{module}").__all__:
+            assert name not in defined, f"{name} defined in {defined.get(name)} and {module}"
+            defined[name] = module
+    assert sorted(package.__all__) == sorted(defined)
+    assert set(NAMES_BEFORE_THE_PACKAGE) <= set(package.__all__)
+    for name, module in defined.items():
+        source = importlib.import_module(f"ftc_component.allocation.{module}")
+        assert getattr(package, name) is getattr(source, name)
+    with pytest.raises(AttributeError, match="has no attribute 'allocate_lsq'"):
+        package.allocate_lsq  # noqa: B018

@@ -29,51 +29,46 @@ return the best effort and report the rest.
 
 from __future__ import annotations
 
-from .box_qp import BoxQpAllocator, allocate_box_qp
-from .feasibility import (
-    DEGRADATION_ORDER,
-    FULL_TASK,
-    check_feasible,
-    describe_fault_set,
-    failed_thrusters,
-    held_task_axes,
-    is_feasible,
-    task_rank,
-    tolerable_fault_sets,
-    wrench_task_matrix,
-)
-from .interface import AllocationResult, Allocator, validate_psi
-from .linalg import RANK_RTOL
-from .pinv import PseudoinverseAllocator, allocate_pinv
-from .pinv_fast import ConstantEPseudoinverseAllocator, WeightedPseudoinverse
-from .redistributed import RedistributedAllocator, allocate_redistributed
-from .registry import ALLOCATOR_NAMES, ALLOCATORS, DEFAULT_ALLOCATOR, allocator_by_name
+import importlib
 
-__all__ = [
-    "RANK_RTOL",
-    "ALLOCATOR_NAMES",
-    "DEFAULT_ALLOCATOR",
-    "FULL_TASK",
-    "DEGRADATION_ORDER",
-    "AllocationResult",
-    "validate_psi",
-    "failed_thrusters",
-    "describe_fault_set",
-    "task_rank",
-    "is_feasible",
-    "check_feasible",
-    "allocate_pinv",
-    "WeightedPseudoinverse",
-    "allocate_redistributed",
-    "allocate_box_qp",
-    "wrench_task_matrix",
-    "held_task_axes",
-    "tolerable_fault_sets",
-    "Allocator",
-    "ALLOCATORS",
-    "allocator_by_name",
-    "PseudoinverseAllocator",
-    "ConstantEPseudoinverseAllocator",
-    "RedistributedAllocator",
-    "BoxQpAllocator",
-]
+_EXPORTS = {
+    "linalg": ("RANK_RTOL",),
+    "registry": ("ALLOCATOR_NAMES", "DEFAULT_ALLOCATOR", "ALLOCATORS", "allocator_by_name"),
+    "interface": ("AllocationResult", "Allocator", "validate_psi"),
+    "feasibility": (
+        "FULL_TASK",
+        "DEGRADATION_ORDER",
+        "failed_thrusters",
+        "describe_fault_set",
+        "task_rank",
+        "is_feasible",
+        "check_feasible",
+        "wrench_task_matrix",
+        "held_task_axes",
+        "tolerable_fault_sets",
+    ),
+    "pinv": ("allocate_pinv", "PseudoinverseAllocator"),
+    "pinv_fast": ("WeightedPseudoinverse", "ConstantEPseudoinverseAllocator"),
+    "redistributed": ("allocate_redistributed", "RedistributedAllocator"),
+    "box_qp": ("allocate_box_qp", "BoxQpAllocator"),
+}
+"""The public names by the module that defines them; each is imported on first use (PEP 562),
+so that a caller pays only for the modules its names need."""
+
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = list(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        msg = f"module {__name__!r} has no attribute {name!r}"
+        raise AttributeError(msg)
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
