@@ -1,0 +1,74 @@
+"""Thrust allocation: Eq. 11/15, its constant-E fast path, saturation-aware and degrading variants.
+
+One module per method behind one interface (:class:`Allocator`), and a registry
+by public name:
+
+- :mod:`.interface`: :class:`Allocator`, :class:`AllocationResult` and the
+  checks of an allocation problem's inputs (:func:`validate_psi`);
+- :mod:`.pinv`: ``pinv``, Eq. 15 evaluated directly on ``mu``;
+- :mod:`.pinv_fast`: ``pinv_fast``, through the weighted pseudoinverse of the
+  constant ``E`` (:class:`WeightedPseudoinverse`);
+- :mod:`.redistributed`: ``redistributed``, the redistributed pseudoinverse;
+- :mod:`.box_qp`: ``box_qp``, the box-constrained weighted least squares (daqp);
+- :mod:`.feasibility`: rank tests, graceful degradation, tolerable fault sets;
+- :mod:`.registry`: :data:`ALLOCATORS`, :data:`ALLOCATOR_NAMES`,
+  :data:`DEFAULT_ALLOCATOR`;
+- :mod:`.linalg`: the SVD of ``mu Psi^(1/2)``, its rank (:data:`RANK_RTOL`)
+  and weighted minimum-norm solutions.
+
+Every allocator is a function of arrays. The task-space map ``mu`` (m x n,
+Eq. 10) takes thruster forces ``F`` (N) to task accelerations (m/s^2, rad/s^2);
+the demand ``a = x_ddot_cmd - beta`` has the same units; ``psi`` is the diagonal
+of the thruster fault matrix ``Psi`` of Eq. 15 (0 failed, 1 healthy, a fraction
+weights a degraded thruster). Saturation-aware allocators return Eq. 15's
+answer unchanged whenever it is within the limits; otherwise they keep every
+``|F_i| <= limit_i``, hold failed thrusters at exactly 0 and report
+``unallocated = a - mu F``. They never raise for a rank-deficient task: they
+return the best effort and report the rest.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "linalg": ("RANK_RTOL",),
+    "registry": ("ALLOCATOR_NAMES", "DEFAULT_ALLOCATOR", "ALLOCATORS", "allocator_by_name"),
+    "interface": ("AllocationResult", "Allocator", "validate_psi"),
+    "feasibility": (
+        "FULL_TASK",
+        "DEGRADATION_ORDER",
+        "failed_thrusters",
+        "describe_fault_set",
+        "task_rank",
+        "is_feasible",
+        "check_feasible",
+        "wrench_task_matrix",
+        "held_task_axes",
+        "tolerable_fault_sets",
+    ),
+    "pinv": ("allocate_pinv", "PseudoinverseAllocator"),
+    "pinv_fast": ("WeightedPseudoinverse", "ConstantEPseudoinverseAllocator"),
+    "redistributed": ("allocate_redistributed", "RedistributedAllocator"),
+    "box_qp": ("allocate_box_qp", "BoxQpAllocator"),
+}
+"""The public names by the module that defines them; each is imported on first use (PEP 562),
+so that a caller pays only for the modules its names need."""
+
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = list(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        msg = f"module {__name__!r} has no attribute {name!r}"
+        raise AttributeError(msg)
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
