@@ -21,6 +21,7 @@ from co_sim.fmu.variables import indexed_names
 from co_sim.osp.errors import OspError, require_extra
 from co_sim.scenario.sensors import SensorModel
 from co_sim.scenario.spec import Scenario, builtin_scenario, scenario_from_dict
+from ftc_component.allocation import ALLOCATOR_NAMES
 from ftc_component.parameters import AXIS_NAMES, N_DOF, N_THRUSTERS, OdinParameters
 
 __all__ = [
@@ -60,7 +61,7 @@ _OPTIONAL_REALS = {("controller", "thrust_limit_N"): 0.0}
 
 COMMAND_DELAY = "command_delay_steps"
 _PARAMETER_DOCS = {
-    "controller.allocator": "pinv, pinv_fast, redistributed or box_qp",
+    "controller.allocator": f"{', '.join(ALLOCATOR_NAMES[:-1])} or {ALLOCATOR_NAMES[-1]}",
     "controller.degrade": "hold x, y, z, yaw when a fault set leaves 6 DOF infeasible",
     "controller.hydro_scale": "factor on the model's M_A, C_A, D (Case 2: 1.25)",
     "controller.wn": "natural frequency per axis x..yaw (rad/s): Kp = wn^2",
