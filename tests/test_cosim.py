@@ -12,7 +12,7 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from co_sim.cli import main
-from co_sim.log.mcap_log import STEP_TOPIC, read_run_log
+from co_sim.log import STEP_TOPIC, read_run_log
 from co_sim.run.master import simulate
 from co_sim.scenario.spec import builtin_scenario
 from ftc_component.dynamics import OdinModel

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from co_sim.log.mcap_log import FDI_TOPIC, read_run_log
+from co_sim.log import FDI_TOPIC, read_run_log
 from co_sim.run.master import simulate
 from co_sim.scenario.spec import builtin_scenario
 

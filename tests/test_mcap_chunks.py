@@ -9,8 +9,7 @@ from mcap.writer import CompressionType, Writer
 from numpy.testing import assert_array_equal
 
 from co_sim.errors import LogError
-from co_sim.log.chunks import BlockChunkWriter
-from co_sim.log.mcap_log import (
+from co_sim.log import (
     FDI_TOPIC,
     SCENE_TOPIC,
     STEP_TOPIC,
@@ -19,6 +18,7 @@ from co_sim.log.mcap_log import (
     new_step_records,
     read_run_log,
 )
+from co_sim.log.chunks import BlockChunkWriter
 
 
 def _operations(seed):

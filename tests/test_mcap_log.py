@@ -1,6 +1,10 @@
 """The MCAP step record: its CDR layout, Foxglove-readable schemas, the writer."""
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,7 +13,7 @@ from mcap.records import Schema
 from numpy.testing import assert_array_equal
 
 from co_sim.errors import LogError
-from co_sim.log.mcap_log import (
+from co_sim.log import (
     STEP_DTYPE,
     STEP_FIELDS,
     STEP_SCHEMA,
@@ -17,13 +21,15 @@ from co_sim.log.mcap_log import (
     STEP_TOPIC,
     TF_TOPIC,
     RunLogWriter,
-    _quaternion_zyx,
+    check_step_layout,
     decode_step,
     encode_step,
     new_step_records,
     read_run_log,
     step_messages,
 )
+from co_sim.log.scene import _quaternion_zyx
+from co_sim.log.step_layout import CONTROLLER_INPUTS, FLOAT_BLOCK_OFFSET, FLOAT_SLICES
 
 
 def _values(rng, k):
@@ -205,3 +211,84 @@ def test_formatted_tf_reads_back_as_exactly_the_pose(tmp_path, eta):
     assert list(decoded) == list(expected)
     for key in ("timestamp", "translation", "rotation"):
         assert list(decoded[key]) == list(expected[key])
+
+
+def _swap(fields, a, b):
+    names = [name for name, _, _ in fields]
+    i, j = names.index(a), names.index(b)
+    out = list(fields)
+    out[i], out[j] = out[j], out[i]
+    return tuple(out)
+
+
+def _without(fields, name):
+    return tuple(f for f in fields if f[0] != name)
+
+
+def _retyped(fields, name, ros_type):
+    return tuple((n, ros_type if n == name else t, c) for n, t, c in fields)
+
+
+def _resized(fields, name, count):
+    return tuple((n, t, count if n == name else c) for n, t, c in fields)
+
+
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        # the controller's packed fast path reads eta, nu, x_d, x_d_dot, x_d_ddot in order
+        (_swap(STEP_FIELDS, "x_d", "x_d_dot"), r"\['eta_meas', .*'x_d_ddot'\] must be .*packed"),
+        (_swap(STEP_FIELDS, "nu_meas", "eta_meas"), r"\['eta_meas', 'nu_meas'\] must be"),
+        (_resized(STEP_FIELDS, "x_d_ddot", 3), r"need 6 values per field, got \{'x_d_ddot': 3\}"),
+        (_swap(STEP_FIELDS, "eta_true", "nu_true"), r"\['eta_true', 'nu_true'\] must be"),
+        (_swap(STEP_FIELDS, "thrust", "current"), r"\['thrust', 'current'\] must be"),
+        (_without(STEP_FIELDS, "x_d"), r"step fields \['x_d'\] are missing or not float64"),
+        (_retyped(STEP_FIELDS, "psi", "uint64"), r"float64 step fields are not one block"),
+        (_swap(STEP_FIELDS, "step", "saturated"), r"'t' \(float64\) would start at CDR offset 1,"),
+        ((("step", "uint32", 1), *STEP_FIELDS[1:]), r"type 'uint32'"),
+    ],
+)
+def test_step_layout_check_refuses_what_the_master_cannot_use(fields, match):
+    with pytest.raises(LogError, match=match):
+        check_step_layout(fields)
+
+
+def test_step_layout_check_gives_the_slices_the_master_uses():
+    spans = check_step_layout(STEP_FIELDS)
+    assert spans["controller_inputs"] == CONTROLLER_INPUTS == slice(13, 43)
+    assert spans["eta_nu_true"] == slice(1, 13)
+    assert spans["thrust_current"] == slice(51, 67)
+    # the slices address the fields in a record's float block
+    rec = new_step_records(2)
+    rec["x_d"] = np.arange(6.0)
+    rec["current"] = -np.arange(8.0)
+    row = rec.view(np.uint8).reshape(2, -1)[1, FLOAT_BLOCK_OFFSET:].view("<f8")
+    assert_array_equal(row[FLOAT_SLICES["x_d"]], np.arange(6.0))
+    assert_array_equal(row[CONTROLLER_INPUTS][12:18], np.arange(6.0))
+    assert_array_equal(row[spans["thrust_current"]][8:], -np.arange(8.0))
+
+
+def test_a_bad_layout_fails_at_import_even_under_python_O(tmp_path):
+    """The check is a call, not an ``assert``: ``python -O`` keeps it."""
+    from co_sim.log import step_layout
+
+    source = Path(step_layout.__file__).read_text(encoding="utf-8")
+    in_order = '    ("x_d", "float64", 6),\n    ("x_d_dot", "float64", 6),\n'
+    swapped = '    ("x_d_dot", "float64", 6),\n    ("x_d", "float64", 6),\n'
+    assert source.count(in_order) == 1
+    module = tmp_path / "swapped_layout.py"
+    module.write_text(source.replace(in_order, swapped), encoding="utf-8")
+    root = str(Path(step_layout.__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": root}
+    for flags in ([], ["-O"]):
+        done = subprocess.run(
+            [sys.executable, *flags, str(module)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+        assert done.returncode == 1, done.stderr
+        assert "co_sim.errors.LogError" in done.stderr and "packed fast path" in done.stderr
+    assert subprocess.run([sys.executable, "-O", step_layout.__file__], env=env).returncode == 0

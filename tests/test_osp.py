@@ -13,7 +13,7 @@ from numpy.testing import assert_allclose
 
 from co_sim.cli import main
 from co_sim.errors import ScenarioError, UsageError
-from co_sim.log.mcap_log import read_run_log
+from co_sim.log import read_run_log
 from co_sim.osp.controller_fmu import (
     COMMAND_DELAY,
     ControllerBlock,

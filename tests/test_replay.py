@@ -17,7 +17,7 @@ from mcap.writer import CompressionType, Writer
 from numpy.testing import assert_allclose
 
 from co_sim.cli import main
-from co_sim.log.mcap_log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
+from co_sim.log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
 from co_sim.scenario.build import build_controller
 from co_sim.scenario.spec import scenario_from_dict
 

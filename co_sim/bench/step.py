@@ -96,7 +96,7 @@ def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
     records hold seeded random values (full-precision floats compress and format
     as a run's do; constant rows would flatter both).
     """
-    from co_sim.log.mcap_log import STEP_FIELDS, RunLogWriter, new_step_records
+    from co_sim.log import STEP_FIELDS, RunLogWriter, new_step_records
 
     rng = np.random.default_rng(2)
     records = new_step_records(steps)
@@ -186,7 +186,7 @@ def bench_step_ratio(fmu_path: Path, repeat: int = 7) -> dict[str, float]:
 
 def bench_replay(fmu_path: Path, repeat: int = 5) -> dict[str, float]:
     """``replay --verify`` of a fresh 30 s, 10 ms Case 2 log against the run that wrote it."""
-    from co_sim.log.mcap_log import read_run_log
+    from co_sim.log import read_run_log
     from co_sim.run.master import simulate
     from co_sim.run.replay import replay_commands
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from co_sim.errors import UsageError
-from co_sim.log.mcap_log import read_run_log
+from co_sim.log import read_run_log
 from co_sim.run.replay import provenance_notes, replay_commands, thrust_statistics
 from co_sim.scenario.spec import scenario_from_dict
 from ftc_component.allocation import ALLOCATOR_NAMES

@@ -13,7 +13,9 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from co_sim.errors import LogError
-from co_sim.log.mcap_log import STEP_FIELDS, STEP_TOPIC, check_mcap_file, decode_step, read_run_log
+from co_sim.log.reader import check_mcap_file, read_run_log
+from co_sim.log.schemas import STEP_TOPIC
+from co_sim.log.step_layout import STEP_FIELDS, decode_step
 
 __all__ = ["log_info", "recover_log", "export_csv", "topic_file_name"]
 

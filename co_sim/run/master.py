@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -12,12 +11,7 @@ import numpy as np
 from co_sim.errors import PlantError, UsageError
 from co_sim.fmu.plant import CURRENT, ETA_NU, THRUST_CURRENT, FmuPlant, PythonPlant
 from co_sim.hashing import file_sha256
-from co_sim.log.mcap_log import (
-    STEP_FIELDS,
-    RunLogWriter,
-    new_step_records,
-    thruster_positions,
-)
+from co_sim.log import RunLogWriter, new_step_records, step_layout, thruster_positions
 from co_sim.run.result import (
     RunResult,
     run_record,
@@ -46,35 +40,16 @@ __all__ = [
     "simulate",
 ]
 
-_DEG = 180.0 / math.pi
-
-
-def _float_slices() -> dict[str, slice]:
-    """Offsets of the float64 fields within a step record's float block."""
-    slices, offset = {}, 0
-    for name, ros_type, count in STEP_FIELDS:
-        if ros_type == "float64":
-            slices[name] = slice(offset, offset + count)
-            offset += count
-    return slices
-
-
-_SLICES = _float_slices()
-_N_FLOATS = sum(count for _, ros_type, count in STEP_FIELDS if ros_type == "float64")
-_ETA_TRUE = _SLICES["eta_true"]
-_ETA_NU_TRUE = slice(_SLICES["eta_true"].start, _SLICES["nu_true"].stop)
-_ETA_NU_MEAS = slice(_SLICES["eta_meas"].start, _SLICES["nu_meas"].stop)
-_THRUST_CMD = _SLICES["thrust_cmd"]
-_THRUST_CURRENT = slice(_SLICES["thrust"].start, _SLICES["current"].stop)
-_CURRENT = _SLICES["current"]
-_CURRENT_MEAS = _SLICES["current_meas"]
-_UNALLOCATED = _SLICES["unallocated"]
-# eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot are contiguous: the controller's inputs
-_CONTROLLER_INPUTS = slice(_SLICES["eta_meas"].start, _SLICES["x_d_ddot"].stop)
-assert (
-    _SLICES["nu_true"].start == _ETA_TRUE.stop
-    and _SLICES["current"].start == _SLICES["thrust"].stop
-)
+# The step record's float-block slices (defined and checked in co_sim.log.step_layout),
+# bound as module globals for the loop.
+_ETA_NU_TRUE = step_layout.ETA_NU_TRUE
+_ETA_NU_MEAS = step_layout.ETA_NU_MEAS
+_CONTROLLER_INPUTS = step_layout.CONTROLLER_INPUTS
+_THRUST_CMD = step_layout.THRUST_CMD
+_THRUST_CURRENT = step_layout.THRUST_CURRENT
+_CURRENT = step_layout.CURRENT
+_CURRENT_MEAS = step_layout.CURRENT_MEAS
+_UNALLOCATED = step_layout.UNALLOCATED
 
 
 def _measure_currents(f64: np.ndarray, start: int, stop: int, current0: np.ndarray) -> int:
@@ -183,8 +158,8 @@ def simulate(
         rec["x_d"], rec["x_d_dot"], rec["x_d_ddot"] = x_d_all, x_d_dot_all, x_d_ddot_all
         # float views of each row: [t, eta_true, nu_true, eta_meas, nu_meas, ...]
         flat = rec.view(np.uint8).reshape(n_steps, rec.dtype.itemsize)
-        first_float = rec.dtype.fields["t"][1]
-        f64 = flat[:, first_float : first_float + 8 * _N_FLOATS].view("<f8")
+        first_float = step_layout.FLOAT_BLOCK_OFFSET
+        f64 = flat[:, first_float : first_float + 8 * step_layout.N_FLOATS].view("<f8")
         fault_col, psi_col, held_col = rec["fault"], rec["psi"], rec["held_dofs"]
         psi = schedule.oracle_psi()
         fault_col[:] = schedule.fault

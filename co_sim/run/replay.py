@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from co_sim import __version__
-from co_sim.log.mcap_log import RunLog
+from co_sim.log import RunLog
 from co_sim.scenario.build import build_controller, build_detector
 from co_sim.scenario.spec import Scenario, scenario_from_dict
 from ftc_component.errors import FtcError
@@ -97,7 +97,7 @@ def replay_commands(
     Parameters
     ----------
     log : RunLog
-        The log read back by :func:`co_sim.log.mcap_log.read_run_log`.
+        The log read back by :func:`co_sim.log.read_run_log`.
     scenario : Scenario, optional
         The controller configuration; by default the log's own scenario. A what-if
         passes a modified copy (another allocator, other gains).

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from co_sim import __version__
-from co_sim.log.mcap_log import LOG_FORMAT_VERSION, STEP_FIELDS
+from co_sim.log import LOG_FORMAT_VERSION, STEP_FIELDS
 from co_sim.scenario.build import FaultSchedule
 from co_sim.scenario.spec import Scenario
 from ftc_component.angles import DEG_PER_RAD, wrap_angle
@@ -20,6 +20,7 @@ __all__ = [
     "step_arrays",
     "summarize_errors",
 ]
+
 
 def run_record(
     scenario: Scenario, plant: str, fmi_version: int | None, fmu_sha256: str | None

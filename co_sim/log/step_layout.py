@@ -1,0 +1,333 @@
+"""The per-step record: its fields, CDR bytes, numpy layouts and the float block's slices."""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from co_sim.errors import LogError
+
+__all__ = [
+    "LOG_FORMAT_VERSION",
+    "STEP_FIELDS",
+    "CONTROLLER_INPUT_FIELDS",
+    "StepRecord",
+    "STEP_DTYPE",
+    "STEP_RECORD_DTYPE",
+    "FLOAT_BLOCK_OFFSET",
+    "FLOAT_SLICES",
+    "N_FLOATS",
+    "ETA_TRUE",
+    "ETA_NU_TRUE",
+    "ETA_NU_MEAS",
+    "CONTROLLER_INPUTS",
+    "THRUST_CMD",
+    "THRUST_CURRENT",
+    "CURRENT",
+    "CURRENT_MEAS",
+    "UNALLOCATED",
+    "check_step_layout",
+    "new_step_records",
+    "step_messages",
+    "encode_step",
+    "decode_step",
+]
+
+LOG_FORMAT_VERSION = 1
+"""Version of the log layout; replay refuses logs of another version."""
+
+# The step message is a ROS 2 message (schema encoding ``ros2msg``, message
+# encoding ``cdr``): Foxglove decodes and plots it natively, the bytes are a
+# fixed layout that ``struct`` packs in one call (a JSON step would cost more
+# than the rest of the co-simulation step), and any ROS 2 CDR reader can decode it.
+# (field name, ROS type, count) -- the 8-byte fields (uint64, float64) first and the
+# 1-byte ones after them, so no CDR padding occurs (check_step_layout holds this).
+STEP_FIELDS: tuple[tuple[str, str, int], ...] = (
+    ("step", "uint64", 1),
+    ("t", "float64", 1),
+    ("eta_true", "float64", 6),
+    ("nu_true", "float64", 6),
+    ("eta_meas", "float64", 6),
+    ("nu_meas", "float64", 6),
+    ("x_d", "float64", 6),
+    ("x_d_dot", "float64", 6),
+    ("x_d_ddot", "float64", 6),
+    ("thrust_cmd", "float64", 8),
+    ("thrust", "float64", 8),
+    ("current", "float64", 8),
+    ("current_meas", "float64", 8),
+    ("psi", "float64", 8),
+    ("unallocated", "float64", 6),
+    ("fault", "uint8", 8),
+    ("held_dofs", "uint8", 6),
+    ("saturated", "bool", 1),
+)
+
+CONTROLLER_INPUT_FIELDS = ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot")
+"""The vector inputs of ``ftc_component.controller.Controller.step_packed``, in the
+order it reads them from one (30,) array; the native master hands it a slice of
+the step record, so these fields must be consecutive float64 fields of 6 values."""
+
+# Runs of consecutive float64 fields the native master reads or writes with one
+# slice of a record's float block: (name, fields, why).
+_FLOAT_SPANS = (
+    ("eta_nu_true", ("eta_true", "nu_true"), "the plant's eta and nu outputs copied at once"),
+    ("eta_nu_meas", ("eta_meas", "nu_meas"), "the pose and velocity noise drawn at once"),
+    ("thrust_current", ("thrust", "current"), "the plant's thrust and current copied at once"),
+    ("controller_inputs", CONTROLLER_INPUT_FIELDS, "the controller's packed fast path"),
+)
+_CONTROLLER_INPUT_COUNT = 6
+
+_CDR_LE_HEADER = b"\x00\x01\x00\x00"
+_FORMAT_CODES = {"uint64": "Q", "float64": "d", "uint8": "B", "bool": "?"}
+_NUMPY_TYPES = {"uint64": "<u8", "float64": "<f8", "uint8": "u1", "bool": "?"}
+_SIZES = {"uint64": 8, "float64": 8, "uint8": 1, "bool": 1}
+
+# The loop's record: the message's fields 4 bytes in (so the float64 block starts
+# on an 8-byte boundary) and the row padded to a multiple of 8 bytes. In the packed
+# 739-byte layout every row but the first is misaligned, and numpy's arithmetic on
+# misaligned float64 slices takes about 2.5x as long (measured: an in-place add of
+# 12 values, 1.14 us against 0.45 us).
+_RECORD_OFFSET = 4
+
+
+def _step_struct(fields: Sequence[tuple[str, str, int]]) -> struct.Struct:
+    return struct.Struct("<4s" + "".join(f"{count}{_FORMAT_CODES[t]}" for _, t, count in fields))
+
+
+def _step_dtype(fields: Sequence[tuple[str, str, int]]) -> np.dtype:
+    return np.dtype(
+        [("cdr_header", "V4")]
+        + [
+            (name, _NUMPY_TYPES[t]) if count == 1 else (name, _NUMPY_TYPES[t], (count,))
+            for name, t, count in fields
+        ]
+    )
+
+
+def _record_dtype(step_dtype: np.dtype) -> np.dtype:
+    names = list(step_dtype.names)
+    return np.dtype(
+        {
+            "names": names,
+            "formats": [step_dtype.fields[name][0] for name in names],
+            "offsets": [step_dtype.fields[name][1] + _RECORD_OFFSET for name in names],
+            "itemsize": -(-(step_dtype.itemsize + _RECORD_OFFSET) // 8) * 8,
+        }
+    )
+
+
+def _float_slices(fields: Iterable[tuple[str, str, int]]) -> dict[str, slice]:
+    """Slice of each float64 field within the float block (the float64 values in order)."""
+    slices, offset = {}, 0
+    for name, ros_type, count in fields:
+        if ros_type == "float64":
+            slices[name] = slice(offset, offset + count)
+            offset += count
+    return slices
+
+
+def check_step_layout(fields: Sequence[tuple[str, str, int]]) -> dict[str, slice]:
+    """Check a step field list against what the CDR bytes and the master rely on.
+
+    The module checks :data:`STEP_FIELDS` with it at import, so a field list
+    that breaks an assumption fails there, whatever the interpreter's flags.
+
+    Parameters
+    ----------
+    fields : sequence of (name, ROS type, count)
+        A step layout as :data:`STEP_FIELDS`.
+
+    Returns
+    -------
+    dict of str to slice
+        Slice of each float64 field and of each run of fields the master uses
+        together (``eta_nu_true``, ``eta_nu_meas``, ``thrust_current``,
+        ``controller_inputs``) within a record's float block.
+
+    Raises
+    ------
+    LogError
+        If a field would need CDR padding (the struct packs none), the float64
+        fields are not one block (the master views them as one array), the
+        record's float block or row is not 8-byte aligned, or a run of fields
+        the master slices at once is not consecutive and in order (among them
+        :data:`CONTROLLER_INPUT_FIELDS`, 6 values each).
+    """
+    offset = 0
+    for name, ros_type, count in fields:
+        if ros_type not in _SIZES:
+            msg = f"step field {name!r} has type {ros_type!r}, not one of {sorted(_SIZES)}"
+            raise LogError(msg)
+        if offset % _SIZES[ros_type]:
+            msg = (
+                f"step field {name!r} ({ros_type}) would start at CDR offset {offset}, "
+                f"which needs padding: put the 8-byte fields first"
+            )
+            raise LogError(msg)
+        offset += _SIZES[ros_type] * count
+    floats = [i for i, (_, ros_type, _) in enumerate(fields) if ros_type == "float64"]
+    if not floats or floats != list(range(floats[0], floats[-1] + 1)):
+        names = [name for name, _, _ in fields]
+        msg = f"the float64 step fields are not one block (the master views them so): {names}"
+        raise LogError(msg)
+    step_dtype = _step_dtype(fields)
+    record_dtype = _record_dtype(step_dtype)
+    if step_dtype.itemsize != _step_struct(fields).size:
+        msg = f"the step dtype ({step_dtype.itemsize} bytes) and CDR struct sizes differ"
+        raise LogError(msg)
+    float_start = record_dtype.fields[fields[floats[0]][0]][1]
+    if float_start % 8 or record_dtype.itemsize % 8:
+        msg = (
+            f"the step record's float block starts at byte {float_start} of a "
+            f"{record_dtype.itemsize}-byte row: both must be multiples of 8"
+        )
+        raise LogError(msg)
+    slices = _float_slices(fields)
+    for span, names, why in _FLOAT_SPANS:
+        missing = [name for name in names if name not in slices]
+        if missing:
+            msg = f"step fields {missing} are missing or not float64 ({why})"
+            raise LogError(msg)
+        consecutive = all(
+            slices[a].stop == slices[b].start for a, b in zip(names, names[1:], strict=False)
+        )
+        if not consecutive:
+            msg = f"step fields {list(names)} must be consecutive and in this order: {why}"
+            raise LogError(msg)
+        slices[span] = slice(slices[names[0]].start, slices[names[-1]].stop)
+    wrong = {
+        name: slices[name].stop - slices[name].start
+        for name in CONTROLLER_INPUT_FIELDS
+        if slices[name].stop - slices[name].start != _CONTROLLER_INPUT_COUNT
+    }
+    if wrong:
+        msg = (
+            f"the controller's packed inputs need {_CONTROLLER_INPUT_COUNT} values per field, "
+            f"got {wrong}"
+        )
+        raise LogError(msg)
+    return slices
+
+
+_SPANS = check_step_layout(STEP_FIELDS)
+
+_STEP_STRUCT = _step_struct(STEP_FIELDS)
+
+STEP_DTYPE = _step_dtype(STEP_FIELDS)
+"""A packed numpy record whose bytes are exactly one CDR step message.
+
+The reader decodes all steps of a log with ``numpy.frombuffer``.
+"""
+
+STEP_RECORD_DTYPE = _record_dtype(STEP_DTYPE)
+"""One step as the co-simulation loop fills it: the fields of :data:`STEP_DTYPE`
+at 8-byte-aligned offsets; :func:`step_messages` gives the message bytes."""
+
+FLOAT_BLOCK_OFFSET = STEP_RECORD_DTYPE.fields[next(iter(_float_slices(STEP_FIELDS)))][1]
+"""Byte offset of the float block (the float64 fields, in order) in a step record."""
+
+FLOAT_SLICES: dict[str, slice] = _float_slices(STEP_FIELDS)
+"""Slice of each float64 field within a record's float block (``t`` first)."""
+
+N_FLOATS = sum(count for _, ros_type, count in STEP_FIELDS if ros_type == "float64")
+"""Number of float64 values in a step record, its float block's length."""
+
+ETA_TRUE = FLOAT_SLICES["eta_true"]
+"""True pose ``eta`` (m, rad; NED) in the float block."""
+ETA_NU_TRUE = _SPANS["eta_nu_true"]
+"""True ``eta`` then ``nu`` (body frame, m/s, rad/s) in the float block."""
+ETA_NU_MEAS = _SPANS["eta_nu_meas"]
+"""Measured ``eta`` then ``nu`` in the float block."""
+CONTROLLER_INPUTS = _SPANS["controller_inputs"]
+""":data:`CONTROLLER_INPUT_FIELDS` in the float block: ``step_packed``'s (30,) input."""
+THRUST_CMD = FLOAT_SLICES["thrust_cmd"]
+"""Commanded thrust (N) in the float block."""
+THRUST_CURRENT = _SPANS["thrust_current"]
+"""Delivered thrust (N) then drawn motor current (A) in the float block."""
+CURRENT = FLOAT_SLICES["current"]
+"""Drawn motor current (A) in the float block."""
+CURRENT_MEAS = FLOAT_SLICES["current_meas"]
+"""Measured motor current (A) in the float block."""
+UNALLOCATED = FLOAT_SLICES["unallocated"]
+"""Unallocated task-space wrench in the float block."""
+
+
+def new_step_records(n: int) -> np.ndarray:
+    """``n`` zeroed step records (:data:`STEP_RECORD_DTYPE`), CDR header filled in."""
+    records = np.zeros(n, dtype=STEP_RECORD_DTYPE)
+    records["cdr_header"] = np.void(_CDR_LE_HEADER)
+    return records
+
+
+def step_messages(records: np.ndarray) -> np.ndarray:
+    """The CDR message bytes of contiguous step records, a (n, 739) uint8 view."""
+    rows = records.view(np.uint8).reshape(len(records), STEP_RECORD_DTYPE.itemsize)
+    return rows[:, _RECORD_OFFSET : _RECORD_OFFSET + STEP_DTYPE.itemsize]
+
+
+@dataclass
+class StepRecord:
+    """One control step as logged (arrays as numpy; see :data:`STEP_FIELDS`).
+
+    ``eta_true``/``nu_true`` are the true state at ``t``; ``thrust_cmd`` is computed
+    at ``t`` and applied over ``[t, t+h)`` (over ``[t+h, t+2h)`` in a log whose
+    ``run`` record has ``command_delay_steps: 1``, the coupling of a Jacobi master
+    such as libcosim); ``thrust`` and ``current`` are what the plant delivered and
+    drew over ``[t, t+h)``; ``current_meas`` is the noisy current the controller
+    saw at ``t`` (drawn over ``[t-h, t)``).
+    """
+
+    step: int
+    t: float
+    eta_true: np.ndarray
+    nu_true: np.ndarray
+    eta_meas: np.ndarray
+    nu_meas: np.ndarray
+    x_d: np.ndarray
+    x_d_dot: np.ndarray
+    x_d_ddot: np.ndarray
+    thrust_cmd: np.ndarray
+    thrust: np.ndarray
+    current: np.ndarray
+    current_meas: np.ndarray
+    psi: np.ndarray
+    unallocated: np.ndarray
+    fault: np.ndarray
+    held_dofs: np.ndarray
+    saturated: bool
+
+
+def encode_step(*values: Any) -> bytes:
+    """Pack one step (values in :data:`STEP_FIELDS` order, arrays flattened) as CDR."""
+    return _STEP_STRUCT.pack(_CDR_LE_HEADER, *values)
+
+
+def decode_step(data: bytes) -> StepRecord:
+    """Unpack one CDR ``odin_msgs/msg/Step`` message.
+
+    Raises
+    ------
+    LogError
+        If the message does not have the layout of this log format.
+    """
+    if len(data) != _STEP_STRUCT.size or data[:4] != _CDR_LE_HEADER:
+        msg = f"step message of {len(data)} bytes does not match odin_msgs/msg/Step"
+        raise LogError(msg)
+    values = _STEP_STRUCT.unpack(data)[1:]
+    fields: dict[str, Any] = {}
+    i = 0
+    for name, ros_type, count in STEP_FIELDS:
+        chunk = values[i : i + count]
+        i += count
+        if count == 1:
+            fields[name] = chunk[0]
+        elif ros_type == "float64":
+            fields[name] = np.array(chunk, dtype=float)
+        else:
+            fields[name] = np.array(chunk, dtype=np.int64)
+    return StepRecord(**fields)
