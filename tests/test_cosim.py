@@ -244,13 +244,13 @@ def test_measurements_are_truth_plus_the_seeded_noise(fmu_env, fault_belief, dur
 @pytest.mark.parametrize("plant", ["fmu2", "fmu3", "python"])
 def test_exchange_is_set_step_and_sample(request, plant):
     """The loop's one-call ``exchange`` gives what the three separate calls give."""
-    from co_sim.run.master import _open_plant
+    from co_sim.run.context import open_plant
 
     scenario = builtin_scenario("case2")
     eta0, nu0 = np.array([1.0, 0, 0, 0.01, 0, 1.6]), np.array([0.1, 0.2, 0, 0, 0, 0.05])
     fmu = request.getfixturevalue("plant_fmu2" if plant == "fmu2" else "plant_fmu3")
     kind = "python" if plant == "python" else "fmu"
-    one, three = (_open_plant(scenario, kind, fmu, eta0, nu0) for _ in range(2))
+    one, three = (open_plant(scenario, kind, fmu, eta0, nu0) for _ in range(2))
     commands = np.random.default_rng(3).uniform(-30.0, 30.0, (20, 8))
     try:
         for k, cmd in enumerate(commands):
@@ -262,3 +262,12 @@ def test_exchange_is_set_step_and_sample(request, plant):
     finally:
         one.close()
         three.close()
+
+
+def test_an_unknown_plant_is_refused_before_anything_opens(tmp_path):
+    from co_sim.errors import UsageError
+
+    log = tmp_path / "log.mcap"
+    with pytest.raises(UsageError, match=r"plant must be one of \('fmu', 'python'\), got 'matlab'"):
+        simulate(builtin_scenario("case1"), plant="matlab", log_path=log)
+    assert not log.exists()

@@ -3,20 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from co_sim.cli.types import int_at_least, seconds
 from co_sim.errors import UsageError
-from co_sim.outputs import fresh_dir, prepare_output_dir
+from co_sim.outputs import fresh_dir
+from co_sim.run.directory import OSP_DIR, plot_runs_together, run_to_directory
+from co_sim.run.names import FMU_PLANT, MASTERS, NATIVE_MASTER, PLANT_KINDS
 from co_sim.scenario.spec import FAULT_BELIEFS, Scenario, load_scenario
 from ftc_component.allocation import ALLOCATOR_NAMES
 
-__all__ = ["configure", "run", "resolve_scenario", "run_to_directory", "OUTPUT_FILES"]
+__all__ = ["configure", "run", "add_scenario_options", "resolve_scenario"]
 
-OUTPUT_FILES = ("summary.json", "log.mcap")
-"""Files a run writes besides its figures; an existing one is never overwritten silently."""
+_RUNS_DIR = Path("runs")
+"""Where runs go without ``--out``: ``runs/<scenario>``, a fresh one each time."""
 
 
 def add_scenario_options(parser: argparse.ArgumentParser) -> None:
@@ -57,13 +58,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="output directory (default: runs/<scenario>, a fresh one each time)",
     )
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
-    parser.add_argument("--plant", choices=("fmu", "python"), default="fmu")
+    parser.add_argument("--plant", choices=PLANT_KINDS, default=FMU_PLANT)
     parser.add_argument(
         "--master",
-        choices=("native", "libcosim"),
-        default="native",
-        help="native: this package's loop; libcosim: the exported OSP system (plant FMU + "
-        "controller FMU, in DIR/osp) stepped by libcosim (needs the 'osp' extra)",
+        choices=MASTERS,
+        default=NATIVE_MASTER,
+        help=f"native: this package's loop; libcosim: the exported OSP system (plant FMU + "
+        f"controller FMU, in DIR/{OSP_DIR}) stepped by libcosim (needs the 'osp' extra)",
     )
     add_scenario_options(parser)
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -92,94 +93,6 @@ def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
     return scenario.with_overrides(**changes) if changes else scenario
 
 
-def _progress_bar(total: int, label: str):
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=total,
-        desc=label,
-        unit="step",
-        disable=not sys.stderr.isatty(),
-        leave=False,
-        file=sys.stderr,
-    )
-    last = [0]
-
-    def update(done: int) -> None:
-        bar.update(done - last[0])
-        last[0] = done
-
-    return bar, update
-
-
-def run_to_directory(
-    scenario: Scenario,
-    out_dir: Path,
-    *,
-    plant: str = "fmu",
-    fmi_version: int = 2,
-    figures: bool = True,
-    force: bool = False,
-    show_progress: bool = True,
-    master: str = "native",
-):
-    """Run one scenario into ``out_dir``: ``summary.json``, ``log.mcap`` and figures.
-
-    ``master="libcosim"`` exports the OSP system into ``out_dir/osp`` and runs it in
-    libcosim (:func:`co_sim.run.libcosim.simulate_libcosim`; FMI 2.0 FMU plant only).
-    """
-    from co_sim.run.master import simulate
-
-    if master == "libcosim" and (plant != "fmu" or fmi_version != 2):
-        msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
-        raise UsageError(msg)
-    prepare_output_dir(out_dir, OUTPUT_FILES, force, "run")
-    fmu_path = None
-    if plant == "fmu":
-        from co_sim.fmu.build import ensure_fmu
-
-        fmu_path = ensure_fmu(fmi_version)
-    if master == "libcosim":
-        from co_sim.osp.system import export_system
-        from co_sim.run.libcosim import load_libcosim, simulate_libcosim
-
-        load_libcosim()  # a missing extra fails before the export
-        export_system(scenario, out_dir / "osp", plant_fmu=fmu_path)
-    bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
-    try:
-        if master == "libcosim":
-            result = simulate_libcosim(
-                scenario, out_dir / "osp", log_path=out_dir / "log.mcap", progress=update
-            )
-        else:
-            result = simulate(
-                scenario,
-                plant=plant,
-                fmu_path=fmu_path,
-                log_path=out_dir / "log.mcap",
-                progress=update,
-            )
-    finally:
-        if bar is not None:
-            bar.close()
-    summary = dict(result.summary)
-    summary["master"] = master
-    summary["log"] = "log.mcap"
-    if figures and result.steps > 0:
-        from co_sim.run.figures import write_run_figures
-
-        arr = {key: value[: result.steps] for key, value in result.arrays.items()}
-        onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
-        paths = write_run_figures(
-            out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
-        )
-        summary["figures"] = [p.name for p in paths]
-    with open(out_dir / "summary.json", "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, sort_keys=True)
-        f.write("\n")
-    return result
-
-
 def _report(result, out_dir: Path) -> None:
     s = result.summary
     # the status's first word here; a stopped run's full reason goes to stderr
@@ -206,9 +119,9 @@ def run(args: argparse.Namespace) -> int:
     code = 0
     for scenario in scenarios:
         if len(scenarios) == 1:
-            out_dir = args.out if args.out is not None else fresh_dir(Path("runs") / scenario.name)
+            out_dir = args.out if args.out is not None else fresh_dir(_RUNS_DIR / scenario.name)
         else:
-            base = args.out if args.out is not None else fresh_dir(Path("runs") / "-".join(names))
+            base = args.out if args.out is not None else fresh_dir(_RUNS_DIR / "-".join(names))
             out_dir = base / scenario.name
         result = run_to_directory(
             scenario,
@@ -227,13 +140,5 @@ def run(args: argparse.Namespace) -> int:
             print(f"  run stopped: {result.status}", file=sys.stderr)
             code = 1
     if len(scenarios) > 1 and not args.no_figures:
-        from co_sim.run.figures import FIGURE_FILES, plot_paths
-
-        arrays = {
-            name: {k: v[: r.steps] for k, v in r.arrays.items()}
-            for name, r in results.items()
-            if r.steps > 0
-        }
-        if arrays:
-            plot_paths(arrays, out_dir.parent / FIGURE_FILES["paths"])
+        plot_runs_together(results, out_dir.parent)
     return code

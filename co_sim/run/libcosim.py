@@ -11,7 +11,7 @@ import numpy as np
 
 from co_sim.fmu.variables import indexed_names
 from co_sim.hashing import file_sha256
-from co_sim.log import RunLogWriter, new_step_records, thruster_positions
+from co_sim.log import COMMAND_DELAY_KEY
 from co_sim.osp.controller_fmu import COMMAND_DELAY, recent_messages
 from co_sim.osp.errors import MissingExtraError, OspError, require_extra
 from co_sim.osp.system import (
@@ -22,10 +22,10 @@ from co_sim.osp.system import (
     check_system,
     read_system,
 )
-from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
-from co_sim.scenario.build import FaultSchedule
+from co_sim.run.context import RunContext
+from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER
+from co_sim.run.result import RunResult, run_record
 from co_sim.scenario.spec import Scenario
-from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.parameters import N_DOF, N_THRUSTERS
 
 __all__ = ["COMMAND_DELAY_STEPS", "load_libcosim", "simulate_libcosim"]
@@ -35,6 +35,9 @@ COMMAND_DELAY_STEPS = 1
 on inputs transferred at ``t_k``, so the command the controller computes from the
 sample at ``t_k`` reaches the plant for ``[t_{k+1}, t_{k+2})``; the plant's first
 interval has the controller's start outputs (zero thrust)."""
+
+_PLANT_FMI_VERSION = 2
+"""The OSP system's plant FMU is the FMI 2.0 one (libcosim runs FMI 2.0)."""
 
 _LOG_LEVEL_SET = False
 
@@ -194,14 +197,12 @@ def simulate_libcosim(
         raise OspError(msg)
     h = scenario.control_period_s
     n_steps = scenario.steps
-    schedule = FaultSchedule(scenario)
     plant_sha = file_sha256(desc.sources[PLANT_NAME])
-    record = run_record(scenario, "fmu", 2, plant_sha)
-    record.update(
-        master="libcosim",
-        command_delay_steps=COMMAND_DELAY_STEPS,
-        controller_fmu_sha256=file_sha256(desc.sources[CONTROLLER_NAME]),
-    )
+    controller_sha = file_sha256(desc.sources[CONTROLLER_NAME])
+    record = run_record(scenario, FMU_PLANT, _PLANT_FMI_VERSION, plant_sha)
+    record["master"] = LIBCOSIM_MASTER
+    record[COMMAND_DELAY_KEY] = COMMAND_DELAY_STEPS
+    record["controller_fmu_sha256"] = controller_sha
     saved_path = list(sys.path)
     try:
         execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)
@@ -212,18 +213,25 @@ def simulate_libcosim(
         c_bool = _references(execution, ci, (("saturated", 1),))
         p_real = _references(execution, pi, _PLANT_REALS)
         p_int = _references(execution, pi, _PLANT_INTEGERS)
-        log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+        run = RunContext(
+            scenario,
+            record,
+            log_path,
+            plant=FMU_PLANT,
+            fmi_version=_PLANT_FMI_VERSION,
+            fmu_sha256=plant_sha,
+            command_delay_steps=COMMAND_DELAY_STEPS,
+        )
     except BaseException:
         execution = None
         _restore_path(saved_path)
         raise
-    rec = new_step_records(n_steps)
-    params = scenario.plant_parameters()
-    thruster_xyz = thruster_positions(thruster_config_matrix(params))
-    detected_at: list[float | None] = [None] * N_THRUSTERS
+    run.summary_extra.update(master=LIBCOSIM_MASTER, controller_fmu_sha256=controller_sha)
+    schedule, log, rec, detected_at = run.schedule, run.log, run.records, run.detected_at
+    thruster_xyz, hull_radius = run.thruster_xyz, run.params.r
     status = "completed"
     done = 0
-    progress_every = max(1, n_steps // 100)
+    progress_every = run.progress_every
     recent_messages(CONTROLLER_NAME)  # forget messages of an earlier instance
     wall_start = time.perf_counter()
     try:
@@ -234,7 +242,7 @@ def simulate_libcosim(
                 break
             changed = schedule.apply(k)
             if log is not None and (changed or k == 0):
-                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
             if not execution.step():
                 reason = _last_error()
                 messages = recent_messages(CONTROLLER_NAME)
@@ -285,26 +293,6 @@ def simulate_libcosim(
     finally:
         del execution  # unloads both FMUs
         _restore_path(saved_path)
-        arrays = step_arrays(rec[:done])
-        stats = summarize_errors(scenario, arrays, done)
-        if log is not None:
-            log.close(
-                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
-            )
         wall = time.perf_counter() - wall_start
-    summary = run_summary(
-        scenario,
-        done=done,
-        plant="fmu",
-        fmi_version=2,
-        fmu_sha256=plant_sha,
-        stats=stats,
-        schedule=schedule,
-        detected_at=detected_at,
-        wall=wall,
-        status=status,
-        command_delay_steps=COMMAND_DELAY_STEPS,
-    )
-    summary["master"] = "libcosim"
-    summary["controller_fmu_sha256"] = record["controller_fmu_sha256"]
-    return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)
+        wall += run.finish(status, done)
+    return run.result(status, done, wall)

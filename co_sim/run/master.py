@@ -9,27 +9,13 @@ from pathlib import Path
 import numpy as np
 
 from co_sim.errors import PlantError, UsageError
-from co_sim.fmu.plant import CURRENT, ETA_NU, THRUST_CURRENT, FmuPlant, PythonPlant
-from co_sim.hashing import file_sha256
-from co_sim.log import RunLogWriter, new_step_records, step_layout, thruster_positions
-from co_sim.run.result import (
-    RunResult,
-    run_record,
-    run_summary,
-    step_arrays,
-    summarize_errors,
-)
-from co_sim.scenario.build import (
-    FaultSchedule,
-    build_controller,
-    build_detector,
-    build_trajectory,
-    initial_state,
-)
-from co_sim.scenario.sensors import SensorModel
+from co_sim.fmu.plant import CURRENT, ETA_NU, THRUST_CURRENT
+from co_sim.log import step_layout
+from co_sim.run.context import NativeRun
+from co_sim.run.names import FMU_PLANT
+from co_sim.run.result import RunResult, run_record, run_summary
 from co_sim.scenario.spec import Scenario
 from ftc_component.allocation import FULL_TASK
-from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.errors import FtcError
 from ftc_component.parameters import N_THRUSTERS
 
@@ -67,17 +53,10 @@ def _measure_currents(f64: np.ndarray, start: int, stop: int, current0: np.ndarr
     return stop
 
 
-def _open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0):
-    params = scenario.plant_parameters()
-    if plant == "python":
-        return PythonPlant(params, eta0, nu0, scenario.plant.internal_step_s)
-    return FmuPlant(fmu_path, params, eta0, nu0, scenario.plant.internal_step_s)
-
-
 def simulate(
     scenario: Scenario,
     *,
-    plant: str = "fmu",
+    plant: str = FMU_PLANT,
     fmu_path: Path | None = None,
     log_path: Path | None = None,
     progress: Callable[[int], None] | None = None,
@@ -120,50 +99,35 @@ def simulate(
     if command_delay_steps not in (0, 1):
         msg = f"command_delay_steps must be 0 or 1, got {command_delay_steps!r}"
         raise UsageError(msg)
+    run = NativeRun(
+        scenario,
+        plant=plant,
+        fmu_path=fmu_path,
+        log_path=log_path,
+        command_delay_steps=command_delay_steps,
+    )
     h = scenario.control_period_s
     n_steps = scenario.steps
-    trajectory = build_trajectory(scenario)
-    eta0, nu0 = initial_state(scenario, trajectory)
-    controller = build_controller(scenario)
-    detector = build_detector(scenario)
-    schedule = FaultSchedule(scenario)
-    sensors = SensorModel(scenario.noise, scenario.seed)
-    params = scenario.plant_parameters()
-    thruster_xyz = thruster_positions(thruster_config_matrix(params))
-    fmu_sha = file_sha256(fmu_path) if plant == "fmu" and fmu_path is not None else None
-    the_plant = _open_plant(scenario, plant, fmu_path, eta0, nu0)
-    record = run_record(scenario, plant, getattr(the_plant, "fmi_version", None), fmu_sha)
-    if command_delay_steps:
-        record["command_delay_steps"] = command_delay_steps
-    log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
-
-    # Every step is written into one row of a packed record array whose bytes are
-    # the logged CDR message; the run's arrays are views of its fields.
-    rec = new_step_records(n_steps)
+    # the loop's objects as locals
+    the_plant, controller, detector = run.plant, run.controller, run.detector
+    schedule = run.schedule
+    log, rec, detected_at = run.log, run.records, run.detected_at
+    thruster_xyz, hull_radius = run.thruster_xyz, run.params.r
     status = "completed"
     done = 0
-    detected_at: list[float | None] = [None] * N_THRUSTERS
     last_cmd = np.zeros(N_THRUSTERS)
     pending = np.zeros(N_THRUSTERS)  # command_delay_steps = 1: the next interval's command
-    progress_every = max(1, n_steps // 100)
+    progress_every = run.progress_every
     # the log takes the finished rows a simulated second at a time (n_steps + 1: never)
     log_every = log.flush_every if log is not None else n_steps + 1
     held_dofs: tuple[int, ...] | None = None
     wall_start = time.perf_counter()
     try:
-        rec["step"] = np.arange(n_steps)
-        times = rec["step"] * h
-        rec["t"] = times
-        x_d_all, x_d_dot_all, x_d_ddot_all = trajectory.sample(times)
-        rec["x_d"], rec["x_d_dot"], rec["x_d_ddot"] = x_d_all, x_d_dot_all, x_d_ddot_all
-        # float views of each row: [t, eta_true, nu_true, eta_meas, nu_meas, ...]
-        flat = rec.view(np.uint8).reshape(n_steps, rec.dtype.itemsize)
-        first_float = step_layout.FLOAT_BLOCK_OFFSET
-        f64 = flat[:, first_float : first_float + 8 * step_layout.N_FLOATS].view("<f8")
+        # every step is written into one row of a packed record array whose bytes are
+        # the logged CDR message; f64 views each row's floats [t, eta_true, nu_true, ...]
+        f64 = run.fill_ahead()
         fault_col, psi_col, held_col = rec["fault"], rec["psi"], rec["held_dofs"]
         psi = schedule.oracle_psi()
-        fault_col[:] = schedule.fault
-        psi_col[:] = psi
         the_plant.set_faults(schedule.fault, schedule.efficiency, 0.0)
         out = the_plant.sample()
         # a plant's sample() fills the same buffer every call: views taken once
@@ -174,9 +138,6 @@ def simulate(
         )
         current0 = out_current.copy()  # drawn before the run: step 0's measured current
         currents_measured = 0
-        # the sensor noise of every step, written into the measurement fields at once
-        # (the same draws in the same order); each step then adds the truth in place
-        sensors.noise_into(f64[:, _ETA_NU_MEAS], f64[:, _CURRENT_MEAS])
         exchange, controller_step = the_plant.exchange, controller.step_packed
         event_steps = schedule.event_steps
         for k in range(n_steps):
@@ -193,7 +154,7 @@ def simulate(
                     psi = schedule.oracle_psi()
                     psi_col[k:] = psi
             if log is not None and (changed or k == 0):
-                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
             row[_ETA_NU_TRUE] = out_eta_nu
             meas = row[_ETA_NU_MEAS]
             meas += out_eta_nu
@@ -251,28 +212,5 @@ def simulate(
         # SPEC sec. 7: the loop's time, plus finishing the log (its summary and
         # index); shutting the plant down and the run statistics are not loop work
         wall = time.perf_counter() - wall_start
-        the_plant.close()
-        arrays = step_arrays(rec[:done])
-        stats = summarize_errors(scenario, arrays, done)
-        if log is not None:
-            close_start = time.perf_counter()
-            log.close(
-                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at},
-                records=rec,
-                stop=done,
-            )
-            wall += time.perf_counter() - close_start
-    summary = run_summary(
-        scenario,
-        done=done,
-        plant=plant,
-        fmi_version=record["fmi_version"],
-        fmu_sha256=fmu_sha,
-        stats=stats,
-        schedule=schedule,
-        detected_at=detected_at,
-        wall=wall,
-        status=status,
-        command_delay_steps=command_delay_steps,
-    )
-    return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)
+        wall += run.finish(status, done)
+    return run.result(status, done, wall)

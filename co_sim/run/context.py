@@ -1,0 +1,246 @@
+"""The run context: what a master sets up before its step loop and tears down after it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+
+from co_sim.errors import UsageError
+from co_sim.fmu.plant import FmuPlant, PythonPlant
+from co_sim.hashing import file_sha256
+from co_sim.log import COMMAND_DELAY_KEY, RunLogWriter, new_step_records, thruster_positions
+from co_sim.log.step_layout import CURRENT_MEAS, ETA_NU_MEAS, FLOAT_BLOCK_OFFSET, N_FLOATS
+from co_sim.run.names import FMU_PLANT, PLANT_KINDS, PYTHON_PLANT
+from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
+from co_sim.scenario.build import (
+    FaultSchedule,
+    build_controller,
+    build_detector,
+    build_trajectory,
+    initial_state,
+)
+from co_sim.scenario.sensors import SensorModel
+from co_sim.scenario.spec import Scenario
+from ftc_component.dynamics import thruster_config_matrix
+from ftc_component.parameters import N_THRUSTERS
+
+__all__ = ["RunContext", "NativeRun", "open_plant"]
+
+
+def open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0):
+    """The scenario's plant, started in state ``eta0`` (m, rad; NED), ``nu0`` (body frame).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Gives the plant's parameters and internal step.
+    plant : {"fmu", "python"}
+        The plant FMU at ``fmu_path`` or the Python reference plant.
+    fmu_path : Path, optional
+        The plant FMU (FMI 2.0 or 3.0 Co-Simulation) when ``plant == "fmu"``.
+    eta0, nu0 : array, shape (6,)
+        Initial pose and velocity.
+    """
+    if plant not in PLANT_KINDS:
+        msg = f"plant must be one of {PLANT_KINDS}, got {plant!r}"
+        raise UsageError(msg)
+    params = scenario.plant_parameters()
+    if plant == PYTHON_PLANT:
+        return PythonPlant(params, eta0, nu0, scenario.plant.internal_step_s)
+    return FmuPlant(fmu_path, params, eta0, nu0, scenario.plant.internal_step_s)
+
+
+class RunContext:
+    """One run's set-up and tear-down, shared by every master; the step loop is the master's.
+
+    Built before the loop: the fault schedule, the Foxglove scene's thruster
+    positions, the step records (one row per step, the bytes of the logged
+    message) and the log writer, opened with the ``run`` record. After the loop,
+    :meth:`finish` (call it in a ``finally``) takes the arrays and statistics of
+    the completed steps and closes the log with the ``result`` record, and
+    :meth:`result` gives the :class:`~co_sim.run.result.RunResult` with the
+    ``summary.json`` content.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario.
+    record : dict
+        The log's ``run`` record (:func:`co_sim.run.result.run_record`, plus
+        what the master adds).
+    log_path : Path, optional
+        Where to write the MCAP log (must not exist); no log when None.
+    plant : str
+        The ``plant`` of the summary (``"fmu"`` or ``"python"``).
+    fmi_version : int, optional
+        The plant FMU's FMI version (None for the Python plant).
+    fmu_sha256 : str, optional
+        SHA-256 of the plant FMU.
+    command_delay_steps : int
+        Control periods between a command's sample and the interval it drives.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        record: dict[str, Any],
+        log_path: Path | None,
+        *,
+        plant: str,
+        fmi_version: int | None,
+        fmu_sha256: str | None,
+        command_delay_steps: int,
+    ):
+        self.scenario = scenario
+        self.plant_kind = plant
+        self.fmi_version = fmi_version
+        self.fmu_sha256 = fmu_sha256
+        self.command_delay_steps = command_delay_steps
+        self.record = record
+        self.schedule = FaultSchedule(scenario)
+        self.params = scenario.plant_parameters()
+        self.thruster_xyz = thruster_positions(thruster_config_matrix(self.params))
+        self.records = new_step_records(scenario.steps)
+        self.detected_at: list[float | None] = [None] * N_THRUSTERS
+        self.progress_every = max(1, scenario.steps // 100)
+        self.summary_extra: dict[str, Any] = {}
+        self.arrays: dict[str, np.ndarray] = {}
+        self.stats: dict[str, Any] = {}
+        self.log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+
+    def finish(self, status: str, done: int) -> float:
+        """Take the arrays and statistics of steps ``0 .. done - 1`` and close the log.
+
+        Steps the master has not logged yet are logged first; the ``result``
+        record holds ``status``, ``done``, the statistics and the detection times.
+
+        Returns
+        -------
+        float
+            Wall time spent finishing the log (s): loop work (SPEC sec. 7).
+        """
+        self.arrays = step_arrays(self.records[:done])
+        self.stats = summarize_errors(self.scenario, self.arrays, done)
+        if self.log is None:
+            return 0.0
+        start = perf_counter()
+        result = {
+            "status": status,
+            "steps": done,
+            **self.stats,
+            "fault_detected_at_s": self.detected_at,
+        }
+        self.log.close(result, records=self.records, stop=done)
+        return perf_counter() - start
+
+    def result(self, status: str, done: int, wall: float) -> RunResult:
+        """The run's outcome after :meth:`finish`: arrays, statistics and summary."""
+        summary = run_summary(
+            self.scenario,
+            done=done,
+            plant=self.plant_kind,
+            fmi_version=self.fmi_version,
+            fmu_sha256=self.fmu_sha256,
+            stats=self.stats,
+            schedule=self.schedule,
+            detected_at=self.detected_at,
+            wall=wall,
+            status=status,
+            command_delay_steps=self.command_delay_steps,
+        )
+        summary.update(self.summary_extra)
+        return RunResult(
+            status=status, steps=done, wall_time_s=wall, arrays=self.arrays, summary=summary
+        )
+
+
+class NativeRun(RunContext):
+    """The native master's run: the plant and the control block in this process.
+
+    Besides :class:`RunContext`, it builds the reference trajectory, the initial
+    state on it, the controller, the fault detector (None with the oracle), the
+    seeded sensor model, and opens the plant; :meth:`finish` closes the plant.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario.
+    plant : {"fmu", "python"}
+        The ODIN FMU (``fmu_path`` required) or the Python reference plant.
+    fmu_path : Path, optional
+        The plant FMU.
+    log_path : Path, optional
+        Where to write the MCAP log.
+    command_delay_steps : {0, 1}
+        As for :func:`co_sim.run.master.simulate`.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        plant: str,
+        fmu_path: Path | None,
+        log_path: Path | None,
+        command_delay_steps: int,
+    ):
+        self.trajectory = build_trajectory(scenario)
+        eta0, nu0 = initial_state(scenario, self.trajectory)
+        self.controller = build_controller(scenario)
+        self.detector = build_detector(scenario)
+        self.sensors = SensorModel(scenario.noise, scenario.seed)
+        fmu_sha = file_sha256(fmu_path) if plant == FMU_PLANT and fmu_path is not None else None
+        self.plant = open_plant(scenario, plant, fmu_path, eta0, nu0)
+        fmi_version = getattr(self.plant, "fmi_version", None)
+        record = run_record(scenario, plant, fmi_version, fmu_sha)
+        if command_delay_steps:
+            record[COMMAND_DELAY_KEY] = command_delay_steps
+        try:
+            super().__init__(
+                scenario,
+                record,
+                log_path,
+                plant=plant,
+                fmi_version=fmi_version,
+                fmu_sha256=fmu_sha,
+                command_delay_steps=command_delay_steps,
+            )
+        except BaseException:
+            self.plant.close()
+            raise
+
+    def fill_ahead(self) -> np.ndarray:
+        """Write what is known before the loop into every step record; return the float block.
+
+        Step numbers and times, the reference (``x_d``, ``x_d_dot``,
+        ``x_d_ddot``) sampled at every step, the initial fault state and belief,
+        and the sensor noise of every step in the measurement fields (the same
+        draws in the same order as one step at a time; each step then adds the
+        truth in place). This is loop work moved ahead of the loop: call it
+        inside the timed region.
+
+        Returns
+        -------
+        numpy.ndarray, shape (steps, N_FLOATS)
+            A float64 view of each record's float block (``t``, ``eta_true``,
+            ``nu_true``, ...; see :mod:`co_sim.log.step_layout` for the slices).
+        """
+        rec, n_steps = self.records, self.scenario.steps
+        rec["step"] = np.arange(n_steps)
+        times = rec["step"] * self.scenario.control_period_s
+        rec["t"] = times
+        rec["x_d"], rec["x_d_dot"], rec["x_d_ddot"] = self.trajectory.sample(times)
+        flat = rec.view(np.uint8).reshape(n_steps, rec.dtype.itemsize)
+        f64 = flat[:, FLOAT_BLOCK_OFFSET : FLOAT_BLOCK_OFFSET + 8 * N_FLOATS].view("<f8")
+        rec["fault"][:] = self.schedule.fault
+        rec["psi"][:] = self.schedule.oracle_psi()
+        self.sensors.noise_into(f64[:, ETA_NU_MEAS], f64[:, CURRENT_MEAS])
+        return f64
+
+    def finish(self, status: str, done: int) -> float:
+        """Close the plant (not loop work), then as :meth:`RunContext.finish`."""
+        self.plant.close()
+        return super().finish(status, done)

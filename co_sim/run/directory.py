@@ -1,0 +1,162 @@
+"""A run into a directory: ``summary.json``, ``log.mcap``, the OSP system and the figures."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from co_sim.errors import UsageError
+from co_sim.outputs import prepare_output_dir
+from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
+from co_sim.scenario.spec import Scenario
+
+if TYPE_CHECKING:  # the masters are imported when a run starts: the CLI's parser stays light
+    from co_sim.run.result import RunResult
+
+__all__ = [
+    "SUMMARY_FILE",
+    "LOG_FILE",
+    "OSP_DIR",
+    "OUTPUT_FILES",
+    "run_to_directory",
+    "plot_runs_together",
+]
+
+SUMMARY_FILE = "summary.json"
+"""The run's summary: statistics, timing, provenance, the names of the other outputs."""
+LOG_FILE = "log.mcap"
+"""The run's MCAP log."""
+OSP_DIR = "osp"
+"""Where ``--master libcosim`` exports the OSP system it runs."""
+OUTPUT_FILES = (SUMMARY_FILE, LOG_FILE)
+"""Files a run writes besides its figures; an existing one is never overwritten silently."""
+
+
+def _progress_bar(total: int, label: str):
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=total,
+        desc=label,
+        unit="step",
+        disable=not sys.stderr.isatty(),
+        leave=False,
+        file=sys.stderr,
+    )
+    last = [0]
+
+    def update(done: int) -> None:
+        bar.update(done - last[0])
+        last[0] = done
+
+    return bar, update
+
+
+def run_to_directory(
+    scenario: Scenario,
+    out_dir: Path,
+    *,
+    plant: str = FMU_PLANT,
+    fmi_version: int = 2,
+    figures: bool = True,
+    force: bool = False,
+    show_progress: bool = True,
+    master: str = NATIVE_MASTER,
+) -> RunResult:
+    """Run one scenario into ``out_dir``: :data:`SUMMARY_FILE`, :data:`LOG_FILE`, figures.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario.
+    out_dir : Path
+        Output directory, created if missing.
+    plant : {"fmu", "python"}
+        The plant FMU (built or found in the cache) or the Python reference plant.
+    fmi_version : {2, 3}
+        FMI version of the plant FMU.
+    figures : bool
+        Draw the run's figures (after the run; not timed).
+    force : bool
+        Replace the :data:`OUTPUT_FILES` of an earlier run in ``out_dir``.
+    show_progress : bool
+        A progress bar on a terminal's stderr.
+    master : {"native", "libcosim"}
+        ``"libcosim"`` exports the OSP system into ``out_dir/osp`` and runs it in
+        libcosim (:func:`co_sim.run.libcosim.simulate_libcosim`; FMI 2.0 FMU plant only).
+
+    Raises
+    ------
+    UsageError
+        For libcosim with another plant, or outputs of an earlier run without ``force``.
+    """
+    from co_sim.run.master import simulate
+
+    if master == LIBCOSIM_MASTER and (plant != FMU_PLANT or fmi_version != 2):
+        msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
+        raise UsageError(msg)
+    prepare_output_dir(out_dir, OUTPUT_FILES, force, "run")
+    fmu_path = None
+    if plant == FMU_PLANT:
+        from co_sim.fmu.build import ensure_fmu
+
+        fmu_path = ensure_fmu(fmi_version)
+    if master == LIBCOSIM_MASTER:
+        from co_sim.osp.system import export_system
+        from co_sim.run.libcosim import load_libcosim
+
+        load_libcosim()  # a missing extra fails before the export
+        export_system(scenario, out_dir / OSP_DIR, plant_fmu=fmu_path)
+    bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
+    try:
+        if master == LIBCOSIM_MASTER:
+            from co_sim.run.libcosim import simulate_libcosim
+
+            result = simulate_libcosim(
+                scenario, out_dir / OSP_DIR, log_path=out_dir / LOG_FILE, progress=update
+            )
+        else:
+            result = simulate(
+                scenario,
+                plant=plant,
+                fmu_path=fmu_path,
+                log_path=out_dir / LOG_FILE,
+                progress=update,
+            )
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = dict(result.summary)
+    summary["master"] = master
+    summary["log"] = LOG_FILE
+    if figures and result.steps > 0:
+        from co_sim.run.figures import write_run_figures
+
+        arr = {key: value[: result.steps] for key, value in result.arrays.items()}
+        onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
+        paths = write_run_figures(
+            out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
+        )
+        summary["figures"] = [p.name for p in paths]
+    with open(out_dir / SUMMARY_FILE, "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2, sort_keys=True)
+        f.write("\n")
+    return result
+
+
+def plot_runs_together(results: dict[str, RunResult], out_dir: Path) -> Path | None:
+    """Draw the paths of several runs in one figure in ``out_dir``; None if none ran a step."""
+    from co_sim.run.figures import FIGURE_FILES, plot_paths
+
+    arrays = {
+        name: {k: v[: r.steps] for k, v in r.arrays.items()}
+        for name, r in results.items()
+        if r.steps > 0
+    }
+    if not arrays:
+        return None
+    path = out_dir / FIGURE_FILES["paths"]
+    plot_paths(arrays, path)
+    return path

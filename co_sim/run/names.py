@@ -1,0 +1,26 @@
+"""Names a run is configured by: the masters and the plants (import-light, for the CLI)."""
+
+from __future__ import annotations
+
+__all__ = [
+    "NATIVE_MASTER",
+    "LIBCOSIM_MASTER",
+    "MASTERS",
+    "FMU_PLANT",
+    "PYTHON_PLANT",
+    "PLANT_KINDS",
+]
+
+NATIVE_MASTER = "native"
+"""This package's fixed-step loop (:func:`co_sim.run.master.simulate`)."""
+LIBCOSIM_MASTER = "libcosim"
+"""DNV's libcosim on the exported OSP system (:func:`co_sim.run.libcosim.simulate_libcosim`)."""
+MASTERS = (NATIVE_MASTER, LIBCOSIM_MASTER)
+"""The masters a run can use, by name."""
+
+FMU_PLANT = "fmu"
+"""The plant FMU (C, FMI 2.0 or 3.0 Co-Simulation)."""
+PYTHON_PLANT = "python"
+"""The Python reference plant (:mod:`ftc_component.reference_plant`)."""
+PLANT_KINDS = (FMU_PLANT, PYTHON_PLANT)
+"""The plants the native master steps."""
