@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -18,8 +19,10 @@ from numpy.testing import assert_allclose
 
 from co_sim.cli import main
 from co_sim.log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
+from co_sim.run.master import simulate
+from co_sim.run.replay import first_message_difference, replay_commands
 from co_sim.scenario.build import build_controller
-from co_sim.scenario.spec import scenario_from_dict
+from co_sim.scenario.spec import builtin_scenario, scenario_from_dict
 
 
 @pytest.fixture(scope="module")
@@ -250,7 +253,6 @@ def test_scene_update_marks_faulty_thrusters(logs):
 
 
 def test_foxglove_layout_refers_to_logged_fields(logs, tmp_path):
-    import re
 
     out = tmp_path / "layout.json"
     assert main(["log", "layout", "-o", str(out)]) == 0
@@ -273,3 +275,106 @@ def test_closed_loop_rerun_reproduces_the_log(logs, tmp_path, capsys):
     report = json.loads((out / "closed_loop.json").read_text())
     assert report["identical"] is True
     assert report["bytes_identical"] is True
+
+
+# --- the coupling a log was run with ---------------------------------------------------
+
+
+def _libcosim_problem() -> str | None:
+    try:
+        from co_sim.run.libcosim import load_libcosim
+
+        load_libcosim()
+    except Exception as exc:  # noqa: BLE001 - any failure means the master is unavailable here
+        return str(exc)
+    return None
+
+
+def _detector_case2(duration_s: float = 14.0):
+    """Case 2 with the current-based detector, cut after the fault and its detection."""
+    scenario = builtin_scenario("case2")
+    controller = scenario.controller.model_dump(mode="json") | {"fault_belief": "detector"}
+    return scenario.with_overrides(controller=controller, duration_s=duration_s)
+
+
+@pytest.fixture(scope="module")
+def delayed_logs(plant_fmu2, tmp_path_factory):
+    """Native logs of detector Case 2 with each command delay, and their delays."""
+    out = tmp_path_factory.mktemp("delayed")
+    paths = {}
+    for delay in (0, 1):
+        paths[delay] = out / f"delay{delay}.mcap"
+        result = simulate(
+            _detector_case2(), fmu_path=plant_fmu2, log_path=paths[delay], command_delay_steps=delay
+        )
+        assert result.completed
+    return paths
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_detector_replay_pairs_each_current_with_the_logged_delay(delayed_logs, delay):
+    log = read_run_log(delayed_logs[delay])
+    assert log.command_delay_steps == delay
+    assert ("command_delay_steps" in log.run) == (delay == 1)  # absent: no delay (older logs)
+    result = replay_commands(log, use_logged_psi=False, verify=True)
+    assert result.mismatch is None and result.error is None
+    assert result.steps == log.n_steps == 1400
+    # the other pairing is wrong: the detector declares a healthy thruster failed
+    log.run["command_delay_steps"] = 1 - delay
+    wrong = replay_commands(log, use_logged_psi=False, verify=True)
+    assert wrong.mismatch is not None and wrong.mismatch.field == "psi"
+    assert wrong.mismatch.t < 12.0  # before the real fault: a false declaration
+
+
+def test_closed_loop_rerun_honours_a_native_log_delay(fmu_env, delayed_logs, tmp_path, capsys):
+    out = tmp_path / "again"
+    assert main(["replay", str(delayed_logs[1]), "--closed-loop", "--out", str(out)]) == 0
+    report = json.loads((out / "closed_loop.json").read_text())
+    assert report["command_delay_steps"] == 1 and report["master"] == "native"
+    assert report["identical"] is True and report["bytes_identical"] is True
+
+
+@pytest.fixture(scope="module")
+def libcosim_case2(fmu_env, tmp_path_factory):
+    """``ftc-cosim run case2 --master libcosim`` and the closed-loop re-run of its log."""
+    problem = _libcosim_problem()
+    if problem is not None:
+        pytest.skip(f"libcosimpy cannot be used on this platform: {problem}")
+    out = tmp_path_factory.mktemp("libcosim")
+    argv = ["run", "case2", "--master", "libcosim", "--no-figures", "--out", str(out / "run")]
+    assert main(argv) == 0
+    log = out / "run" / "log.mcap"
+    code = main(["replay", str(log), "--closed-loop", "--out", str(out / "again")])
+    return log, code, out / "again"
+
+
+def test_closed_loop_rerun_of_a_libcosim_log_gives_its_messages(libcosim_case2):
+    from test_log_digests import masked_log_digest
+
+    log, code, again = libcosim_case2
+    assert code == 0
+    report = json.loads((again / "closed_loop.json").read_text())
+    assert report["master"] == "libcosim" and report["command_delay_steps"] == 1
+    assert report["identical"] is True and report["messages_identical"] is True
+    assert report["steps_new"] == report["steps_old"] == 3000
+    # every byte but the FMUs' build-dependent hashes in the run record
+    assert masked_log_digest(again / "log.mcap") == masked_log_digest(log)
+
+
+def test_verify_passes_on_a_libcosim_log(libcosim_case2, capsys):
+    log, _, _ = libcosim_case2
+    capsys.readouterr()
+    assert main(["replay", str(log), "--verify"]) == 0
+    assert "all 3000 commands reproduced bit for bit" in capsys.readouterr().out
+
+
+def test_message_comparison_names_the_first_difference(logs, tmp_path):
+    def edit(k, data):
+        return data if k != 123 else data[:-1] + bytes([data[-1] ^ 1])
+
+    edited = tmp_path / "edited.mcap"
+    _rewrite(logs["case1"], edited, edit)
+    assert first_message_difference(logs["case1"], logs["case1"]) is None
+    difference = first_message_difference(logs["case1"], edited)
+    assert difference is not None
+    assert re.fullmatch(r"message \d+: /odin/step at 1230000000 ns against other data", difference)

@@ -7,15 +7,17 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
-from co_sim.run.replay import provenance_notes, replay_commands, thrust_statistics
-from co_sim.scenario.spec import scenario_from_dict
+from co_sim.run.names import FMU_PLANT
+from co_sim.run.replay import log_scenario, provenance_notes, replay_commands, thrust_statistics
 from ftc_component.allocation import ALLOCATOR_NAMES
 
 __all__ = ["configure", "run"]
+
+_COMPARISON_FILE = "comparison.json"
+_COMPARISON_FIGURE = "comparison_thrust.png"
+_CLOSED_LOOP_FILE = "closed_loop.json"
 
 
 def _floats(text: str) -> list[float]:
@@ -51,7 +53,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--closed-loop",
         action="store_true",
-        help="re-simulate the whole scenario from the log's metadata and compare the logs",
+        help="re-simulate the whole scenario from the log's metadata, by the master and "
+        "with the coupling that wrote it, and compare the logs",
     )
     parser.add_argument("--out", type=Path, metavar="DIR", help="where what-if outputs go")
 
@@ -78,7 +81,7 @@ def _out_dir(args: argparse.Namespace, default_name: str) -> Path:
 
 
 def _what_if(log, args: argparse.Namespace) -> int:
-    original = scenario_from_dict(log.run["scenario"], origin="in the log's run record")
+    original = log_scenario(log)
     controller = original.controller.model_dump(mode="json")
     if args.allocator:
         controller["allocator"] = args.allocator
@@ -107,18 +110,18 @@ def _what_if(log, args: argparse.Namespace) -> int:
         },
     }
     out = _out_dir(args, "what_if")
-    with open(out / "comparison.json", "x", encoding="utf-8") as f:
+    with open(out / _COMPARISON_FILE, "x", encoding="utf-8") as f:
         json.dump(comparison, f, indent=2)
         f.write("\n")
     _plot_what_if(
-        out / "comparison_thrust.png",
+        out / _COMPARISON_FIGURE,
         t,
         log.steps["thrust_cmd"][:n],
         result.thrust_cmd[:n],
         controller["allocator"],
         original.controller.allocator,
     )
-    print(f"what-if comparison in {out / 'comparison.json'}")
+    print(f"what-if comparison in {out / _COMPARISON_FILE}")
     return 0 if result.error is None else 1
 
 
@@ -143,37 +146,23 @@ def _plot_what_if(path, t, original, what_if, new_name, old_name) -> None:
 
 
 def _closed_loop(log, args: argparse.Namespace) -> int:
-    from co_sim.run.master import simulate
+    from co_sim.hashing import file_sha256
+    from co_sim.run.replay import rerun_closed_loop
 
-    scenario = scenario_from_dict(log.run["scenario"], origin="in the log's run record")
-    plant = log.run.get("plant", "fmu")
     fmu_path = None
-    if plant == "fmu":
+    if log.run.get("plant", FMU_PLANT) == FMU_PLANT:
         from co_sim.fmu.build import ensure_fmu
 
         fmu_path = ensure_fmu(int(log.run.get("fmi_version") or 2))
     out = _out_dir(args, "closed_loop")
-    from co_sim.hashing import file_sha256
-
     for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
         print(f"note: {note}", file=sys.stderr)
-    new_path = out / "log.mcap"
-    simulate(scenario, plant=plant, fmu_path=fmu_path, log_path=new_path)
-    new = read_run_log(new_path)
-    report = {"steps_old": log.n_steps, "steps_new": new.n_steps, "max_abs_difference": {}}
-    n = min(log.n_steps, new.n_steps)
-    identical = log.n_steps == new.n_steps
-    for name in ("eta_true", "nu_true", "thrust_cmd", "thrust", "current"):
-        diff = float(np.max(np.abs(log.steps[name][:n] - new.steps[name][:n]))) if n else 0.0
-        report["max_abs_difference"][name] = diff
-        identical = identical and diff == 0.0
-    report["bytes_identical"] = args.log.read_bytes() == new_path.read_bytes()
-    report["identical"] = identical
-    with open(out / "closed_loop.json", "x", encoding="utf-8") as f:
+    report = rerun_closed_loop(args.log, log, out, fmu_path)
+    with open(out / _CLOSED_LOOP_FILE, "x", encoding="utf-8") as f:
         json.dump(report, f, indent=2)
         f.write("\n")
     print(json.dumps(report, indent=2))
-    return 0 if identical else 1
+    return 0 if report["identical"] else 1
 
 
 def run(args: argparse.Namespace) -> int:

@@ -3,24 +3,36 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
+from itertools import zip_longest
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from co_sim import __version__
-from co_sim.log import RunLog
+from co_sim.log import RunLog, read_run_log
+from co_sim.run.directory import LOG_FILE, OSP_DIR
+from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
 from co_sim.scenario.build import build_controller, build_detector
 from co_sim.scenario.spec import Scenario, scenario_from_dict
 from ftc_component.errors import FtcError
+from ftc_component.parameters import N_DOF, N_THRUSTERS
 
 __all__ = [
     "Mismatch",
     "ReplayResult",
     "replay_commands",
+    "log_scenario",
+    "rerun_closed_loop",
+    "first_message_difference",
     "thrust_statistics",
     "provenance_notes",
 ]
+
+_COMPARED_FIELDS = ("eta_true", "nu_true", "thrust_cmd", "thrust", "current")
+"""The step fields a closed-loop re-run reports the largest difference of."""
 
 
 @dataclass
@@ -105,25 +117,31 @@ def replay_commands(
         Stop at the first command that is not reproduced bit for bit.
     use_logged_psi : bool
         Use the logged fault belief; otherwise re-run the scenario's detector on the
-        logged currents (with the oracle, the logged belief is always used).
+        logged currents (with the oracle, the logged belief is always used), each
+        paired with the command that drove the plant while it was drawn: the log's
+        ``command_delay_steps`` (0 when the ``run`` record does not give it) is
+        honoured.
     """
     if scenario is None:
-        scenario = scenario_from_dict(log.run["scenario"], origin="in the log's run record")
+        scenario = log_scenario(log)
     steps = log.steps
     n = log.n_steps
     controller = build_controller(scenario)
     detector = None if use_logged_psi else build_detector(scenario)
-    thrust_cmd = np.zeros((n, 8))
-    unallocated = np.zeros((n, 6))
+    thrust_cmd = np.zeros((n, N_THRUSTERS))
+    unallocated = np.zeros((n, N_DOF))
     saturated = np.zeros(n, dtype=bool)
-    held = np.zeros((n, 6), dtype=np.int64)
-    psi_used = np.zeros((n, 8))
+    held = np.zeros((n, N_DOF), dtype=np.int64)
+    psi_used = np.zeros((n, N_THRUSTERS))
     result = ReplayResult(scenario, thrust_cmd, unallocated, saturated, held, psi_used)
-    last_cmd = np.zeros(8)
+    # the detector pairs the current drawn over [t_{k-1}, t_k) with the command that
+    # drove the plant then: the one computed command_delay_steps + 1 steps before
+    delay = log.command_delay_steps
+    applied = deque([np.zeros(N_THRUSTERS)] * (delay + 1), maxlen=delay + 1)
     for k in range(n):
         t = float(steps["t"][k])
         if detector is not None:
-            psi = detector.update(t, last_cmd, steps["current_meas"][k]).psi
+            psi = detector.update(t, applied[0], steps["current_meas"][k]).psi
         else:
             psi = steps["psi"][k]
         try:
@@ -144,7 +162,7 @@ def replay_commands(
         saturated[k] = out.saturated
         held[k, list(out.held_dofs)] = 1
         psi_used[k] = psi
-        last_cmd = out.thrust_cmd
+        applied.append(thrust_cmd[k])
         result.steps = k + 1
         if verify:
             for name, logged, replayed in (
@@ -156,6 +174,122 @@ def replay_commands(
                     result.mismatch = Mismatch(k, t, name, i, float(logged[i]), float(replayed[i]))
                     return result
     return result
+
+
+def log_scenario(log: RunLog) -> Scenario:
+    """The scenario a log's ``run`` record holds, validated again."""
+    return scenario_from_dict(log.run["scenario"], origin="in the log's run record")
+
+
+def _message_key(entry) -> tuple:
+    _schema, channel, message = entry
+    return (channel.topic, message.log_time, message.publish_time, message.sequence, message.data)
+
+
+def first_message_difference(path_a: Path, path_b: Path) -> str | None:
+    """The first message two MCAP files do not share, described; None if all are equal.
+
+    Messages are compared in file order by topic, log and publish time,
+    sequence number and data: the metadata records (the ``run`` record names
+    the master and the FMUs' hashes) and the indexes are not compared.
+    """
+    from mcap.reader import make_reader
+
+    with open(path_a, "rb") as fa, open(path_b, "rb") as fb:
+        pairs = zip_longest(
+            make_reader(fa).iter_messages(log_time_order=False),
+            make_reader(fb).iter_messages(log_time_order=False),
+        )
+        for i, (a, b) in enumerate(pairs):
+            if a is None or b is None:
+                longer = path_a if b is None else path_b
+                return f"{str(longer)!r} has more messages (the first {i} are equal)"
+            key_a, key_b = _message_key(a), _message_key(b)
+            if key_a != key_b:
+                what = "other data" if key_a[:2] == key_b[:2] else f"{key_b[0]} at {key_b[1]} ns"
+                return f"message {i}: {key_a[0]} at {key_a[1]} ns against {what}"
+    return None
+
+
+def rerun_closed_loop(
+    log_path: Path, log: RunLog, out_dir: Path, fmu_path: Path | None
+) -> dict[str, Any]:
+    """Re-simulate a logged run from its ``run`` record and compare the two logs.
+
+    The run is repeated by the master that wrote the log, with the log's
+    coupling: the native master with the log's ``command_delay_steps`` (0 when
+    the record does not give it), libcosim on the scenario's OSP system
+    exported again into ``out_dir/osp`` (its Jacobi coupling is the one-step
+    delay the record states).
+
+    Parameters
+    ----------
+    log_path : Path
+        The original log.
+    log : RunLog
+        It, read back.
+    out_dir : Path
+        Where the re-run's ``log.mcap`` (and OSP system) go.
+    fmu_path : Path, optional
+        The plant FMU when the log's plant is ``"fmu"``.
+
+    Returns
+    -------
+    dict
+        ``master``, ``command_delay_steps``, ``steps_old``, ``steps_new``,
+        ``max_abs_difference`` per field, ``first_message_difference`` (None
+        when every message is equal), ``messages_identical``,
+        ``bytes_identical`` (the whole files, whose ``run`` records hold the
+        FMUs' hashes) and ``identical`` (equal step counts, fields and messages).
+
+    Raises
+    ------
+    MissingExtraError
+        For a libcosim log when libcosimpy is not available.
+    """
+    scenario = log_scenario(log)
+    new_path = Path(out_dir) / LOG_FILE
+    master = log.run.get("master", NATIVE_MASTER)
+    if master == LIBCOSIM_MASTER:
+        from co_sim.osp.system import export_system
+        from co_sim.run.libcosim import load_libcosim, simulate_libcosim
+
+        load_libcosim()  # a missing extra fails before the export
+        system = export_system(scenario, Path(out_dir) / OSP_DIR, plant_fmu=fmu_path)
+        simulate_libcosim(scenario, system.directory, log_path=new_path)
+    else:
+        from co_sim.run.master import simulate
+
+        simulate(
+            scenario,
+            plant=log.run.get("plant", FMU_PLANT),
+            fmu_path=fmu_path,
+            log_path=new_path,
+            command_delay_steps=log.command_delay_steps,
+        )
+    new = read_run_log(new_path)
+    n = min(log.n_steps, new.n_steps)
+    differences = {
+        name: float(np.max(np.abs(log.steps[name][:n] - new.steps[name][:n]))) if n else 0.0
+        for name in _COMPARED_FIELDS
+    }
+    message_difference = first_message_difference(log_path, new_path)
+    identical = (
+        log.n_steps == new.n_steps
+        and all(d == 0.0 for d in differences.values())
+        and message_difference is None
+    )
+    return {
+        "master": master,
+        "command_delay_steps": log.command_delay_steps,
+        "steps_old": log.n_steps,
+        "steps_new": new.n_steps,
+        "max_abs_difference": differences,
+        "first_message_difference": message_difference,
+        "messages_identical": message_difference is None,
+        "bytes_identical": Path(log_path).read_bytes() == new_path.read_bytes(),
+        "identical": identical,
+    }
 
 
 def thrust_statistics(
