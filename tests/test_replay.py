@@ -19,8 +19,9 @@ from numpy.testing import assert_allclose
 
 from co_sim.cli import main
 from co_sim.log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
+from co_sim.log.tools import first_message_difference
 from co_sim.run.master import simulate
-from co_sim.run.replay import first_message_difference, replay_commands
+from co_sim.run.replay import replay_commands
 from co_sim.scenario.build import build_controller
 from co_sim.scenario.spec import builtin_scenario, scenario_from_dict
 

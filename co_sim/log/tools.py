@@ -1,9 +1,10 @@
-"""Log utilities: summary info, recovery of a cut-off log, CSV export."""
+"""Log utilities: summary info, recovery of a cut-off log, CSV export, message comparison."""
 
 from __future__ import annotations
 
 import csv
 import json
+from itertools import zip_longest
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ from co_sim.log.reader import check_mcap_file, read_run_log
 from co_sim.log.schemas import STEP_TOPIC
 from co_sim.log.step_layout import STEP_FIELDS, decode_step
 
-__all__ = ["log_info", "recover_log", "export_csv", "topic_file_name"]
+__all__ = ["log_info", "recover_log", "export_csv", "topic_file_name", "first_message_difference"]
 
 
 def log_info(path: Path) -> dict[str, Any]:
@@ -186,3 +187,33 @@ def export_csv(path: Path, out_dir: Path) -> list[Path]:
                 w.writerow({k: repr(v) if isinstance(v, float) else v for k, v in r.items()})
         written.append(targets[topic])
     return written
+
+
+def _message_key(entry) -> tuple:
+    _schema, channel, message = entry
+    return (channel.topic, message.log_time, message.publish_time, message.sequence, message.data)
+
+
+def first_message_difference(path_a: Path, path_b: Path) -> str | None:
+    """The first message two MCAP files do not share, described; None if all are equal.
+
+    Messages are compared in file order by topic, log and publish time,
+    sequence number and data: the metadata records (the ``run`` record names
+    the master and the FMUs' hashes) and the indexes are not compared.
+    """
+    from mcap.reader import make_reader
+
+    with open(path_a, "rb") as fa, open(path_b, "rb") as fb:
+        pairs = zip_longest(
+            make_reader(fa).iter_messages(log_time_order=False),
+            make_reader(fb).iter_messages(log_time_order=False),
+        )
+        for i, (a, b) in enumerate(pairs):
+            if a is None or b is None:
+                longer = path_a if b is None else path_b
+                return f"{str(longer)!r} has more messages (the first {i} are equal)"
+            key_a, key_b = _message_key(a), _message_key(b)
+            if key_a != key_b:
+                what = "other data" if key_a[:2] == key_b[:2] else f"{key_b[0]} at {key_b[1]} ns"
+                return f"message {i}: {key_a[0]} at {key_a[1]} ns against {what}"
+    return None

@@ -241,6 +241,12 @@ class NativeRun(RunContext):
         return f64
 
     def finish(self, status: str, done: int) -> float:
-        """Close the plant (not loop work), then as :meth:`RunContext.finish`."""
-        self.plant.close()
-        return super().finish(status, done)
+        """Close the plant (not loop work), then as :meth:`RunContext.finish`.
+
+        The log is finished even when closing the plant fails.
+        """
+        try:
+            self.plant.close()
+        finally:
+            log_seconds = super().finish(status, done)
+        return log_seconds

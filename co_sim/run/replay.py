@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from itertools import zip_longest
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +12,7 @@ import numpy as np
 
 from co_sim import __version__
 from co_sim.log import RunLog, read_run_log
+from co_sim.log.tools import first_message_difference
 from co_sim.run.directory import LOG_FILE, OSP_DIR
 from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
 from co_sim.scenario.build import build_controller, build_detector
@@ -26,7 +26,6 @@ __all__ = [
     "replay_commands",
     "log_scenario",
     "rerun_closed_loop",
-    "first_message_difference",
     "thrust_statistics",
     "provenance_notes",
 ]
@@ -179,36 +178,6 @@ def replay_commands(
 def log_scenario(log: RunLog) -> Scenario:
     """The scenario a log's ``run`` record holds, validated again."""
     return scenario_from_dict(log.run["scenario"], origin="in the log's run record")
-
-
-def _message_key(entry) -> tuple:
-    _schema, channel, message = entry
-    return (channel.topic, message.log_time, message.publish_time, message.sequence, message.data)
-
-
-def first_message_difference(path_a: Path, path_b: Path) -> str | None:
-    """The first message two MCAP files do not share, described; None if all are equal.
-
-    Messages are compared in file order by topic, log and publish time,
-    sequence number and data: the metadata records (the ``run`` record names
-    the master and the FMUs' hashes) and the indexes are not compared.
-    """
-    from mcap.reader import make_reader
-
-    with open(path_a, "rb") as fa, open(path_b, "rb") as fb:
-        pairs = zip_longest(
-            make_reader(fa).iter_messages(log_time_order=False),
-            make_reader(fb).iter_messages(log_time_order=False),
-        )
-        for i, (a, b) in enumerate(pairs):
-            if a is None or b is None:
-                longer = path_a if b is None else path_b
-                return f"{str(longer)!r} has more messages (the first {i} are equal)"
-            key_a, key_b = _message_key(a), _message_key(b)
-            if key_a != key_b:
-                what = "other data" if key_a[:2] == key_b[:2] else f"{key_b[0]} at {key_b[1]} ns"
-                return f"message {i}: {key_a[0]} at {key_a[1]} ns against {what}"
-    return None
 
 
 def rerun_closed_loop(
