@@ -23,8 +23,8 @@ from typing import Any
 
 from co_sim.campaign.rows import CAMPAIGN_FORMAT_VERSION
 from co_sim.errors import UsageError
-from co_sim.fmu.plant import PLANT_KINDS
 from co_sim.hashing import file_sha256
+from co_sim.run.names import PLANT_KINDS
 from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from co_sim.cli.types import positive_float, seconds
-from co_sim.fmu.plant import PLANT_KINDS
+from co_sim.run.names import PLANT_KINDS
 from ftc_component.parameters import N_DOF
 
 if TYPE_CHECKING:

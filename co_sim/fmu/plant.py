@@ -20,7 +20,6 @@ from ftc_component.parameters import N_THRUSTERS, OdinParameters
 from ftc_component.reference_plant import ReferencePlant
 
 __all__ = [
-    "PLANT_KINDS",
     "N_OUTPUTS",
     "ETA_NU",
     "THRUST_CURRENT",
@@ -28,9 +27,6 @@ __all__ = [
     "FmuPlant",
     "PythonPlant",
 ]
-
-PLANT_KINDS = ("fmu", "python")
-"""The plants a run can use: the C model as an FMU, or the Python reference plant."""
 
 _STATUS_LABELS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
