@@ -173,3 +173,13 @@ def test_notices_say_what_will_not_act_as_it_may_seem(changes, expected):
     assert len(notes) == len(expected), notes
     for note, pattern in zip(notes, expected, strict=True):
         assert re.search(pattern, note), (pattern, note)
+
+
+def test_run_prints_the_notices_as_warnings(fmu_env, tmp_path, capsys):
+    from co_sim.cli import main
+
+    argv = ["run", "case2", "--duration", "1", "--no-figures", "--out", str(tmp_path / "r")]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "ftc-cosim run: warning: case2: faults.0: thruster 1's event at 12 s" in err
+    assert "faults.1: thruster 8's event at 12 s" in err

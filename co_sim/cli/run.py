@@ -111,6 +111,9 @@ def _report(result, out_dir: Path) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``ftc-cosim run``; exit 0 when every run completed, 1 otherwise."""
     scenarios = [resolve_scenario(spec, args) for spec in args.scenarios]
+    for scenario in scenarios:
+        for note in scenario.notices():
+            print(f"ftc-cosim run: warning: {scenario.name}: {note}", file=sys.stderr)
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         msg = f"scenario names must differ to share an output directory: {names}"
