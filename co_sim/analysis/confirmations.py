@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from co_sim.analysis.plant_loop import AXIS_GROUPS, ScenarioLoop, with_controller
-from co_sim.scenario.spec import Scenario
+from co_sim.scenario.spec import ORACLE_BELIEF, Scenario
 from ftc_component.errors import ConfigurationError
 from ftc_component.kinematics import kinematics_matrix
 from ftc_component.parameters import N_DOF
@@ -274,7 +274,7 @@ def confirmation_scenario(
         offset[i] = GROUP_OFFSETS[group]
     data = scenario.to_dict()
     controller = dict(data["controller"])
-    controller.update(hydro_scale=hydro_scale, thrust_limit_N=None, fault_belief="oracle")
+    controller.update(hydro_scale=hydro_scale, thrust_limit_N=None, fault_belief=ORACLE_BELIEF)
     plant = dict(data["plant"])
     plant["parameters"] = {**plant["parameters"], "thrust_max": CONFIRMATION_THRUST_MAX_N}
     trajectory = dict(data["trajectory"], kind="hold")

@@ -25,7 +25,7 @@ from co_sim.campaign.rows import CAMPAIGN_FORMAT_VERSION
 from co_sim.errors import UsageError
 from co_sim.hashing import file_sha256
 from co_sim.run.names import PLANT_KINDS
-from co_sim.scenario.spec import Scenario
+from co_sim.scenario.spec import DETECTOR_BELIEF, ORACLE_BELIEF, Scenario
 from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
 
 __all__ = [
@@ -89,15 +89,15 @@ class MethodSpec:
 
 METHODS: dict[str, MethodSpec] = {
     "paper": MethodSpec(
-        "pinv_fast", False, "oracle",
+        "pinv_fast", False, ORACLE_BELIEF,
         "the paper: Eq. 16, full 6-DOF task, oracle faults, no saturation handling",
     ),
     "best": MethodSpec(
-        "box_qp", True, "detector",
+        "box_qp", True, DETECTOR_BELIEF,
         "the project's: current-based detector, box-constrained QP allocation, degradation",
     ),
     "redistributed": MethodSpec(
-        "redistributed", True, "detector",
+        "redistributed", True, DETECTOR_BELIEF,
         "as 'best' with the redistributed pseudoinverse instead of the box QP",
     ),
 }

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from co_sim.campaign.plan import SURVIVAL_POSITION_M, SURVIVAL_YAW_DEG
-from co_sim.scenario.spec import Scenario, scenario_from_dict
+from co_sim.scenario.spec import DETECTOR_BELIEF, Scenario, scenario_from_dict
 from ftc_component.angles import DEG_PER_RAD, wrap_angle
 from ftc_component.parameters import AXIS_NAMES, N_THRUSTERS
 
@@ -51,7 +51,7 @@ def _outcome(result, scenario: Scenario, faults: tuple[int, ...], onset: float) 
     out = _empty_outcome()
     out["steps"] = n
     status = result.status
-    if scenario.controller.fault_belief == "detector":
+    if scenario.controller.fault_belief == DETECTOR_BELIEF:
         detected = result.summary.get("fault_detected_at_s") or [None] * N_THRUSTERS
         out["detected_at_s"] = [_rounded_time(detected[i - 1]) for i in faults]
         out["false_alarms"] = [

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from co_sim.scenario.spec import Scenario
-from ftc_component.parameters import FAULT_MODES, N_THRUSTERS
+from co_sim.scenario.spec import DETECTOR_BELIEF, Scenario
+from ftc_component.parameters import FAULT_HEALTHY, FAULT_MODES, N_THRUSTERS
 
 __all__ = [
     "FaultSchedule",
@@ -35,7 +35,7 @@ class FaultSchedule:
         self.onsets: dict[int, float] = {
             e.thruster: scenario.fault_step(e) * scenario.control_period_s
             for e in scenario.faults
-            if e.mode != "healthy"
+            if FAULT_MODES[e.mode] != FAULT_HEALTHY
         }
 
     def apply(self, k: int) -> bool:
@@ -90,7 +90,7 @@ def build_trajectory(scenario: Scenario):
 
 def build_detector(scenario: Scenario):
     """The current-based fault detector, or None for the oracle belief."""
-    if scenario.controller.fault_belief != "detector":
+    if scenario.controller.fault_belief != DETECTOR_BELIEF:
         return None
     from ftc_component.fault_detection import CurrentFaultDetector
 

@@ -31,6 +31,8 @@ __all__ = [
     "MAX_STEPS",
     "MIN_CONTROL_PERIOD_S",
     "FAULT_BELIEFS",
+    "ORACLE_BELIEF",
+    "DETECTOR_BELIEF",
     "TrajectorySpec",
     "NoiseSpec",
     "FaultEvent",
@@ -57,7 +59,13 @@ MIN_CONTROL_PERIOD_S = 1.0e-5
 _NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_ .+-]{0,99}")
 """A scenario name is a plain file name: it names the default output directory."""
 
-FAULT_BELIEFS = ("oracle", "detector")
+ORACLE_BELIEF = "oracle"
+"""Psi from the true faults, as the paper assumes."""
+
+DETECTOR_BELIEF = "detector"
+"""Psi from the current-based fault detector."""
+
+FAULT_BELIEFS = (ORACLE_BELIEF, DETECTOR_BELIEF)
 """Where the controller's Psi comes from: the true faults (the paper) or the detector."""
 
 # pydantic is used for validation because it gives, for free, what a scenario file
@@ -137,7 +145,7 @@ class ControllerSpec(BaseModel):
     wn: SixPositive = list(DEFAULT_WN)
     zeta: SixPositive = [DEFAULT_ZETA] * N_DOF
     thrust_limit_N: PositiveFloat | None = None
-    fault_belief: Literal[FAULT_BELIEFS] = "oracle"
+    fault_belief: Literal[FAULT_BELIEFS] = ORACLE_BELIEF
 
 
 class PlantSpec(BaseModel):
