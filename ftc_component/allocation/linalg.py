@@ -4,7 +4,7 @@ Rank test (SPEC sec. 4): the task is feasible when the smallest singular value
 of ``mu Psi^(1/2)`` exceeds :data:`RANK_RTOL` times its largest. Eq. 15 is then
 evaluated through that SVD, ``F = Psi^(1/2) (mu Psi^(1/2))^+ a``, which is
 Eq. 15 exactly in exact arithmetic and conditions like ``mu`` rather than like
-``mu Psi mu^T``. LAPACK comes from scipy, imported on first use.
+``mu Psi mu^T``. Per-step factorisations call scipy's LAPACK, imported on first use.
 """
 
 from __future__ import annotations
@@ -35,14 +35,27 @@ def _lapack(name: str):
     return _LAPACK[name]
 
 
-def _scaled_svd(mu: np.ndarray, psi: np.ndarray):
+def _scaled_svd(mu: np.ndarray, psi: np.ndarray, *, per_step: bool = False):
     """Thin SVD of ``mu Psi^(1/2)``, with the square roots of the weights.
 
-    LAPACK's ``dgesdd`` through scipy: the same factorization as
-    ``numpy.linalg.svd``, with a fraction of its per-call overhead on a 6x8.
+    Both paths run LAPACK's ``dgesdd``. ``per_step=True`` (allocators that factor
+    every control step) calls it through scipy, a fraction of
+    ``numpy.linalg.svd``'s per-call overhead on a 6x8 (about 30 against 55 us);
+    the callers that factor only when Psi changes (feasibility, the constant-E
+    fast path) use numpy's, so that a run on the default allocator never
+    imports scipy.linalg (about 0.3 s of start-up). The two give the same bits
+    (``tests/test_allocation_svd.py`` holds them to it).
     """
     root = np.sqrt(psi)
-    u, s, vt, info = _lapack("dgesdd")(mu * root, full_matrices=0)
+    scaled = mu * root
+    if not per_step:
+        try:
+            u, s, vt = np.linalg.svd(scaled, full_matrices=False)
+        except np.linalg.LinAlgError:
+            msg = "the SVD of mu Psi^(1/2) did not converge"
+            raise AllocationError(msg) from None
+        return root, u, s, vt
+    u, s, vt, info = _lapack("dgesdd")(scaled, full_matrices=0)
     if info != 0:
         msg = f"the SVD of mu Psi^(1/2) did not converge (LAPACK dgesdd info {info})"
         raise AllocationError(msg)
@@ -64,7 +77,7 @@ def _weighted_min_norm(mu: np.ndarray, a: np.ndarray, psi: np.ndarray):
     With full rank this is Eq. 15; otherwise the minimum-weighted-norm
     least-squares solution (singular values below :data:`RANK_RTOL` dropped).
     """
-    root, u, s, vt = _scaled_svd(mu, psi)
+    root, u, s, vt = _scaled_svd(mu, psi, per_step=True)
     rank = _rank_from_singular_values(s)
     if rank == s.size:
         return root * (((a @ u) / s) @ vt), rank, s
