@@ -1,0 +1,577 @@
+"""An SSP package's parameter set run by an SSP master: libcosim, Ecos, or fmpy's SSP reader."""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import sys
+import tempfile
+import time
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from co_sim.fmu.variables import indexed_names
+from co_sim.hashing import file_sha256
+from co_sim.log.mcap_log import RunLogWriter, new_step_records, thruster_positions
+from co_sim.osp.controller_fmu import recent_messages
+from co_sim.osp.errors import MissingExtraError, OspError, require_extra
+from co_sim.osp.ssp import (
+    COMMAND_DELAY_STEPS,
+    CONTROLLER_SOURCE,
+    PLANT_SOURCE,
+    RESOURCES_DIR,
+    SYSTEM_STRUCTURE_FILE,
+    SspError,
+)
+from co_sim.osp.ssp_read import CheckedParameterSet, check_ssp, read_ssp
+from co_sim.osp.system import CONTROLLER_NAME, PLANT_NAME
+from co_sim.run.libcosim import (
+    _CONTROLLER_INTEGERS,
+    _CONTROLLER_REALS,
+    _PLANT_INTEGERS,
+    _PLANT_REALS,
+    _last_error,
+    _references,
+    _restore_path,
+    _split,
+    load_libcosim,
+)
+from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
+from co_sim.scenario.build import FaultSchedule
+from co_sim.scenario.spec import Scenario
+from ftc_component.dynamics import thruster_config_matrix
+from ftc_component.parameters import N_DOF, N_THRUSTERS
+
+__all__ = [
+    "SSP_MASTERS",
+    "DEFAULT_SSP_MASTER",
+    "TBB_LIBRARY",
+    "load_ecos",
+    "ssp_scenario",
+    "simulate_ssp",
+]
+
+SSP_MASTERS = ("libcosim", "ecos", "fmpy")
+"""Masters that run a package: DNV's libcosim (``libcosimpy``), NTNU's Ecos
+(``ecospy``), and this module's Jacobi loop over fmpy's SSP reader and FMU classes."""
+
+DEFAULT_SSP_MASTER = "libcosim"
+
+TBB_LIBRARY = "libtbb.so.12"
+"""oneTBB runtime that ecospy's ``libecosc.so`` links but its wheel does not ship;
+the ``tbb`` wheel installs it into ``sys.prefix/lib``, where :func:`load_ecos` finds it."""
+
+_BLOCKS = (
+    (CONTROLLER_NAME, "Real", _CONTROLLER_REALS),
+    (CONTROLLER_NAME, "Integer", _CONTROLLER_INTEGERS),
+    (CONTROLLER_NAME, "Boolean", (("saturated", 1),)),
+    (PLANT_NAME, "Real", _PLANT_REALS),
+    (PLANT_NAME, "Integer", _PLANT_INTEGERS),
+)
+"""What each step reads, in the order :meth:`_Stepper.read` returns it."""
+
+
+def _names(blocks) -> list[str]:
+    out: list[str] = []
+    for base, count in blocks:
+        out += [base] if count == 1 else list(indexed_names(base, count))
+    return out
+
+
+class _Stepper:
+    """One master stepping one package: ``step()`` one period, ``read()`` the values."""
+
+    master = ""
+
+    def step(self, k: int, t: float) -> str | None:
+        """Step ``[t_k, t_{k+1})``; None, or the run's failed status."""
+        raise NotImplementedError
+
+    def read(self) -> list[list]:
+        """The values of :data:`_BLOCKS` after the step, one list per block."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Free the master and its FMUs."""
+
+
+def _failed_status(reason: str) -> str:
+    messages = recent_messages(CONTROLLER_NAME)
+    if messages:
+        return f"controller_error: {messages[-1]}"
+    return f"plant_error: {reason}"
+
+
+class _LibcosimStepper(_Stepper):
+    """libcosim loads the variant ``.ssd`` as it is; its scenario manager applies the faults."""
+
+    master = "libcosim"
+
+    def __init__(self, checked: CheckedParameterSet, unpacked: Path):
+        CosimExecution, CosimManipulator, CosimObserver = load_libcosim()
+        variant = checked.variant
+        ssd = unpacked / variant.file
+        try:
+            self.execution = CosimExecution.CosimExecution.from_ssp_file(str(ssd))
+        except AssertionError as exc:  # libcosimpy 0.0.6 reports a failed load this way
+            msg = f"libcosim rejected {variant.file!r}: {str(exc) or _last_error()}"
+            raise OspError(msg) from None
+        execution = self.execution
+        self.observer = CosimObserver.CosimObserver.create_last_value()
+        self.manager = CosimManipulator.CosimManipulator.create_scenario_manager()
+        if not (execution.add_observer(self.observer) and execution.add_manipulator(self.manager)):
+            msg = f"libcosim refused an observer or manipulator: {_last_error()}"
+            raise OspError(msg)
+        faults = unpacked / variant.faults_file
+        if not execution.load_scenario(self.manager, str(faults)):
+            msg = f"libcosim rejected the fault scenario {variant.faults_file!r}: {_last_error()}"
+            raise OspError(msg)
+        index = {
+            name: execution.slave_index_from_instance_name(name)
+            for name in (PLANT_NAME, CONTROLLER_NAME)
+        }
+        self._reads = []
+        getters = {
+            "Real": self.observer.last_real_values,
+            "Integer": self.observer.last_integer_values,
+            "Boolean": self.observer.last_boolean_values,
+        }
+        for component, kind, blocks in _BLOCKS:
+            i = index[component]
+            self._reads.append((getters[kind], i, _references(execution, i, blocks)))
+
+    def step(self, k: int, t: float) -> str | None:
+        if self.execution.step():
+            return None
+        return _failed_status(f"libcosim: {_last_error()}")
+
+    def read(self) -> list[list]:
+        return [list(get(i, refs)) for get, i, refs in self._reads]
+
+    def close(self) -> None:
+        self.execution = None  # unloads both FMUs
+
+
+def load_ecos():
+    """Import ecospy, loading the oneTBB runtime its native library needs first.
+
+    Returns
+    -------
+    module
+        ``ecospy``.
+
+    Raises
+    ------
+    MissingExtraError
+        When ecospy is not installed, or its ``libecosc`` does not load (the
+        message names the missing library and the ``tbb`` wheel that provides it).
+    """
+    require_extra("ecospy", "run the SSP package in Ecos")
+    tbb = Path(sys.prefix) / "lib" / TBB_LIBRARY
+    try:
+        if tbb.is_file():
+            ctypes.CDLL(str(tbb), mode=ctypes.RTLD_GLOBAL)
+        import ecospy
+    except OSError as exc:
+        msg = (
+            f"ecospy is installed but its libecosc library does not load: {exc}; it needs "
+            f"{TBB_LIBRARY} (oneTBB), which its wheel does not ship: pip install tbb"
+        )
+        raise MissingExtraError(msg) from None
+    ecospy.EcosLib.set_log_level("warn")
+    return ecospy
+
+
+class _EcosStepper(_Stepper):
+    """Ecos loads the package's variant with its own SSP parser and applies the
+    faults from the variant's ``com.github.ecos-platform.scenario`` annotation.
+
+    Ecos reads only ``SystemStructure.ssd`` of a directory, so a non-default
+    variant is laid out beside the unpacked resources under that name.
+
+    Ecos transfers the connections inside its step, after the FMUs' ``doStep``,
+    and its API reads only cached values refreshed after that transfer. The
+    values an FMU holds for ``[t_k, t_{k+1})`` (the controller's sampled inputs,
+    the plant's delivered thrust and current) are therefore read before step
+    ``k``, the controller's outputs and the plant's fault inputs after it. At a
+    fault's step the plant's thrust and current read are those before Ecos's
+    scenario applied the fault (the one row that differs from libcosim's).
+    """
+
+    master = "ecos"
+
+    def __init__(self, checked: CheckedParameterSet, unpacked: Path):
+        ecospy = load_ecos()
+        variant = checked.variant
+        view = unpacked.parent / f"ecos-{variant.parameter_set}"
+        view.mkdir()
+        shutil.copyfile(unpacked / variant.file, view / SYSTEM_STRUCTURE_FILE)
+        (view / RESOURCES_DIR).symlink_to(unpacked / RESOURCES_DIR, target_is_directory=True)
+        h = checked.scenario.control_period_s
+        try:
+            self.sim = ecospy.EcosSimulation(step_size=h, ssp_path=str(view))
+        except Exception as exc:  # ecospy raises bare exceptions with Ecos's message
+            msg = f"Ecos rejected {variant.file!r}: {exc}"
+            raise OspError(msg) from None
+        if not self.sim.init(0.0, variant.parameter_set):
+            msg = (
+                f"Ecos could not initialise parameter set {variant.parameter_set!r}: "
+                f"{ecospy.EcosLib.get_last_error()}"
+            )
+            raise OspError(msg)
+        self._ids = [
+            (kind, [f"{component}::{name}" for name in _names(blocks)])
+            for component, kind, blocks in _BLOCKS
+        ]
+        held = [f"{CONTROLLER_NAME}::{n}" for n in _names(_ECOS_HELD_CONTROLLER)]
+        held += [f"{PLANT_NAME}::{n}" for n in _names(_PLANT_REALS)]
+        self._held_ids = frozenset(held)
+        self._held: dict[str, float] = {}
+        sim = self.sim
+        self._get = {"Real": sim.get_real, "Integer": sim.get_integer, "Boolean": sim.get_bool}
+
+    def step(self, k: int, t: float) -> str | None:
+        self._held = {i: self.sim.get_real(i) for i in self._held_ids}
+        self.sim.step(1)
+        messages = recent_messages(CONTROLLER_NAME, clear=False)
+        return _failed_status("Ecos") if messages else None
+
+    def read(self) -> list[list]:
+        held, get = self._held, self._get
+        return [[held[i] if i in held else get[kind](i) for i in ids] for kind, ids in self._ids]
+
+    def close(self) -> None:
+        sim, self.sim = self.sim, None
+        try:
+            sim.terminate()
+        finally:
+            sim.free()
+
+
+class _FmpyStepper(_Stepper):
+    """A Jacobi loop over the package as fmpy's SSP reader parses it.
+
+    ``fmpy.ssp.ssd.read_ssd`` validates and parses the package and
+    ``fmpy.ssp.ssd.read_ssv`` the parameter set; fmpy's ``FMU2Slave`` runs the
+    FMUs. ``fmpy.ssp.simulation.simulate_ssp`` itself is not used: it starts
+    every input at 0.0 instead of the connected outputs after initialisation,
+    sets a Boolean parameter ``"false"`` to true and cannot set a String one,
+    and applies timed values only to system-level input connectors (which
+    libcosim and Ecos refuse), so it cannot reproduce this loop.
+    """
+
+    master = "fmpy"
+
+    def __init__(self, checked: CheckedParameterSet, unpacked: Path):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.ssp.ssd import find_components, get_connections, read_ssd, read_ssv
+
+        desc = checked.description
+        variant = checked.variant
+        ssd = read_ssd(str(desc.path))
+        if ssd.system is None or not get_connections(ssd.system):
+            msg = f"fmpy found no connections in {desc.path}"
+            raise SspError(msg)
+        self.connections = get_connections(ssd.system)
+        self.components = {c.name: c for c in find_components(ssd.system)}
+        self.h = checked.scenario.control_period_s
+        self.slaves = {}
+        self._variables = {}
+        self._dirs = []
+        for name, component in self.components.items():
+            fmu = str(unpacked / component.source)
+            md = read_model_description(fmu, validate=False)
+            variables = {v.name: v for v in md.modelVariables}
+            self._variables[name] = variables
+            unzipdir = extract(fmu, unzipdir=str(unpacked.parent / f"fmpy-{name}"))
+            self._dirs.append(unzipdir)
+            slave = FMU2Slave(
+                guid=md.guid,
+                unzipDirectory=unzipdir,
+                modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName=name,
+            )
+            slave.instantiate()
+            slave.setupExperiment(startTime=0.0)
+            self.slaves[name] = slave
+            for source in variant.components[name].bindings:
+                for parameter in read_ssv(str(desc.path), resource=source).parameters:
+                    self._set(name, parameter.name, parameter.type, parameter.value)
+            slave.enterInitializationMode()
+            slave.exitInitializationMode()
+        for component in self.components.values():
+            for connector in component.connectors:
+                if connector.kind == "output":
+                    connector.value = self._get(component.name, connector.name)
+        self._transfer()
+        self._events: dict[int, list] = {}
+        for event in variant.fault_events:
+            self._events.setdefault(round(event.time / self.h), []).append(event)
+        self._reads = []
+        for component, kind, blocks in _BLOCKS:
+            variables = self._variables[component]
+            refs = [variables[n].valueReference for n in _names(blocks)]
+            self._reads.append((component, kind, refs))
+
+    def _set(self, component: str, name: str, kind: str, value) -> None:
+        slave = self.slaves[component]
+        vr = [self._variables[component][name].valueReference]
+        if kind == "Real":
+            slave.setReal(vr, [float(value)])
+        elif kind == "Integer":
+            slave.setInteger(vr, [int(value)])
+        elif kind == "Boolean":
+            slave.setBoolean(vr, [value in (True, "true", "1")])
+        else:
+            slave.setString(vr, [str(value)])
+
+    def _get(self, component: str, name: str):
+        variable = self._variables[component][name]
+        slave, vr = self.slaves[component], [variable.valueReference]
+        if variable.type == "Real":
+            return slave.getReal(vr)[0]
+        if variable.type == "Boolean":
+            return slave.getBoolean(vr)[0]
+        return slave.getInteger(vr)[0]
+
+    def _transfer(self) -> None:
+        for start, end in self.connections:
+            end.value = start.value
+
+    def step(self, k: int, t: float) -> str | None:
+        from fmpy.fmi1 import FMICallException
+
+        for event in self._events.get(k, ()):
+            kind = "Integer" if isinstance(event.value, int) else "Real"
+            self._set(event.element, event.variable, kind, event.value)
+        try:
+            for name, component in self.components.items():
+                for connector in component.connectors:
+                    if connector.kind == "input":
+                        kind = self._variables[name][connector.name].type
+                        self._set(name, connector.name, kind, connector.value)
+                self.slaves[name].doStep(currentCommunicationPoint=t, communicationStepSize=self.h)
+                for connector in component.connectors:
+                    if connector.kind == "output":
+                        connector.value = self._get(name, connector.name)
+        except FMICallException as exc:
+            return _failed_status(f"fmpy: {exc}")
+        self._transfer()
+        return None
+
+    def read(self) -> list[list]:
+        out = []
+        for component, kind, refs in self._reads:
+            slave = self.slaves[component]
+            get = {"Real": slave.getReal, "Integer": slave.getInteger}.get(kind, slave.getBoolean)
+            out.append(list(get(refs)))
+        return out
+
+    def close(self) -> None:
+        for slave in self.slaves.values():
+            try:
+                slave.terminate()
+            finally:
+                slave.freeInstance()
+        self.slaves = {}
+        for directory in self._dirs:
+            shutil.rmtree(directory, ignore_errors=True)
+
+
+_ECOS_HELD_CONTROLLER = (("eta", N_DOF), ("nu", N_DOF))
+"""The controller's inputs among :data:`_CONTROLLER_REALS`: sampled before Ecos's step."""
+
+_STEPPERS = {"libcosim": _LibcosimStepper, "ecos": _EcosStepper, "fmpy": _FmpyStepper}
+
+
+def ssp_scenario(package: Path, parameter_set: str | None = None) -> Scenario:
+    """The scenario parameter set ``parameter_set`` (the default when None) was written from.
+
+    Raises
+    ------
+    SspError
+        When the package or the set is unusable (see :func:`co_sim.osp.ssp_read.check_ssp`).
+    """
+    return check_ssp(read_ssp(package), parameter_set).scenario
+
+
+def simulate_ssp(
+    package: Path,
+    *,
+    parameter_set: str | None = None,
+    master: str = DEFAULT_SSP_MASTER,
+    log_path: Path | None = None,
+    progress: Callable[[int], None] | None = None,
+    stop: Callable[[int, float], bool] | None = None,
+) -> RunResult:
+    """Run one parameter set of an SSP package, one control period per step.
+
+    The package is checked first (:func:`co_sim.osp.ssp_read.check_ssp`), then
+    unpacked and handed to the master, which couples the FMUs as the package
+    says; this function only steps it and reads, after each step, what the log
+    holds: the controller's inputs (the true state sampled at ``t_k``) and
+    diagnostics, the plant's delivered thrust, current and fault inputs. Every
+    master here is Jacobi, so the arrays equal :func:`co_sim.run.master.simulate`
+    with ``command_delay_steps=1``.
+
+    Parameters
+    ----------
+    package : Path
+        An ``.ssp`` from :func:`co_sim.osp.ssp.export_ssp`.
+    parameter_set : str, optional
+        The set to run (a scenario name); the package's default when None.
+    master : {"libcosim", "ecos", "fmpy"}
+        See :data:`SSP_MASTERS`.
+    log_path, progress, stop
+        As for :func:`co_sim.run.master.simulate`.
+
+    Returns
+    -------
+    RunResult
+        As :func:`co_sim.run.master.simulate`; ``summary`` adds ``master``,
+        ``ssp_parameter_set``, ``ssp_sha256`` and ``controller_fmu_sha256``.
+        A failed step gives status ``controller_error: ...`` (the controller
+        FMU's message) or ``plant_error: ...``.
+
+    Raises
+    ------
+    SspError
+        When the package does not match its FMUs or scenario, or names no such set.
+    MissingExtraError
+        When the master's package is not installed or does not load.
+    OspError
+        When the master rejects the package.
+    """
+    if master not in _STEPPERS:
+        msg = f"unknown SSP master {master!r}; choose one of {', '.join(SSP_MASTERS)}"
+        raise SspError(msg)
+    package = Path(package)
+    checked = check_ssp(read_ssp(package), parameter_set)
+    with tempfile.TemporaryDirectory(prefix="odin-ssp-run-") as tmp:
+        unpacked = Path(tmp) / "package"
+        with zipfile.ZipFile(package) as z:
+            z.extractall(unpacked)
+        return _run(checked, master, unpacked, log_path, progress, stop)
+
+
+def _run(
+    checked: CheckedParameterSet,
+    master: str,
+    unpacked: Path,
+    log_path: Path | None,
+    progress: Callable[[int], None] | None,
+    stop: Callable[[int, float], bool] | None,
+) -> RunResult:
+    scenario = checked.scenario
+    h = scenario.control_period_s
+    n_steps = scenario.steps
+    schedule = FaultSchedule(scenario)
+    plant_sha = file_sha256(unpacked / PLANT_SOURCE)
+    record = run_record(scenario, "fmu", 2, plant_sha)
+    extra = {
+        "master": master,
+        "ssp_parameter_set": checked.variant.parameter_set,
+        "ssp_sha256": file_sha256(checked.description.path),
+        "controller_fmu_sha256": file_sha256(unpacked / CONTROLLER_SOURCE),
+    }
+    record.update(command_delay_steps=COMMAND_DELAY_STEPS, **extra)
+    saved_path = list(sys.path)
+    recent_messages(CONTROLLER_NAME)  # forget messages of an earlier instance
+    stepper: _Stepper | None = None
+    try:
+        stepper = _STEPPERS[master](checked, unpacked)
+        log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+    except BaseException:
+        if stepper is not None:
+            stepper.close()
+        _restore_path(saved_path)
+        raise
+    rec = new_step_records(n_steps)
+    params = scenario.plant_parameters()
+    thruster_xyz = thruster_positions(thruster_config_matrix(params))
+    detected_at: list[float | None] = [None] * N_THRUSTERS
+    status = "completed"
+    done = 0
+    progress_every = max(1, n_steps // 100)
+    wall_start = time.perf_counter()
+    try:
+        for k in range(n_steps):
+            t = k * h
+            if stop is not None and stop(k, t):
+                status = "stopped"
+                break
+            changed = schedule.apply(k)
+            if log is not None and (changed or k == 0):
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
+            failed = stepper.step(k, t)
+            if failed is not None:
+                status = failed
+                break
+            c_real, c_int, c_bool, p_real, p_int = stepper.read()
+            c = _split(c_real, _CONTROLLER_REALS)
+            ci_vals = _split(c_int, _CONTROLLER_INTEGERS)
+            p = _split(p_real, _PLANT_REALS)
+            fault = np.asarray(p_int, dtype=np.int64)
+            if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
+                status = (
+                    f"plant_error: {master} step {k} out of step with the scenario: sample "
+                    f"time {c['sample_time'][0]!r} s (expected {t!r}), plant faults "
+                    f"{fault.tolist()} (expected {schedule.fault.tolist()})"
+                )
+                break
+            for i in range(N_THRUSTERS):
+                declared = c["fdi_detected_at"][i]
+                if detected_at[i] is None and declared >= 0.0:
+                    detected_at[i] = float(declared)
+                    if log is not None:
+                        log.write_fdi_event(k, i + 1, int(ci_vals["fdi_mode"][i]), "fault_declared")
+            row = rec[k]
+            row["step"] = k
+            row["t"] = t
+            row["eta_true"] = c["eta"]
+            row["nu_true"] = c["nu"]
+            for name in ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot", "thrust_cmd"):
+                row[name] = c[name]
+            row["thrust"] = p["thrust"]
+            row["current"] = p["current"]
+            for name in ("current_meas", "psi", "unallocated"):
+                row[name] = c[name]
+            row["fault"] = fault
+            row["held_dofs"] = ci_vals["held_dofs"]
+            row["saturated"] = bool(c_bool[0])
+            if log is not None:
+                log.write_steps(rec, k + 1)
+            done = k + 1
+            if progress is not None and done % progress_every == 0:
+                progress(done)
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        stepper.close()
+        _restore_path(saved_path)
+        arrays = step_arrays(rec[:done])
+        stats = summarize_errors(scenario, arrays, done)
+        if log is not None:
+            log.close(
+                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
+            )
+        wall = time.perf_counter() - wall_start
+    summary = run_summary(
+        scenario,
+        done=done,
+        plant="fmu",
+        fmi_version=2,
+        fmu_sha256=plant_sha,
+        stats=stats,
+        schedule=schedule,
+        detected_at=detected_at,
+        wall=wall,
+        status=status,
+        command_delay_steps=COMMAND_DELAY_STEPS,
+    )
+    summary.update(extra)
+    return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)
