@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import site
 import sys
 import tempfile
 import time
@@ -62,7 +63,8 @@ DEFAULT_SSP_MASTER = "libcosim"
 
 TBB_LIBRARY = "libtbb.so.12"
 """oneTBB runtime that ecospy's ``libecosc.so`` links but its wheel does not ship;
-the ``tbb`` wheel installs it into ``sys.prefix/lib``, where :func:`load_ecos` finds it."""
+the ``tbb`` wheel installs it into ``lib`` under ``sys.prefix`` (or the user base), where
+:func:`load_ecos` finds it."""
 
 _BLOCKS = (
     (CONTROLLER_NAME, "Real", _CONTROLLER_REALS),
@@ -170,10 +172,12 @@ def load_ecos():
         message names the missing library and the ``tbb`` wheel that provides it).
     """
     require_extra("ecospy", "run the SSP package in Ecos")
-    tbb = Path(sys.prefix) / "lib" / TBB_LIBRARY
+    bases = (sys.prefix, site.getuserbase())  # where pip puts the tbb wheel's library
     try:
-        if tbb.is_file():
-            ctypes.CDLL(str(tbb), mode=ctypes.RTLD_GLOBAL)
+        for tbb in (Path(base) / "lib" / TBB_LIBRARY for base in bases):
+            if tbb.is_file():
+                ctypes.CDLL(str(tbb), mode=ctypes.RTLD_GLOBAL)
+                break
         import ecospy
     except OSError as exc:
         msg = (
