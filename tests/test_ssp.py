@@ -471,17 +471,26 @@ def test_libcosim_loads_the_package_file_itself(package):
     del execution
 
 
-@_needs("libcosim")
-def test_a_controller_error_ends_the_run_like_the_native_master(plant_fmu2, tmp_path):
-    from co_sim.run.ssp import simulate_ssp
-
+@pytest.fixture(scope="module")
+def triple_fault_package(tmp_path_factory, plant_fmu2):
+    """A 0.2 s run whose third fault at 0.05 s leaves the allocation no answer."""
+    if not _HAS_PYTHONFMU:
+        pytest.skip("pythonfmu (the 'osp' extra) is not installed")
     triple = [FaultEvent(thruster=i, time_s=0.05).model_dump(mode="json") for i in (1, 2, 3)]
     scenario = builtin_scenario("case1").with_overrides(
         name="triple", duration_s=0.2, faults=triple
     )
-    package = export_ssp([scenario], tmp_path / "triple.ssp", plant_fmu=plant_fmu2)
-    result = simulate_ssp(package.path, master="libcosim")
+    out = tmp_path_factory.mktemp("triple") / "triple.ssp"
     native = simulate(scenario, fmu_path=plant_fmu2, command_delay_steps=1)
+    return export_ssp([scenario], out, plant_fmu=plant_fmu2), native
+
+
+@pytest.mark.parametrize("master", [pytest.param(m, marks=_needs(m)) for m in MASTERS])
+def test_a_controller_error_ends_the_run_like_the_native_master(triple_fault_package, master):
+    from co_sim.run.ssp import simulate_ssp
+
+    package, native = triple_fault_package
+    result = simulate_ssp(package.path, master=master)
     assert result.status.startswith("controller_error: controller error at t = 0.050000 s")
     assert native.status.removeprefix("controller_error: ") in result.status
     assert result.steps == native.steps == 5

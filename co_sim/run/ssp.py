@@ -236,12 +236,17 @@ class _EcosStepper(_Stepper):
         self._held: dict[str, float] = {}
         sim = self.sim
         self._get = {"Real": sim.get_real, "Integer": sim.get_integer, "Boolean": sim.get_bool}
+        # Ecos instantiates an FMU under its file's path, not the component's name,
+        # and carries on after a failed doStep: the controller's message tells.
+        self._instance = str(view / CONTROLLER_SOURCE)
 
     def step(self, k: int, t: float) -> str | None:
         self._held = {i: self.sim.get_real(i) for i in self._held_ids}
         self.sim.step(1)
-        messages = recent_messages(CONTROLLER_NAME, clear=False)
-        return _failed_status("Ecos") if messages else None
+        messages = recent_messages(self._instance)
+        if messages:
+            return f"controller_error: {messages[-1]}"
+        return None
 
     def read(self) -> list[list]:
         held, get = self._held, self._get
