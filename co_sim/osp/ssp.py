@@ -690,14 +690,18 @@ def export_ssp(
             entries[files["scenario"]] = _json_bytes(scenario.to_dict())
         entries = {SYSTEM_STRUCTURE_FILE: entries[parameter_set_files(names[0])["ssd"]], **entries}
         part = output.with_name(output.name + ".part")
-        with zipfile.ZipFile(part, "w") as z:
-            for name, data in entries.items():
-                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE_TIME)
-                info.compress_type = zipfile.ZIP_DEFLATED
-                z.writestr(info, data)
-            for source, fmu in ((PLANT_SOURCE, plant_fmu), (CONTROLLER_SOURCE, controller_fmu)):
-                info = zipfile.ZipInfo(source, date_time=_ZIP_DATE_TIME)
-                with open(fmu, "rb") as src, z.open(info, "w") as dst:
-                    shutil.copyfileobj(src, dst)
-        part.replace(output)
+        try:
+            with zipfile.ZipFile(part, "w") as z:
+                for name, data in entries.items():
+                    info = zipfile.ZipInfo(name, date_time=_ZIP_DATE_TIME)
+                    info.compress_type = zipfile.ZIP_DEFLATED
+                    z.writestr(info, data)
+                fmus = ((PLANT_SOURCE, plant_fmu), (CONTROLLER_SOURCE, controller_fmu))
+                for source, fmu in fmus:  # already compressed: stored as they are
+                    info = zipfile.ZipInfo(source, date_time=_ZIP_DATE_TIME)
+                    with open(fmu, "rb") as src, z.open(info, "w") as dst:
+                        shutil.copyfileobj(src, dst)
+            part.replace(output)
+        finally:
+            part.unlink(missing_ok=True)
     return SspPackage(output, tuple(names))

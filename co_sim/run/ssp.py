@@ -281,11 +281,16 @@ class _FmpyStepper(_Stepper):
 
         desc = checked.description
         variant = checked.variant
-        ssd = read_ssd(str(desc.path))
-        if ssd.system is None or not get_connections(ssd.system):
-            msg = f"fmpy found no connections in {desc.path}"
-            raise SspError(msg)
+        ssd = read_ssd(str(desc.path))  # fmpy reads the default variant only
         self.connections = get_connections(ssd.system)
+        found = [(a.parent.name, a.name, b.parent.name, b.name) for a, b in self.connections]
+        expected = [(c.source, c.output, c.target, c.input) for c in variant.connections]
+        if sorted(found) != sorted(expected):
+            msg = (
+                f"{desc.path}: fmpy reads {SYSTEM_STRUCTURE_FILE}, whose connections are not "
+                f"those of {variant.file}"
+            )
+            raise SspError(msg)
         self.components = {c.name: c for c in find_components(ssd.system)}
         self.h = checked.scenario.control_period_s
         self.slaves = {}
