@@ -28,6 +28,7 @@ from co_sim.osp.system import (
     PLANT_FILE,
     PLANT_NAME,
     fault_events,
+    fault_scenario,
     plant_initial_values,
     system_connections,
 )
@@ -419,16 +420,6 @@ def _check_parameters(component: str, values: dict[str, Any], ports: dict[str, F
         raise SspError(msg)
 
 
-def _fault_schedule(scenario: Scenario) -> dict[str, Any]:
-    """libcosim's scenario file of the fault events (as ``export_system`` writes it)."""
-    return {
-        "description": f"fault events of scenario {scenario.name!r}",
-        "defaults": {"action": "override"},
-        "events": fault_events(scenario),
-        "end": float(scenario.duration_s),
-    }
-
-
 def _annotation(parent: etree._Element, kind: str) -> etree._Element:
     annotations = parent.find(_q("ssd", "Annotations"))
     if annotations is None:
@@ -686,7 +677,7 @@ def export_ssp(
             ssd = _variant_xml(scenario, connectors, plant.units)
             validate_ssp_xml(ssd, files["ssd"])
             entries[files["ssd"]] = _xml_bytes(ssd)
-            entries[files["faults"]] = _json_bytes(_fault_schedule(scenario))
+            entries[files["faults"]] = _json_bytes(fault_scenario(scenario))
             entries[files["scenario"]] = _json_bytes(scenario.to_dict())
         entries = {SYSTEM_STRUCTURE_FILE: entries[parameter_set_files(names[0])["ssd"]], **entries}
         part = output.with_name(output.name + ".part")

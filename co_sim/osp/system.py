@@ -28,6 +28,7 @@ __all__ = [
     "CONTROLLER_NAME",
     "SYSTEM_FILE",
     "FAULTS_FILE",
+    "fault_scenario",
     "SCENARIO_FILE",
     "PLANT_FILE",
     "CONTROLLER_FILE",
@@ -123,6 +124,16 @@ def fault_events(scenario: Scenario) -> list[dict[str, Any]]:
 
 
 @dataclass(frozen=True)
+def fault_scenario(scenario: Scenario) -> dict[str, Any]:
+    """libcosim's scenario file (``faults.json``) of the scenario's fault events."""
+    return {
+        "description": f"fault events of scenario {scenario.name!r}",
+        "defaults": {"action": "override"},
+        "events": fault_events(scenario),
+        "end": float(scenario.duration_s),
+    }
+
+
 class OspSystem:
     """Paths of an exported system."""
 
@@ -234,12 +245,7 @@ def export_system(
     tree = _system_xml(scenario, plant_initial_values(scenario), controller_values)
     system_file = out_dir / SYSTEM_FILE
     tree.write(system_file, encoding="utf-8", xml_declaration=True)
-    faults = {
-        "description": f"fault events of scenario {scenario.name!r}",
-        "defaults": {"action": "override"},
-        "events": fault_events(scenario),
-        "end": float(scenario.duration_s),
-    }
+    faults = fault_scenario(scenario)
     faults_file = out_dir / FAULTS_FILE
     faults_file.write_text(json.dumps(faults, indent=2) + "\n", encoding="utf-8")
     scenario_file = out_dir / SCENARIO_FILE

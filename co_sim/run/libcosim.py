@@ -28,7 +28,19 @@ from co_sim.run.result import RunResult, run_record
 from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import N_DOF, N_THRUSTERS
 
-__all__ = ["COMMAND_DELAY_STEPS", "load_libcosim", "simulate_libcosim"]
+__all__ = [
+    "COMMAND_DELAY_STEPS",
+    "CONTROLLER_REALS",
+    "CONTROLLER_INTEGERS",
+    "PLANT_REALS",
+    "PLANT_INTEGERS",
+    "load_libcosim",
+    "last_error",
+    "variable_references",
+    "split_blocks",
+    "restore_sys_path",
+    "simulate_libcosim",
+]
 
 COMMAND_DELAY_STEPS = 1
 """libcosim's fixed-step algorithm is Jacobi: every simulator steps ``[t_k, t_{k+1})``
@@ -42,7 +54,7 @@ _PLANT_FMI_VERSION = 2
 _LOG_LEVEL_SET = False
 
 # The controller FMU's outputs read after each step, in this order.
-_CONTROLLER_REALS = (
+CONTROLLER_REALS = (
     ("eta", N_DOF),
     ("nu", N_DOF),
     ("thrust_cmd", N_THRUSTERS),
@@ -57,9 +69,9 @@ _CONTROLLER_REALS = (
     ("fdi_detected_at", N_THRUSTERS),
     ("sample_time", 1),
 )
-_CONTROLLER_INTEGERS = (("held_dofs", N_DOF), ("fdi_mode", N_THRUSTERS))
-_PLANT_REALS = (("thrust", N_THRUSTERS), ("current", N_THRUSTERS))
-_PLANT_INTEGERS = (("fault", N_THRUSTERS),)
+CONTROLLER_INTEGERS = (("held_dofs", N_DOF), ("fdi_mode", N_THRUSTERS))
+PLANT_REALS = (("thrust", N_THRUSTERS), ("current", N_THRUSTERS))
+PLANT_INTEGERS = (("fault", N_THRUSTERS),)
 
 
 def load_libcosim():
@@ -91,13 +103,23 @@ def load_libcosim():
     return CosimExecution, CosimManipulator, CosimObserver
 
 
-def _last_error() -> str:
+def last_error() -> str:
+    """libcosim's message for the call that just failed."""
     from libcosimpy._internal import get_last_error_message
 
     return get_last_error_message() or "(libcosim gave no message)"
 
 
-def _references(execution, index: int, blocks) -> list[int]:
+def variable_references(execution, index: int, blocks) -> list[int]:
+    """Value references of simulator ``index``'s variables ``(base, count)`` in order.
+
+    A block of count 1 may name a scalar ``base``; otherwise ``base[1..count]``.
+
+    Raises
+    ------
+    OspError
+        Naming the first missing variables.
+    """
     by_name = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
     refs = []
     for base, count in blocks:
@@ -110,7 +132,8 @@ def _references(execution, index: int, blocks) -> list[int]:
     return refs
 
 
-def _split(values, blocks) -> dict[str, np.ndarray]:
+def split_blocks(values, blocks) -> dict[str, np.ndarray]:
+    """``values`` read for ``blocks`` cut back into one array per ``base``."""
     array = np.asarray(values)
     out, i = {}, 0
     for base, count in blocks:
@@ -119,7 +142,7 @@ def _split(values, blocks) -> dict[str, np.ndarray]:
     return out
 
 
-def _restore_path(saved: list[str]) -> None:
+def restore_sys_path(saved: list[str]) -> None:
     """Drop the ``sys.path`` entries pythonfmu added (one per controller instance)."""
     before = set(saved)
     sys.path[:] = [p for p in sys.path if p in before]
@@ -130,15 +153,15 @@ def _open_execution(system_file: Path, faults_file: Path):
     try:
         execution = CosimExecution.CosimExecution.from_osp_config_file(str(system_file))
     except AssertionError as exc:  # libcosimpy 0.0.6 reports a failed load this way
-        msg = f"libcosim rejected {str(system_file)!r}: {str(exc) or _last_error()}"
+        msg = f"libcosim rejected {str(system_file)!r}: {str(exc) or last_error()}"
         raise OspError(msg) from None
     observer = CosimObserver.CosimObserver.create_last_value()
     manager = CosimManipulator.CosimManipulator.create_scenario_manager()
     if not (execution.add_observer(observer) and execution.add_manipulator(manager)):
-        msg = f"libcosim refused an observer or manipulator: {_last_error()}"
+        msg = f"libcosim refused an observer or manipulator: {last_error()}"
         raise OspError(msg)
     if faults_file.is_file() and not execution.load_scenario(manager, str(faults_file)):
-        msg = f"libcosim rejected the fault scenario {str(faults_file)!r}: {_last_error()}"
+        msg = f"libcosim rejected the fault scenario {str(faults_file)!r}: {last_error()}"
         raise OspError(msg)
     return execution, observer, manager
 
@@ -208,11 +231,11 @@ def simulate_libcosim(
         execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)
         ci = execution.slave_index_from_instance_name(CONTROLLER_NAME)
         pi = execution.slave_index_from_instance_name(PLANT_NAME)
-        c_real = _references(execution, ci, _CONTROLLER_REALS)
-        c_int = _references(execution, ci, _CONTROLLER_INTEGERS)
-        c_bool = _references(execution, ci, (("saturated", 1),))
-        p_real = _references(execution, pi, _PLANT_REALS)
-        p_int = _references(execution, pi, _PLANT_INTEGERS)
+        c_real = variable_references(execution, ci, CONTROLLER_REALS)
+        c_int = variable_references(execution, ci, CONTROLLER_INTEGERS)
+        c_bool = variable_references(execution, ci, (("saturated", 1),))
+        p_real = variable_references(execution, pi, PLANT_REALS)
+        p_int = variable_references(execution, pi, PLANT_INTEGERS)
         run = RunContext(
             scenario,
             record,
@@ -224,7 +247,7 @@ def simulate_libcosim(
         )
     except BaseException:
         execution = None
-        _restore_path(saved_path)
+        restore_sys_path(saved_path)
         raise
     run.summary_extra.update(master=LIBCOSIM_MASTER, controller_fmu_sha256=controller_sha)
     schedule, log, rec, detected_at = run.schedule, run.log, run.records, run.detected_at
@@ -244,17 +267,17 @@ def simulate_libcosim(
             if log is not None and (changed or k == 0):
                 log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
             if not execution.step():
-                reason = _last_error()
+                reason = last_error()
                 messages = recent_messages(CONTROLLER_NAME)
                 if messages:
                     status = f"controller_error: {messages[-1]}"
                 else:
                     status = f"plant_error: libcosim: {reason}"
                 break
-            c = _split(observer.last_real_values(ci, c_real), _CONTROLLER_REALS)
-            ci_vals = _split(observer.last_integer_values(ci, c_int), _CONTROLLER_INTEGERS)
+            c = split_blocks(observer.last_real_values(ci, c_real), CONTROLLER_REALS)
+            ci_vals = split_blocks(observer.last_integer_values(ci, c_int), CONTROLLER_INTEGERS)
             saturated = bool(observer.last_boolean_values(ci, c_bool)[0])
-            p = _split(observer.last_real_values(pi, p_real), _PLANT_REALS)
+            p = split_blocks(observer.last_real_values(pi, p_real), PLANT_REALS)
             fault = np.asarray(observer.last_integer_values(pi, p_int), dtype=np.int64)
             if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
                 status = (
@@ -292,7 +315,7 @@ def simulate_libcosim(
         status = "interrupted"
     finally:
         del execution  # unloads both FMUs
-        _restore_path(saved_path)
+        restore_sys_path(saved_path)
         wall = time.perf_counter() - wall_start
         wall += run.finish(status, done)
     return run.result(status, done, wall)

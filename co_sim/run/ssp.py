@@ -30,15 +30,15 @@ from co_sim.osp.ssp import (
 from co_sim.osp.ssp_read import CheckedParameterSet, check_ssp, read_ssp
 from co_sim.osp.system import CONTROLLER_NAME, PLANT_NAME
 from co_sim.run.libcosim import (
-    _CONTROLLER_INTEGERS,
-    _CONTROLLER_REALS,
-    _PLANT_INTEGERS,
-    _PLANT_REALS,
-    _last_error,
-    _references,
-    _restore_path,
-    _split,
+    CONTROLLER_INTEGERS,
+    CONTROLLER_REALS,
+    PLANT_INTEGERS,
+    PLANT_REALS,
+    last_error,
     load_libcosim,
+    restore_sys_path,
+    split_blocks,
+    variable_references,
 )
 from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
 from co_sim.scenario.build import FaultSchedule
@@ -67,11 +67,11 @@ the ``tbb`` wheel installs it into ``lib`` under ``sys.prefix`` (or the user bas
 :func:`load_ecos` finds it."""
 
 _BLOCKS = (
-    (CONTROLLER_NAME, "Real", _CONTROLLER_REALS),
-    (CONTROLLER_NAME, "Integer", _CONTROLLER_INTEGERS),
+    (CONTROLLER_NAME, "Real", CONTROLLER_REALS),
+    (CONTROLLER_NAME, "Integer", CONTROLLER_INTEGERS),
     (CONTROLLER_NAME, "Boolean", (("saturated", 1),)),
-    (PLANT_NAME, "Real", _PLANT_REALS),
-    (PLANT_NAME, "Integer", _PLANT_INTEGERS),
+    (PLANT_NAME, "Real", PLANT_REALS),
+    (PLANT_NAME, "Integer", PLANT_INTEGERS),
 )
 """What each step reads, in the order :meth:`_Stepper.read` returns it."""
 
@@ -119,17 +119,17 @@ class _LibcosimStepper(_Stepper):
         try:
             self.execution = CosimExecution.CosimExecution.from_ssp_file(str(ssd))
         except AssertionError as exc:  # libcosimpy 0.0.6 reports a failed load this way
-            msg = f"libcosim rejected {variant.file!r}: {str(exc) or _last_error()}"
+            msg = f"libcosim rejected {variant.file!r}: {str(exc) or last_error()}"
             raise OspError(msg) from None
         execution = self.execution
         self.observer = CosimObserver.CosimObserver.create_last_value()
         self.manager = CosimManipulator.CosimManipulator.create_scenario_manager()
         if not (execution.add_observer(self.observer) and execution.add_manipulator(self.manager)):
-            msg = f"libcosim refused an observer or manipulator: {_last_error()}"
+            msg = f"libcosim refused an observer or manipulator: {last_error()}"
             raise OspError(msg)
         faults = unpacked / variant.faults_file
         if not execution.load_scenario(self.manager, str(faults)):
-            msg = f"libcosim rejected the fault scenario {variant.faults_file!r}: {_last_error()}"
+            msg = f"libcosim rejected the fault scenario {variant.faults_file!r}: {last_error()}"
             raise OspError(msg)
         index = {
             name: execution.slave_index_from_instance_name(name)
@@ -143,12 +143,12 @@ class _LibcosimStepper(_Stepper):
         }
         for component, kind, blocks in _BLOCKS:
             i = index[component]
-            self._reads.append((getters[kind], i, _references(execution, i, blocks)))
+            self._reads.append((getters[kind], i, variable_references(execution, i, blocks)))
 
     def step(self, k: int, t: float) -> str | None:
         if self.execution.step():
             return None
-        return _failed_status(f"libcosim: {_last_error()}")
+        return _failed_status(f"libcosim: {last_error()}")
 
     def read(self) -> list[list]:
         return [list(get(i, refs)) for get, i, refs in self._reads]
@@ -231,7 +231,7 @@ class _EcosStepper(_Stepper):
             for component, kind, blocks in _BLOCKS
         ]
         held = [f"{CONTROLLER_NAME}::{n}" for n in _names(_ECOS_HELD_CONTROLLER)]
-        held += [f"{PLANT_NAME}::{n}" for n in _names(_PLANT_REALS)]
+        held += [f"{PLANT_NAME}::{n}" for n in _names(PLANT_REALS)]
         self._held_ids = frozenset(held)
         self._held: dict[str, float] = {}
         sim = self.sim
@@ -397,7 +397,7 @@ class _FmpyStepper(_Stepper):
 
 
 _ECOS_HELD_CONTROLLER = (("eta", N_DOF), ("nu", N_DOF))
-"""The controller's inputs among :data:`_CONTROLLER_REALS`: sampled before Ecos's step."""
+"""The controller's inputs among :data:`CONTROLLER_REALS`: sampled before Ecos's step."""
 
 _STEPPERS = {"libcosim": _LibcosimStepper, "ecos": _EcosStepper, "fmpy": _FmpyStepper}
 
@@ -502,7 +502,7 @@ def _run(
     except BaseException:
         if stepper is not None:
             stepper.close()
-        _restore_path(saved_path)
+        restore_sys_path(saved_path)
         raise
     rec = new_step_records(n_steps)
     params = scenario.plant_parameters()
@@ -526,9 +526,9 @@ def _run(
                 status = failed
                 break
             c_real, c_int, c_bool, p_real, p_int = stepper.read()
-            c = _split(c_real, _CONTROLLER_REALS)
-            ci_vals = _split(c_int, _CONTROLLER_INTEGERS)
-            p = _split(p_real, _PLANT_REALS)
+            c = split_blocks(c_real, CONTROLLER_REALS)
+            ci_vals = split_blocks(c_int, CONTROLLER_INTEGERS)
+            p = split_blocks(p_real, PLANT_REALS)
             fault = np.asarray(p_int, dtype=np.int64)
             if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
                 status = (
@@ -566,7 +566,7 @@ def _run(
         status = "interrupted"
     finally:
         stepper.close()
-        _restore_path(saved_path)
+        restore_sys_path(saved_path)
         arrays = step_arrays(rec[:done])
         stats = summarize_errors(scenario, arrays, done)
         if log is not None:
