@@ -123,7 +123,6 @@ def fault_events(scenario: Scenario) -> list[dict[str, Any]]:
     return events
 
 
-@dataclass(frozen=True)
 def fault_scenario(scenario: Scenario) -> dict[str, Any]:
     """libcosim's scenario file (``faults.json``) of the scenario's fault events."""
     return {
@@ -134,6 +133,7 @@ def fault_scenario(scenario: Scenario) -> dict[str, Any]:
     }
 
 
+@dataclass(frozen=True)
 class OspSystem:
     """Paths of an exported system."""
 
