@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from co_sim.log.mcap_log import read_run_log
 from lxml import etree
 from numpy.testing import assert_allclose
 
 from co_sim.errors import UsageError
+from co_sim.log import read_run_log
 from co_sim.osp.controller_fmu import block_scenario, controller_parameters
 from co_sim.osp.errors import MissingExtraError, OspError
 from co_sim.osp.ssp import (

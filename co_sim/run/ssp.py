@@ -16,7 +16,7 @@ import numpy as np
 
 from co_sim.fmu.variables import indexed_names
 from co_sim.hashing import file_sha256
-from co_sim.log.mcap_log import RunLogWriter, new_step_records, thruster_positions
+from co_sim.log import RunLogWriter, new_step_records, thruster_positions
 from co_sim.osp.controller_fmu import recent_messages
 from co_sim.osp.errors import MissingExtraError, OspError, require_extra
 from co_sim.osp.ssp import (
