@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import zipfile
 from pathlib import Path
 
@@ -501,3 +502,39 @@ def test_an_unknown_master_is_refused(tmp_path):
 
     with pytest.raises(SspError, match="unknown SSP master 'omsimulator'; choose one of libcosim"):
         simulate_ssp(tmp_path / "x.ssp", master="omsimulator")
+
+
+# --- the export-system command ---------------------------------------------------------
+
+
+def test_export_system_writes_an_ssp_package_with_a_set_per_scenario(fmu_env, tmp_path, capsys):
+    from co_sim.cli import main
+
+    target = tmp_path / "system.ssp"
+    argv = ["export-system", "--format", "ssp", "case1", "case2", "-o", str(target)]
+    assert main(argv) == 0
+    assert "parameter sets case1, case2" in capsys.readouterr().out
+    with zipfile.ZipFile(target) as z:
+        names = set(z.namelist())
+    assert {"SystemStructure.ssd", "case1.ssd", "case2.ssd"} <= names
+    assert main(argv) == 2  # an existing package is never replaced silently
+    assert "pass --force" in capsys.readouterr().err
+    assert main([*argv, "--force"]) == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["export-system", "--format", "ssp", "case1"], r"-o FILE\.ssp"),
+        (["export-system", "--format", "osp", "case1", "case2", "--out", "x"], "one scenario"),
+        (["export-system", "--format", "osp", "case1"], "--out DIR"),
+        (["export-system", "--format", "ssp", "-o", "x.ssp"], "at least one scenario"),
+    ],
+)
+def test_export_system_refuses_incomplete_requests(argv, match, capsys, tmp_path, monkeypatch):
+    from co_sim.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert list(tmp_path.iterdir()) == []
