@@ -1,0 +1,109 @@
+"""A vehicle's thruster configuration matrix ``E``, its rank and the fault sets it tolerates."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from ..allocation.feasibility import FULL_TASK, task_rank
+from ..errors import ConfigurationError
+from ..parameters import AXIS_NAMES
+from .description import Vehicle
+
+__all__ = [
+    "TASK_WITHOUT_ROLL_PITCH",
+    "thruster_config_matrix",
+    "configuration_rank",
+    "tolerable_fault_sets",
+    "count_fault_sets",
+]
+
+TASK_WITHOUT_ROLL_PITCH = tuple(a for a in FULL_TASK if AXIS_NAMES[a] not in ("roll", "pitch"))
+"""The task axes x, y, z and yaw: the six with roll and pitch dropped."""
+
+
+def thruster_config_matrix(vehicle: Vehicle) -> np.ndarray:
+    """Thruster configuration matrix ``E`` (6 x n): column i is ``[d_i; r_i x d_i]``.
+
+    Maps thruster forces (N) to the body-frame wrench ``tau = E F`` about CO
+    (N for rows 1-3, N m for rows 4-6).
+    """
+    return np.column_stack([t.wrench_direction for t in vehicle.thrusters])
+
+
+def configuration_rank(vehicle: Vehicle, task_axes=FULL_TASK) -> int:
+    """Numerical rank of the rows ``task_axes`` of ``E`` with every thruster working.
+
+    The rank rule of the allocation (``ftc_component.allocation.linalg.RANK_RTOL``).
+    """
+    matrix = thruster_config_matrix(vehicle)[list(task_axes)]
+    return task_rank(matrix, np.ones(vehicle.n_thrusters))
+
+
+def tolerable_fault_sets(
+    vehicle: Vehicle,
+    max_faults: int,
+    task_axes=FULL_TASK,
+    *,
+    min_faults: int = 1,
+) -> list[tuple[int, ...]]:
+    """Fault sets (1-based thruster numbers) whose loss keeps ``task_axes`` held.
+
+    A set is tolerable when the rows ``task_axes`` of ``E`` (x, y, z, roll,
+    pitch, yaw -> the wrench components X, Y, Z, K, M, N at level attitude) keep
+    full rank over the remaining thrusters, by the rank rule of
+    ``ftc_component.allocation.feasibility.task_rank`` (``RANK_RTOL``), the rule
+    ``ftc_component.allocation.tolerable_fault_sets`` applies to ODIN.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle whose ``E`` is tested.
+    max_faults : int
+        Largest fault set tried.
+    task_axes : sequence of int, optional
+        The task axes to hold (all six by default; :data:`TASK_WITHOUT_ROLL_PITCH`
+        for x, y, z and yaw).
+    min_faults : int, optional
+        Smallest fault set tried (1 by default).
+
+    Returns
+    -------
+    list of tuple of int
+        The tolerable sets, by size then lexicographically.
+
+    Raises
+    ------
+    ConfigurationError
+        Unless ``0 <= min_faults <= max_faults <= n``.
+    """
+    n = vehicle.n_thrusters
+    if not (0 <= min_faults <= max_faults <= n):
+        msg = f"need 0 <= min_faults <= max_faults <= {n}, got {min_faults}, {max_faults}"
+        raise ConfigurationError(msg)
+    matrix = thruster_config_matrix(vehicle)[list(task_axes)]
+    found = []
+    for k in range(min_faults, max_faults + 1):
+        for combo in itertools.combinations(range(n), k):
+            psi = np.ones(n)
+            psi[list(combo)] = 0.0
+            if task_rank(matrix, psi) == matrix.shape[0]:
+                found.append(tuple(i + 1 for i in combo))
+    return found
+
+
+def count_fault_sets(
+    vehicle: Vehicle, max_faults: int, task_axes=FULL_TASK
+) -> list[tuple[int, int]]:
+    """Per fault-set size ``k = 1..max_faults``: ``(tolerable, C(n, k))``.
+
+    ``tolerable`` counts the sets of :func:`tolerable_fault_sets` of size ``k``;
+    ``C(n, k)`` is how many sets of that size there are.
+    """
+    found = tolerable_fault_sets(vehicle, max_faults, task_axes)
+    n = vehicle.n_thrusters
+    return [
+        (sum(1 for s in found if len(s) == k), math.comb(n, k)) for k in range(1, max_faults + 1)
+    ]

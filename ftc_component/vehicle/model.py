@@ -1,0 +1,214 @@
+"""Fossen's 6-DOF model of a vehicle: mass, Coriolis, damping, restoring (SPEC sec. 8)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..kinematics import kinematics_matrix
+from .configuration import thruster_config_matrix
+from .description import Vehicle
+
+__all__ = [
+    "skew",
+    "rigid_body_mass_matrix",
+    "added_mass_matrix",
+    "mass_matrix",
+    "kirchhoff_coriolis_matrix",
+    "rigid_body_coriolis_matrix",
+    "added_mass_coriolis_matrix",
+    "coriolis_matrix",
+    "damping_matrix",
+    "restoring_forces",
+    "nonlinear_forces",
+    "body_acceleration",
+    "VehicleModel",
+]
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """The cross-product matrix ``S(a)`` (3x3): ``S(a) b = a x b``."""
+    x, y, z = (float(v) for v in a)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def rigid_body_mass_matrix(vehicle: Vehicle) -> np.ndarray:
+    """``M_RB = [[m I3, -m S(r_G)], [m S(r_G), I_O]]`` (6x6), about CO."""
+    m = vehicle.m
+    coupling = m * skew(vehicle.r_G)
+    mass = np.zeros((6, 6))
+    mass[:3, :3] = m * np.eye(3)
+    mass[:3, 3:] = -coupling
+    mass[3:, :3] = coupling
+    mass[3:, 3:] = vehicle.I_O
+    return mass
+
+
+def added_mass_matrix(vehicle: Vehicle, hydro_scale: float = 1.0) -> np.ndarray:
+    """``M_A`` (6x6) scaled by ``hydro_scale``."""
+    return hydro_scale * vehicle.M_A
+
+
+def mass_matrix(vehicle: Vehicle, hydro_scale: float = 1.0) -> np.ndarray:
+    """``M = M_RB + hydro_scale * M_A`` (6x6), symmetric positive definite."""
+    return rigid_body_mass_matrix(vehicle) + added_mass_matrix(vehicle, hydro_scale)
+
+
+def kirchhoff_coriolis_matrix(mass: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """The Coriolis-centripetal matrix of a symmetric 6x6 mass matrix, Kirchhoff's form.
+
+    ``C = [[0, -S(M11 n1 + M12 n2)], [-S(M11 n1 + M12 n2), -S(M21 n1 + M22 n2)]]``
+    with ``n1 = (u, v, w)``, ``n2 = (p, q, r)`` (Fossen 2011, Thm. 3.2). ``C`` is
+    skew-symmetric, so ``nu^T C(nu) nu = 0``: it moves energy, never makes it. The
+    two arguments of ``S`` are the halves of the generalised momentum ``M nu``.
+    """
+    momentum = (np.asarray(mass, dtype=float) @ np.asarray(nu, dtype=float)).tolist()
+    a1, a2, a3, b1, b2, b3 = momentum  # (M11 n1 + M12 n2, M21 n1 + M22 n2)
+    return np.array(
+        [
+            [0.0, 0.0, 0.0, 0.0, a3, -a2],
+            [0.0, 0.0, 0.0, -a3, 0.0, a1],
+            [0.0, 0.0, 0.0, a2, -a1, 0.0],
+            [0.0, a3, -a2, 0.0, b3, -b2],
+            [-a3, 0.0, a1, -b3, 0.0, b1],
+            [a2, -a1, 0.0, b2, -b1, 0.0],
+        ]
+    )
+
+
+def rigid_body_coriolis_matrix(nu: np.ndarray, vehicle: Vehicle) -> np.ndarray:
+    """``C_RB(nu)`` (6x6), Kirchhoff's form of ``M_RB``."""
+    return kirchhoff_coriolis_matrix(rigid_body_mass_matrix(vehicle), nu)
+
+
+def added_mass_coriolis_matrix(
+    nu: np.ndarray, vehicle: Vehicle, hydro_scale: float = 1.0
+) -> np.ndarray:
+    """``C_A(nu)`` (6x6), Kirchhoff's form of ``hydro_scale * M_A``."""
+    return kirchhoff_coriolis_matrix(added_mass_matrix(vehicle, hydro_scale), nu)
+
+
+def coriolis_matrix(nu: np.ndarray, vehicle: Vehicle, hydro_scale: float = 1.0) -> np.ndarray:
+    """``C(nu) = C_RB(nu) + C_A(nu)`` (6x6), with ``nu`` body-frame."""
+    return rigid_body_coriolis_matrix(nu, vehicle) + added_mass_coriolis_matrix(
+        nu, vehicle, hydro_scale
+    )
+
+
+def damping_matrix(nu: np.ndarray, vehicle: Vehicle, hydro_scale: float = 1.0) -> np.ndarray:
+    """``D(nu) = hydro_scale * (diag(D_lin) + diag(D_quad * |nu|))`` (6x6 diagonal)."""
+    a = np.abs(np.asarray(nu, dtype=float))
+    return np.diag(hydro_scale * (vehicle.D_quad * a + vehicle.D_lin))
+
+
+def restoring_forces(eta: np.ndarray, vehicle: Vehicle) -> np.ndarray:
+    """Fossen's restoring vector ``g(eta)`` (6,): gravity and buoyancy, body frame (N, N m).
+
+    ``W = m g`` acts at ``r_G`` and ``B = rho g V`` at ``r_B``
+    (Fossen 2011, eq. 4.6); only roll and pitch enter.
+    """
+    phi, theta = float(eta[3]), float(eta[4])
+    weight, buoyancy = vehicle.weight, vehicle.buoyancy
+    net = weight - buoyancy
+    x_g, y_g, z_g = (float(v) for v in vehicle.r_G)
+    x_b, y_b, z_b = (float(v) for v in vehicle.r_B)
+    arm_x = x_g * weight - x_b * buoyancy
+    arm_y = y_g * weight - y_b * buoyancy
+    arm_z = z_g * weight - z_b * buoyancy
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    return np.array(
+        [
+            net * st,
+            -net * ct * sf,
+            -net * ct * cf,
+            -arm_y * ct * cf + arm_z * ct * sf,
+            arm_z * st + arm_x * ct * cf,
+            -arm_x * ct * sf - arm_y * st,
+        ]
+    )
+
+
+def nonlinear_forces(
+    eta: np.ndarray, nu: np.ndarray, vehicle: Vehicle, hydro_scale: float = 1.0
+) -> np.ndarray:
+    """``C(nu) nu + D(nu) nu + g(eta)`` (6,)."""
+    nu = np.asarray(nu, dtype=float)
+    return (
+        coriolis_matrix(nu, vehicle, hydro_scale) @ nu
+        + damping_matrix(nu, vehicle, hydro_scale) @ nu
+        + restoring_forces(eta, vehicle)
+    )
+
+
+def body_acceleration(
+    eta: np.ndarray,
+    nu: np.ndarray,
+    tau: np.ndarray,
+    vehicle: Vehicle,
+    hydro_scale: float = 1.0,
+) -> np.ndarray:
+    """``nu_dot = M^-1 (tau - C nu - D nu - g)``, body frame (m/s^2, rad/s^2)."""
+    forces = nonlinear_forces(eta, nu, vehicle, hydro_scale)
+    return np.linalg.solve(mass_matrix(vehicle, hydro_scale), np.asarray(tau) - forces)
+
+
+class VehicleModel:
+    """A vehicle's model with a fixed hydrodynamic scale: ``M``, ``E``, the state derivative.
+
+    The same interface as ``ftc_component.dynamics.OdinModel``
+    (``thruster_config``, ``mass``, ``mass_inv``, ``nonlinear_forces``,
+    ``state_derivative``), for any vehicle; the matrices that do not change
+    (``E``, ``M_RB``, ``M_A``, ``M``, ``M^-1``) are built once.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle described.
+    hydro_scale : float, optional
+        Factor on ``M_A``, ``C_A`` and ``D`` (a controller's model error).
+    """
+
+    def __init__(self, vehicle: Vehicle, hydro_scale: float = 1.0):
+        self.vehicle = vehicle
+        self.hydro_scale = float(hydro_scale)
+        self.thruster_config = thruster_config_matrix(vehicle)
+        self.rigid_body_mass = rigid_body_mass_matrix(vehicle)
+        self.added_mass = added_mass_matrix(vehicle, self.hydro_scale)
+        self.mass = self.rigid_body_mass + self.added_mass
+        self.mass_inv = np.linalg.inv(self.mass)
+
+    def wrench(self, thrust: np.ndarray) -> np.ndarray:
+        """``tau = E F`` (6,; N, N m) of thruster forces ``F`` (n, N)."""
+        return self.thruster_config @ np.asarray(thrust, dtype=float)
+
+    def coriolis_matrix(self, nu: np.ndarray) -> np.ndarray:
+        """``C(nu) = C_RB(nu) + C_A(nu)`` (6x6) of this model, from its stored mass matrices."""
+        return kirchhoff_coriolis_matrix(self.rigid_body_mass, nu) + kirchhoff_coriolis_matrix(
+            self.added_mass, nu
+        )
+
+    def nonlinear_forces(self, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """``C(nu) nu + D(nu) nu + g(eta)`` (6,) of this model.
+
+        The same numbers as :func:`nonlinear_forces`, without rebuilding the mass matrices.
+        """
+        nu = np.asarray(nu, dtype=float)
+        return (
+            self.coriolis_matrix(nu) @ nu
+            + damping_matrix(nu, self.vehicle, self.hydro_scale) @ nu
+            + restoring_forces(eta, self.vehicle)
+        )
+
+    def state_derivative(
+        self, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(eta_dot, nu_dot)`` for body wrench ``tau`` (N, N m): ``eta_dot = B(eta) nu``.
+
+        ``nu_dot = M^-1 (tau - C(nu) nu - D(nu) nu - g(eta))``; with thruster
+        forces ``F`` pass ``tau = self.wrench(F)``.
+        """
+        eta_dot = kinematics_matrix(eta) @ np.asarray(nu, dtype=float)
+        nu_dot = self.mass_inv @ (np.asarray(tau, dtype=float) - self.nonlinear_forces(eta, nu))
+        return eta_dot, nu_dot
