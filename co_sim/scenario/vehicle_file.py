@@ -1,0 +1,258 @@
+"""Vehicle files: a TOML description of a vehicle, validated into a ``Vehicle`` (SPEC sec. 8)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from co_sim.errors import ScenarioError
+from co_sim.scenario.spec import FiniteFloat, NonNegFloat, PositiveFloat
+from ftc_component.errors import ConfigurationError
+from ftc_component.parameters import N_DOF
+from ftc_component.vehicle import Thruster, Vehicle
+from ftc_component.vehicle.description import check_deadband
+from ftc_component.vehicle.validation import (
+    added_mass_matrix,
+    check_inertia_about_gravity_centre,
+    inertia_matrix,
+    unit_vector,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "VEHICLE_DIR",
+    "BUILTIN_VEHICLES",
+    "ThrusterSpec",
+    "RigidBodySpec",
+    "HydrodynamicsSpec",
+    "VehicleSpec",
+    "vehicle_from_dict",
+    "load_vehicle",
+]
+
+VEHICLE_DIR = Path(__file__).parents[1] / "data" / "vehicles"
+"""Where the built-in vehicle files ship (package data)."""
+
+BUILTIN_VEHICLES = tuple(sorted(path.stem for path in VEHICLE_DIR.glob("*.toml")))
+"""The built-in vehicles by name: the stems of the files in :data:`VEHICLE_DIR`."""
+
+# As scenario files (co_sim.scenario.spec): unknown keys rejected, strict types,
+# the offending key's location in every message.
+_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
+SixNonNeg = Annotated[list[NonNegFloat], Field(min_length=N_DOF, max_length=N_DOF)]
+
+
+def _plain_numbers(value: list) -> list:
+    """``value`` if it is a list of numbers or of lists of numbers (no bool, no string)."""
+    for i, row in enumerate(value):
+        entries = row if isinstance(row, list) else [row]
+        for entry in entries:
+            if isinstance(entry, bool) or not isinstance(entry, (int, float)):
+                msg = f"entry {i} holds {entry!r}, not a number"
+                raise ValueError(msg)
+            if not math.isfinite(entry):
+                msg = f"entry {i} holds {entry!r}, not a finite number"
+                raise ValueError(msg)
+    return value
+
+
+def _as_check(check):
+    """A pydantic after-validator: ``check(value)`` must pass; ``value`` is kept as written."""
+
+    def validate(value):
+        check(value)
+        return value
+
+    return validate
+
+
+Inertia = Annotated[list, AfterValidator(_plain_numbers), AfterValidator(_as_check(inertia_matrix))]
+"""3 numbers (the diagonal) or a 3x3 symmetric positive definite matrix (kg m^2)."""
+
+AddedMass = Annotated[
+    list, AfterValidator(_plain_numbers), AfterValidator(_as_check(added_mass_matrix))
+]
+"""6 numbers (the diagonal) or a 6x6 symmetric positive semi-definite matrix."""
+
+
+class ThrusterSpec(BaseModel):
+    """One ``[[thrusters]]`` table: see :class:`ftc_component.vehicle.Thruster`."""
+
+    model_config = _STRICT
+    position: Vector3
+    direction: Vector3
+    max_forward: PositiveFloat
+    max_reverse: PositiveFloat
+    deadband: NonNegFloat = 0.0
+    tau: NonNegFloat = 0.0
+    I_idle: NonNegFloat
+    k_I: NonNegFloat
+    I_stall: NonNegFloat
+
+    @field_validator("direction")
+    @classmethod
+    def _unit(cls, value: list[float]) -> list[float]:
+        unit_vector(value)
+        return value
+
+    @model_validator(mode="after")
+    def _deadband_below_limits(self) -> ThrusterSpec:
+        try:
+            check_deadband(self.deadband, self.max_forward, self.max_reverse)
+        except ConfigurationError as exc:
+            msg = f"deadband: {exc}"
+            raise ValueError(msg) from None
+        return self
+
+
+class RigidBodySpec(BaseModel):
+    """The ``[rigid_body]`` table: mass, centres, inertia about CO, volume, rho, g."""
+
+    model_config = _STRICT
+    m: PositiveFloat
+    r_G: Vector3
+    I_O: Inertia
+    V: PositiveFloat
+    r_B: Vector3
+    rho: PositiveFloat
+    g: PositiveFloat
+
+    @model_validator(mode="after")
+    def _definite_about_gravity_centre(self) -> RigidBodySpec:
+        try:
+            check_inertia_about_gravity_centre(self.m, self.r_G, inertia_matrix(self.I_O))
+        except ConfigurationError as exc:
+            msg = f"I_O with r_G: {exc}"
+            raise ValueError(msg) from None
+        return self
+
+
+class HydrodynamicsSpec(BaseModel):
+    """The ``[hydrodynamics]`` table: added mass and damping."""
+
+    model_config = _STRICT
+    M_A: AddedMass
+    D_lin: SixNonNeg
+    D_quad: SixNonNeg
+
+
+class VehicleSpec(BaseModel):
+    """A vehicle file's contents, validated (SPEC sec. 8)."""
+
+    model_config = _STRICT
+    name: Annotated[str, Field(min_length=1)]
+    description: str = ""
+    rigid_body: RigidBodySpec
+    hydrodynamics: HydrodynamicsSpec
+    thrusters: Annotated[list[ThrusterSpec], Field(min_length=1)]
+
+    def to_vehicle(self) -> Vehicle:
+        """The :class:`ftc_component.vehicle.Vehicle` this file describes."""
+        body, hydro = self.rigid_body, self.hydrodynamics
+        thrusters = tuple(Thruster(**t.model_dump()) for t in self.thrusters)
+        return Vehicle(
+            name=self.name,
+            description=self.description,
+            m=body.m,
+            r_G=body.r_G,
+            I_O=body.I_O,
+            V=body.V,
+            r_B=body.r_B,
+            rho=body.rho,
+            g=body.g,
+            M_A=hydro.M_A,
+            D_lin=hydro.D_lin,
+            D_quad=hydro.D_quad,
+            thrusters=thrusters,
+        )
+
+
+def _location(loc: tuple) -> str:
+    """``thrusters.3.direction (thruster 4)``: the dotted key, with a thruster's number."""
+    text = ".".join(str(part) for part in loc) or "(top level)"
+    if len(loc) >= 2 and loc[0] == "thrusters" and isinstance(loc[1], int):
+        text += f" (thruster {loc[1] + 1})"
+    return text
+
+
+def _format_validation_error(exc: ValidationError, origin: str) -> str:
+    lines = []
+    for err in exc.errors():
+        text = err["msg"]
+        if err["type"] == "extra_forbidden":
+            text = "unknown key"
+        elif text.startswith("Value error, "):
+            text = text[len("Value error, ") :]
+        lines.append(f"{_location(err['loc'])}: {text}")
+    return f"invalid vehicle {origin}: " + "; ".join(lines)
+
+
+def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
+    """Validate a vehicle from plain data (a TOML document) into a ``Vehicle``.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the offending key, for unknown keys, wrong types or shapes and
+        out-of-range values (non-unit direction, indefinite inertia or added
+        mass, negative damping, a limit <= 0).
+    """
+    where = origin or "data"
+    try:
+        spec = VehicleSpec.model_validate(data)
+    except ValidationError as exc:
+        msg = _format_validation_error(exc, where)
+        raise ScenarioError(msg) from None
+    try:
+        return spec.to_vehicle()
+    except ConfigurationError as exc:  # a check the schema does not repeat
+        msg = f"invalid vehicle {where}: {exc}"
+        raise ScenarioError(msg) from None
+
+
+def load_vehicle(spec: str | Path) -> Vehicle:
+    """A built-in vehicle by name (:data:`BUILTIN_VEHICLES`), or a vehicle TOML file by path.
+
+    A file's missing ``name`` defaults to the file's stem.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown name, an unreadable or malformed file, or invalid content.
+    """
+    text = str(spec)
+    path = VEHICLE_DIR / f"{text}.toml" if text in BUILTIN_VEHICLES else Path(text)
+    if not path.is_file():
+        msg = (
+            f"vehicle {text!r} is neither a built-in ({', '.join(BUILTIN_VEHICLES)}) "
+            "nor an existing file"
+        )
+        raise ScenarioError(msg)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        msg = f"cannot read vehicle file {text!r}: {exc}"
+        raise ScenarioError(msg) from None
+    except tomllib.TOMLDecodeError as exc:
+        msg = f"vehicle file {text!r} is not valid TOML: {exc}"
+        raise ScenarioError(msg) from None
+    data.setdefault("name", path.stem)
+    return vehicle_from_dict(data, origin=f"file {text!r}")
