@@ -29,6 +29,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "export-system": ("co_sim.cli.export_system", "write plant + controller as an OSP system"),
     "campaign": ("co_sim.cli.campaign", "every fault set x method: survival table, CSV, grid"),
     "bench": ("co_sim.cli.bench", "time the co-simulation step and its parts on this machine"),
+    "vehicle": ("co_sim.cli.vehicle", "show a vehicle's E, rank, fault sets; check a vehicle file"),
 }
 
 
