@@ -6,6 +6,7 @@ __all__ = [
     "CoSimError",
     "UsageError",
     "ScenarioError",
+    "VehicleError",
     "FmuBuildError",
     "PlantError",
     "LogError",
@@ -22,6 +23,10 @@ class UsageError(CoSimError, ValueError):
 
 class ScenarioError(UsageError, ConfigurationError):
     """A scenario (built-in, file or override) fails validation."""
+
+
+class VehicleError(UsageError, ConfigurationError):
+    """A vehicle file (built-in or the user's) fails validation."""
 
 
 class FmuBuildError(CoSimError, RuntimeError):

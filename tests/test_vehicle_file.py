@@ -11,7 +11,7 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from co_sim.cli import main
-from co_sim.errors import ScenarioError
+from co_sim.errors import VehicleError
 from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES, VEHICLE_DIR, load_vehicle
 from ftc_component.parameters import OdinParameters
 from ftc_component.vehicle import (
@@ -366,5 +366,5 @@ def test_check_refuses_a_missing_file(tmp_path, monkeypatch, capsys):
 
 
 def test_load_vehicle_raises_a_scenario_error():
-    with pytest.raises(ScenarioError, match=r"^vehicle 'no_such_vehicle' is neither a built-in"):
+    with pytest.raises(VehicleError, match=r"^vehicle 'no_such_vehicle' is neither a built-in"):
         load_vehicle("no_such_vehicle")

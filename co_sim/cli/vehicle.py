@@ -124,7 +124,7 @@ def _show(vehicle: Vehicle, max_faults: int) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Show or check a vehicle; an invalid one is a ``ScenarioError`` (exit 2)."""
+    """Show or check a vehicle; an invalid one is a ``VehicleError`` (exit 2)."""
     vehicle = load_vehicle(args.vehicle)
     if args.vehicle_command == "show":
         print("\n".join(_show(vehicle, args.max_faults)))

@@ -17,7 +17,7 @@ from pydantic import (
     model_validator,
 )
 
-from co_sim.errors import ScenarioError
+from co_sim.errors import VehicleError
 from co_sim.scenario.spec import FiniteFloat, NonNegFloat, PositiveFloat
 from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import N_DOF
@@ -210,7 +210,7 @@ def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
 
     Raises
     ------
-    ScenarioError
+    VehicleError
         Naming the offending key, for unknown keys, wrong types or shapes and
         out-of-range values (non-unit direction, indefinite inertia or added
         mass, negative damping, a limit <= 0).
@@ -220,12 +220,12 @@ def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
         spec = VehicleSpec.model_validate(data)
     except ValidationError as exc:
         msg = _format_validation_error(exc, where)
-        raise ScenarioError(msg) from None
+        raise VehicleError(msg) from None
     try:
         return spec.to_vehicle()
     except ConfigurationError as exc:  # a check the schema does not repeat
         msg = f"invalid vehicle {where}: {exc}"
-        raise ScenarioError(msg) from None
+        raise VehicleError(msg) from None
 
 
 def load_vehicle(spec: str | Path) -> Vehicle:
@@ -235,7 +235,7 @@ def load_vehicle(spec: str | Path) -> Vehicle:
 
     Raises
     ------
-    ScenarioError
+    VehicleError
         For an unknown name, an unreadable or malformed file, or invalid content.
     """
     text = str(spec)
@@ -245,14 +245,14 @@ def load_vehicle(spec: str | Path) -> Vehicle:
             f"vehicle {text!r} is neither a built-in ({', '.join(BUILTIN_VEHICLES)}) "
             "nor an existing file"
         )
-        raise ScenarioError(msg)
+        raise VehicleError(msg)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:
         msg = f"cannot read vehicle file {text!r}: {exc}"
-        raise ScenarioError(msg) from None
+        raise VehicleError(msg) from None
     except tomllib.TOMLDecodeError as exc:
         msg = f"vehicle file {text!r} is not valid TOML: {exc}"
-        raise ScenarioError(msg) from None
+        raise VehicleError(msg) from None
     data.setdefault("name", path.stem)
     return vehicle_from_dict(data, origin=f"file {text!r}")
