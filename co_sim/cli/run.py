@@ -10,6 +10,7 @@ from co_sim.cli.types import int_at_least, seconds
 from co_sim.errors import UsageError
 from co_sim.outputs import fresh_dir
 from co_sim.run.directory import OSP_DIR, plot_runs_together, run_to_directory
+from co_sim.run.live import DEFAULT_LIVE_PORT, DEFAULT_PACE, LIVE_HOST, LiveView
 from co_sim.run.names import FMU_PLANT, MASTERS, NATIVE_MASTER, PLANT_KINDS
 from co_sim.scenario.spec import FAULT_BELIEFS, Scenario, load_scenario
 from ftc_component.allocation import ALLOCATOR_NAMES
@@ -71,6 +72,26 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force", action="store_true", help="replace the outputs of an earlier run in DIR"
     )
+    parser.add_argument(
+        "--live",
+        action="store_true",
+        help=f"serve the run to Foxglove as it goes (a Foxglove WebSocket server on "
+        f"{LIVE_HOST}; needs the 'live' extra); the run starts when Foxglove subscribes",
+    )
+    parser.add_argument(
+        "--port",
+        type=int_at_least(0, "port"),
+        default=DEFAULT_LIVE_PORT,
+        help=f"--live: the server's TCP port (default {DEFAULT_LIVE_PORT}; 0: any free one)",
+    )
+    parser.add_argument(
+        "--pace",
+        type=float,
+        default=DEFAULT_PACE,
+        metavar="X",
+        help=f"--live: simulated seconds per wall-clock second (default {DEFAULT_PACE}; "
+        f"0: as fast as possible)",
+    )
 
 
 def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
@@ -110,6 +131,21 @@ def _report(result, out_dir: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``ftc-cosim run``; exit 0 when every run completed, 1 otherwise."""
+    if not args.live:
+        return _run_scenarios(args, None)
+    if len(args.scenarios) > 1:
+        msg = f"--live serves one scenario, got {len(args.scenarios)}"
+        raise UsageError(msg)
+    with LiveView(port=args.port, pace=args.pace) as live:
+        print(
+            f"ftc-cosim run: live view on {live.url} (Foxglove: Open connection > "
+            f"Foxglove WebSocket > {live.url}); the run starts when Foxglove subscribes",
+            file=sys.stderr,
+        )
+        return _run_scenarios(args, live)
+
+
+def _run_scenarios(args: argparse.Namespace, live: LiveView | None) -> int:
     scenarios = [resolve_scenario(spec, args) for spec in args.scenarios]
     for scenario in scenarios:
         for note in scenario.notices():
@@ -134,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
             figures=not args.no_figures,
             force=args.force,
             master=args.master,
+            live=live,
         )
         results[scenario.name] = result
         _report(result, out_dir)

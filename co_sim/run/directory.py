@@ -13,6 +13,7 @@ from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
 from co_sim.scenario.spec import Scenario
 
 if TYPE_CHECKING:  # the masters are imported when a run starts: the CLI's parser stays light
+    from co_sim.run.live import LiveView
     from co_sim.run.result import RunResult
 
 __all__ = [
@@ -64,6 +65,7 @@ def run_to_directory(
     force: bool = False,
     show_progress: bool = True,
     master: str = NATIVE_MASTER,
+    live: LiveView | None = None,
 ) -> RunResult:
     """Run one scenario into ``out_dir``: :data:`SUMMARY_FILE`, :data:`LOG_FILE`, figures.
 
@@ -86,16 +88,23 @@ def run_to_directory(
     master : {"native", "libcosim"}
         ``"libcosim"`` exports the OSP system into ``out_dir/osp`` and runs it in
         libcosim (:func:`co_sim.run.libcosim.simulate_libcosim`; FMI 2.0 FMU plant only).
+    live : LiveView, optional
+        Serve the run to Foxglove as it goes (:mod:`co_sim.run.live`; native master
+        only); the run starts when a client subscribes to it.
 
     Raises
     ------
     UsageError
-        For libcosim with another plant, or outputs of an earlier run without ``force``.
+        For libcosim with another plant or a live view, or outputs of an earlier
+        run without ``force``.
     """
     from co_sim.run.master import simulate
 
     if master == LIBCOSIM_MASTER and (plant != FMU_PLANT or fmi_version != 2):
         msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
+        raise UsageError(msg)
+    if master == LIBCOSIM_MASTER and live is not None:
+        msg = "--live serves the native master's run (--master native)"
         raise UsageError(msg)
     prepare_output_dir(out_dir, OUTPUT_FILES, force, "run")
     fmu_path = None
@@ -109,6 +118,8 @@ def run_to_directory(
 
         load_libcosim()  # a missing extra fails before the export
         export_system(scenario, out_dir / OSP_DIR, plant_fmu=fmu_path)
+    if live is not None:
+        live.wait_for_viewer()  # the whole run for the viewer, from its first step
     bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
     try:
         if master == LIBCOSIM_MASTER:
@@ -124,6 +135,7 @@ def run_to_directory(
                 fmu_path=fmu_path,
                 log_path=out_dir / LOG_FILE,
                 progress=update,
+                live=live,
             )
     finally:
         if bar is not None:

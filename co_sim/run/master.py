@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +19,9 @@ from co_sim.scenario.spec import Scenario
 from ftc_component.allocation import FULL_TASK
 from ftc_component.errors import FtcError
 from ftc_component.parameters import N_THRUSTERS
+
+if TYPE_CHECKING:
+    from co_sim.run.live import LiveView
 
 __all__ = [
     "RunResult",
@@ -62,6 +66,7 @@ def simulate(
     progress: Callable[[int], None] | None = None,
     stop: Callable[[int, float], bool] | None = None,
     command_delay_steps: int = 0,
+    live: LiveView | None = None,
 ) -> RunResult:
     """Run one scenario: ``sample -> sense -> control -> set inputs -> doStep``.
 
@@ -87,6 +92,10 @@ def simulate(
         the detector pairs each current with the command that drove it: the
         coupling of a Jacobi master such as libcosim
         (:mod:`co_sim.run.libcosim`), reproduced here to compare with it.
+    live : LiveView, optional
+        Serve the run to Foxglove as it goes, paced (:mod:`co_sim.run.live`;
+        ``log_path`` required). The log is the same; the view wraps the log
+        writer once before the loop, so the loop has no step of its own for it.
 
     Returns
     -------
@@ -99,6 +108,9 @@ def simulate(
     if command_delay_steps not in (0, 1):
         msg = f"command_delay_steps must be 0 or 1, got {command_delay_steps!r}"
         raise UsageError(msg)
+    if live is not None and log_path is None:
+        msg = "a live view serves the run's log messages: give log_path"
+        raise UsageError(msg)
     run = NativeRun(
         scenario,
         plant=plant,
@@ -106,6 +118,8 @@ def simulate(
         log_path=log_path,
         command_delay_steps=command_delay_steps,
     )
+    if live is not None:  # the live view's one hook: it logs as the log does, and serves
+        run.log = live.attach(run.log)
     h = scenario.control_period_s
     n_steps = scenario.steps
     # the loop's objects as locals
