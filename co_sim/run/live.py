@@ -86,7 +86,8 @@ _INSTALL_HINT = "pip install 'odin-ftc-cosim[live]' (or pip install foxglove-sdk
 @dataclass(frozen=True)
 class LiveStats:
     """How the served steps kept pace: ``steps`` served, the simulated time from
-    the first served step to the last (s), and the wall time between them (s)."""
+    the first served step to the last (s), and the wall time from the run's start
+    (:meth:`LiveView.attach`, when the first step is due) to the last (s)."""
 
     steps: int
     sim_time_s: float
