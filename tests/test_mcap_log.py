@@ -30,6 +30,7 @@ from co_sim.log import (
 )
 from co_sim.log.scene import _quaternion_zyx
 from co_sim.log.step_layout import CONTROLLER_INPUTS, FLOAT_BLOCK_OFFSET, FLOAT_SLICES
+from co_sim.outputs import OutputError
 
 
 def _values(rng, k):
@@ -144,7 +145,7 @@ def test_identical_input_gives_identical_bytes(tmp_path):
 def test_writer_never_overwrites(tmp_path):
     path = tmp_path / "log.mcap"
     path.write_text("precious")
-    with pytest.raises(FileExistsError):
+    with pytest.raises(OutputError, match=r"cannot create the log .*log\.mcap': File exists"):
         RunLogWriter(path, {}, 10_000_000).open()
     assert path.read_text() == "precious"
 

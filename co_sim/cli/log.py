@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from co_sim.errors import UsageError
 from co_sim.log.tools import export_csv, log_info, recover_log
+from co_sim.outputs import write_file
 
 FOXGLOVE_LAYOUT = Path(__file__).parents[1] / "data" / "foxglove_layout.json"
 """Foxglove layout: 3D view of ODIN, reference vs true path, attitude, thrust, current, psi."""
@@ -45,6 +47,13 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {info['steps']} steps, {info['duration_s']:.3f} s simulated")
             for topic, count in info["topics"].items():
                 print(f"  {topic}: {count} messages")
+            recovery = info["recovery"]
+            if recovery is not None:
+                dropped = recovery.get("dropped_chunks") or []
+                print(
+                    f"  recovered from {recovery.get('source')} (scan stopped at "
+                    f"{recovery.get('scan_stopped_at')}; {len(dropped)} damaged chunk(s) dropped)"
+                )
         return 0
     if args.log_command == "recover":
         info = recover_log(args.log, args.output)
@@ -53,12 +62,20 @@ def run(args: argparse.Namespace) -> int:
             f"t = {info['last_step_time_s']} s) into {args.output}; scan stopped at "
             f"{info['scan_stopped_at']}"
         )
+        for problem in info["damage"]:
+            print(f"ftc-cosim log recover: warning: {problem}", file=sys.stderr)
+        if info["dropped_chunks"]:
+            print(
+                f"ftc-cosim log recover: warning: dropped {len(info['dropped_chunks'])} damaged "
+                f"chunk(s): {', '.join(info['dropped_chunks'])}",
+                file=sys.stderr,
+            )
         return 0
     if args.log_command == "layout":
         if args.output.exists():
             msg = f"{str(args.output)!r} exists; choose another file name"
             raise UsageError(msg)
-        args.output.write_bytes(FOXGLOVE_LAYOUT.read_bytes())
+        write_file(args.output, FOXGLOVE_LAYOUT.read_bytes())
         print(args.output)
         return 0
     written = export_csv(args.log, args.csv)

@@ -1,22 +1,33 @@
-"""Reading a finished run log back: its ``run`` and ``result`` records and its steps."""
+"""Reading a run log back, every CRC checked: its ``run`` and ``result`` records, its steps."""
 
 from __future__ import annotations
 
 import json
-import struct
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.records import Message
 
 from co_sim.errors import LogError
+from co_sim.log.scan import MCAP_MAGIC, LogScan, scan_log
 from co_sim.log.schemas import COMMAND_DELAY_KEY, RESULT_RECORD, RUN_RECORD, STEP_TOPIC
 from co_sim.log.step_layout import LOG_FORMAT_VERSION, STEP_DTYPE, STEP_FIELDS, decode_step
 
-__all__ = ["RunLog", "read_run_log", "check_mcap_file"]
+__all__ = [
+    "RunLog",
+    "read_run_log",
+    "check_mcap_file",
+    "scan_file",
+    "checked_scan",
+    "run_log_from_scan",
+    "in_time_order",
+]
 
-_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_PROBLEMS_SHOWN = 3
+"""How many of a damaged log's problems its error message lists."""
 
 
 @dataclass
@@ -43,72 +54,140 @@ class RunLog:
         return int(self.run.get(COMMAND_DELAY_KEY, 0))
 
 
-def _decode_metadata(record) -> dict[str, Any]:
-    return {k: json.loads(v) for k, v in record.metadata.items()}
-
-
 def check_mcap_file(path: Path) -> None:
     """Raise :class:`LogError` unless ``path`` is a file that starts with MCAP's magic."""
     path = Path(path)
+    if path.is_dir():
+        msg = f"{str(path)!r} is a directory, not a log file (a run's log is DIR/log.mcap)"
+        raise LogError(msg)
     if not path.is_file():
         msg = f"log file {str(path)!r} does not exist"
         raise LogError(msg)
-    with open(path, "rb") as f:
-        head = f.read(len(_MCAP_MAGIC))
-    if head != _MCAP_MAGIC:
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+    except OSError as exc:
+        msg = f"cannot read log file {str(path)!r}: {exc.strerror}"
+        raise LogError(msg) from None
+    if head != MCAP_MAGIC:
         msg = f"{str(path)!r} is not an MCAP file (no MCAP magic at its start)"
         raise LogError(msg)
 
 
-def read_run_log(path: Path) -> RunLog:
-    """Read a finished ``log.mcap`` through ``mcap``'s indexed reader.
+def scan_file(path: Path) -> LogScan:
+    """Every record of the MCAP file at ``path``, checked (:func:`co_sim.log.scan.scan_log`).
+
+    Damage is reported in the result, not raised: :func:`log recover
+    <co_sim.log.tools.recover_log>` reads what holds.
 
     Raises
     ------
     LogError
-        If the file is missing, is not MCAP, has no ``run`` record, or is of
-        another log format version.
+        If the file is missing, unreadable or not MCAP.
     """
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-
     path = Path(path)
     check_mcap_file(path)
     try:
-        with open(path, "rb") as f:
-            reader = make_reader(f)
-            run = result = None
-            for record in reader.iter_metadata():
-                if record.name == RUN_RECORD:
-                    run = _decode_metadata(record)
-                elif record.name == RESULT_RECORD:
-                    result = _decode_metadata(record)
-            if run is None:
-                msg = f"{str(path)!r} has no {RUN_RECORD!r} metadata record: not an ODIN run log"
-                raise LogError(msg)
-            version = run.get("log_format_version")
-            if version != LOG_FORMAT_VERSION:
-                msg = (
-                    f"{str(path)!r} is log format version {version!r}; this package reads "
-                    f"version {LOG_FORMAT_VERSION}"
-                )
-                raise LogError(msg)
-            topics: dict[str, int] = {}
-            payloads = []
-            for _schema, channel, message in reader.iter_messages():
-                topics[channel.topic] = topics.get(channel.topic, 0) + 1
-                if channel.topic == STEP_TOPIC:
-                    if len(message.data) != STEP_DTYPE.itemsize:
-                        decode_step(message.data)  # raises LogError naming the mismatch
-                    payloads.append(message.data)
-    except (McapError, struct.error, ValueError, EOFError) as exc:
-        if isinstance(exc, LogError):
-            raise
-        msg = f"{str(path)!r} is not a readable MCAP file ({exc}); try 'ftc-cosim log recover'"
+        data = path.read_bytes()
+    except OSError as exc:
+        msg = f"cannot read log file {str(path)!r}: {exc.strerror}"
         raise LogError(msg) from None
+    return scan_log(data)
+
+
+def _problems_message(path: Path, scan: LogScan) -> str:
+    """What is wrong with a log, and what to do about it."""
+    if scan.damage:
+        shown = scan.damage[:_PROBLEMS_SHOWN]
+        more = len(scan.problems) - len(shown)
+        rest = f"; and {more} more" if more else ""
+        return (
+            f"{str(path)!r} is damaged: {'; '.join(shown)}{rest}. 'ftc-cosim log recover' "
+            "copies every chunk whose CRC holds into a new file"
+        )
+    return (
+        f"{str(path)!r} is cut off: {scan.cut} (its run was killed, or is still writing it). "
+        "'ftc-cosim log recover' rebuilds its complete chunks into a new file"
+    )
+
+
+def checked_scan(path: Path) -> LogScan:
+    """:func:`scan_file`, raising :class:`LogError` unless the log is complete and intact."""
+    scan = scan_file(path)
+    if scan.problems:
+        raise LogError(_problems_message(Path(path), scan))
+    return scan
+
+
+def _decode_metadata(path: Path, record) -> dict[str, Any]:
+    out = {}
+    for key, value in record.metadata.items():
+        try:
+            out[key] = json.loads(value)
+        except ValueError:
+            msg = (
+                f"{str(path)!r}: the {record.name!r} record's {key!r} is not JSON: the record "
+                "is damaged"
+            )
+            raise LogError(msg) from None
+    return out
+
+
+def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
+    """The :class:`RunLog` of a checked scan (:func:`checked_scan`) of ``path``.
+
+    Raises
+    ------
+    LogError
+        If the log has no ``run`` record, is of another log format version, or
+        holds a step message of another size.
+    """
+    run = result = None
+    for _offset, _length, record in scan.metadata:
+        if record.name == RUN_RECORD:
+            run = _decode_metadata(path, record)
+        elif record.name == RESULT_RECORD:
+            result = _decode_metadata(path, record)
+    if run is None:
+        msg = f"{str(path)!r} has no {RUN_RECORD!r} metadata record: not an ODIN run log"
+        raise LogError(msg)
+    version = run.get("log_format_version")
+    if version != LOG_FORMAT_VERSION:
+        msg = (
+            f"{str(path)!r} is log format version {version!r}; this package reads "
+            f"version {LOG_FORMAT_VERSION}"
+        )
+        raise LogError(msg)
+    topics: dict[str, int] = {}
+    payloads = []
+    for channel, message in in_time_order(scan.messages()):
+        topics[channel.topic] = topics.get(channel.topic, 0) + 1
+        if channel.topic == STEP_TOPIC:
+            if len(message.data) != STEP_DTYPE.itemsize:
+                decode_step(message.data)  # raises LogError naming the mismatch
+            payloads.append(message.data)
     records = np.frombuffer(b"".join(payloads), dtype=STEP_DTYPE)
     steps = {}
     for name, ros_type, _ in STEP_FIELDS:
         column = records[name]
         steps[name] = column.astype(np.int64 if ros_type == "uint8" else column.dtype)
     return RunLog(run=run, result=result, steps=steps, topics=topics)
+
+
+def in_time_order(messages: Iterable[tuple[Any, Message]]) -> list[tuple[Any, Message]]:
+    """``(channel, message)`` pairs by log time, file order among equal times (as
+    ``mcap``'s reader orders them)."""
+    return sorted(messages, key=lambda pair: pair[1].log_time)
+
+
+def read_run_log(path: Path) -> RunLog:
+    """Read a finished ``log.mcap``, checking every CRC and index on the way.
+
+    Raises
+    ------
+    LogError
+        If the file is missing, is not MCAP, is damaged (naming where) or cut
+        off, has no ``run`` record, or is of another log format version.
+    """
+    path = Path(path)
+    return run_log_from_scan(path, checked_scan(path))

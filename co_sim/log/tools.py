@@ -4,30 +4,54 @@ from __future__ import annotations
 
 import csv
 import json
+from contextlib import suppress
 from itertools import zip_longest
 from pathlib import Path
 from typing import Any
 
-from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from co_sim.errors import LogError
-from co_sim.log.reader import check_mcap_file, read_run_log
-from co_sim.log.schemas import STEP_TOPIC
+from co_sim.log.reader import (
+    check_mcap_file,
+    checked_scan,
+    in_time_order,
+    run_log_from_scan,
+    scan_file,
+)
+from co_sim.log.schemas import RUN_RECORD, STEP_TOPIC
 from co_sim.log.step_layout import STEP_FIELDS, decode_step
+from co_sim.log.writer import LIBRARY_NAME
+from co_sim.outputs import output_error
 
-__all__ = ["log_info", "recover_log", "export_csv", "topic_file_name", "first_message_difference"]
+__all__ = [
+    "RECOVERY_RECORD",
+    "log_info",
+    "recover_log",
+    "export_csv",
+    "topic_file_name",
+    "first_message_difference",
+]
+
+
+RECOVERY_RECORD = "recovery"
+"""Metadata record ``log recover`` adds: the source, what was kept and what was dropped."""
 
 
 def log_info(path: Path) -> dict[str, Any]:
-    """Topics with message counts, duration, scenario and status of a run log."""
-    log = read_run_log(Path(path))
+    """Topics with message counts, duration, scenario and status of a run log.
+
+    ``recovery`` is the record ``log recover`` left in a recovered log (None
+    otherwise): its source, and the damage it dropped.
+    """
+    path = Path(path)
+    scan = checked_scan(path)
+    log = run_log_from_scan(path, scan)
     t = log.steps["t"]
     scenario = log.run.get("scenario", {})
+    recovery = next((m for _, _, m in scan.metadata if m.name == RECOVERY_RECORD), None)
     return {
-        "file": str(Path(path)),
+        "file": str(path),
         "scenario": scenario.get("name"),
         "seed": log.run.get("seed"),
         "plant": log.run.get("plant"),
@@ -39,21 +63,37 @@ def log_info(path: Path) -> dict[str, Any]:
         if log.n_steps
         else 0.0,
         "status": (log.result or {}).get("status", "unfinished (no result record)"),
+        "recovery": None
+        if recovery is None
+        else {k: json.loads(v) for k, v in recovery.metadata.items()},
     }
 
 
 def recover_log(path: Path, out: Path) -> dict[str, Any]:
-    """Copy every complete record of a cut-off log into a new, fully indexed file.
+    """Copy every record of a cut-off or damaged log that holds into a new, indexed file.
 
-    The source is scanned linearly from its start; the scan stops at the first
-    incomplete or corrupt record (the tail a crash or ``kill -9`` left). Schemas,
-    channels, metadata and the messages of every complete chunk are rewritten
-    with a summary and index, plus a ``recovery`` metadata record.
+    The source is read as :func:`co_sim.log.scan.scan_log` reads it: every
+    chunk whose CRC holds is kept, every other one is dropped, and a file that
+    ends early (the tail a crash or ``kill -9`` left) loses only that tail.
+    Schemas, channels, the metadata records and the kept chunks' messages are
+    rewritten with a summary and index, plus a :data:`RECOVERY_RECORD` record.
+    The source is never changed.
 
     Returns
     -------
     dict
-        Counts of what was recovered and why the scan stopped.
+        ``source``; ``messages`` and ``steps`` kept; ``last_step_time_s``;
+        ``scan_stopped_at`` (``"end of file"``, or where the source is cut off);
+        ``damage`` (every problem found, with where it is); ``dropped_chunks``
+        (the chunks not copied, with their byte and time ranges).
+
+    Raises
+    ------
+    LogError
+        If the source is not MCAP or holds no complete ``run`` record, or
+        ``out`` exists or is the source.
+    OutputError
+        If ``out`` cannot be written (nothing is left of it then).
     """
     path, out = Path(path), Path(out)
     check_mcap_file(path)
@@ -63,63 +103,57 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
     if out.resolve() == path.resolve():
         msg = "the recovered log must be written to a new file"
         raise LogError(msg)
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    metadata: list[Metadata] = []
-    messages: list[Message] = []
-    stopped = "end of file"
-    with open(path, "rb") as f:
-        reader = StreamReader(f, skip_magic=False)
-        try:
-            for record in reader.records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Metadata):
-                    metadata.append(record)
-                elif isinstance(record, Message):
-                    messages.append(record)
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            stopped = f"incomplete record ({type(exc).__name__}: {exc})"
-    names = [m.name for m in metadata]
-    if "run" not in names:
-        msg = f"{str(path)!r} holds no complete 'run' record: nothing to recover"
-        raise LogError(msg)
-    with open(out, "xb") as f:
-        writer = Writer(f, compression=CompressionType.ZSTD)
-        writer.start(profile="", library="odin-ftc-cosim")
-        schema_ids = {
-            sid: writer.register_schema(s.name, s.encoding, s.data) for sid, s in schemas.items()
-        }
-        channel_ids = {
-            cid: writer.register_channel(
-                c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), c.metadata
-            )
-            for cid, c in channels.items()
-        }
-        for record in metadata:
-            writer.add_metadata(record.name, dict(record.metadata))
-        kept = 0
-        for m in messages:
-            if m.channel_id in channel_ids:
-                writer.add_message(
-                    channel_ids[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence
-                )
-                kept += 1
-        step_channels = {cid for cid, c in channels.items() if c.topic == STEP_TOPIC}
-        steps = sum(1 for m in messages if m.channel_id in step_channels)
-        last_t = max((m.log_time for m in messages if m.channel_id in step_channels), default=None)
-        info = {
-            "source": str(path),
-            "messages": kept,
-            "steps": steps,
-            "last_step_time_s": None if last_t is None else last_t / 1e9,
-            "scan_stopped_at": stopped,
-        }
-        writer.add_metadata("recovery", {k: json.dumps(v) for k, v in info.items()})
-        writer.finish()
+    scan = scan_file(path)
+    metadata = [record for _, _, record in scan.metadata]
+    if RUN_RECORD not in [m.name for m in metadata]:
+        problems = "; ".join(scan.problems[:3])
+        msg = f"{str(path)!r} holds no complete {RUN_RECORD!r} record: nothing to recover"
+        raise LogError(msg + (f" ({problems})" if problems else ""))
+    messages = list(scan.messages())
+    step_times = [m.log_time for channel, m in messages if channel.topic == STEP_TOPIC]
+    info = {
+        "source": str(path),
+        "messages": len(messages),
+        "steps": len(step_times),
+        "last_step_time_s": max(step_times) / 1e9 if step_times else None,
+        "scan_stopped_at": scan.cut or "end of file",
+        "damage": scan.damage,
+        "dropped_chunks": scan.dropped_chunks(),
+    }
+    try:
+        with open(out, "xb") as f:
+            _write_recovered(f, scan, metadata, messages, info)
+    except BaseException as exc:
+        with suppress(OSError):
+            out.unlink()
+        if isinstance(exc, OSError):
+            raise output_error(out, exc) from None
+        raise
     return info
+
+
+def _write_recovered(f, scan, metadata, messages, info: dict[str, Any]) -> None:
+    """Write the recovered log into the open file ``f``."""
+    writer = Writer(f, compression=CompressionType.ZSTD)
+    writer.start(profile="", library=LIBRARY_NAME)
+    used = {channel.id for channel, _ in messages} | set(scan.channels)
+    schema_ids = {
+        sid: writer.register_schema(s.name, s.encoding, s.data)
+        for sid, s in sorted(scan.schemas.items())
+    }
+    channel_ids = {
+        cid: writer.register_channel(
+            c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), c.metadata
+        )
+        for cid, c in sorted(scan.channels.items())
+        if cid in used
+    }
+    for record in metadata:
+        writer.add_metadata(record.name, dict(record.metadata))
+    for channel, m in messages:
+        writer.add_message(channel_ids[channel.id], m.log_time, m.data, m.publish_time, m.sequence)
+    writer.add_metadata(RECOVERY_RECORD, {k: json.dumps(v) for k, v in info.items()})
+    writer.finish()
 
 
 def topic_file_name(topic: str) -> str:
@@ -141,56 +175,80 @@ def export_csv(path: Path, out_dir: Path) -> list[Path]:
     Array fields become one column per element, 1-based like the FMU's names
     (``eta_true_1`` .. ``eta_true_6``); JSON messages are flattened with dots
     (``translation.x``). Floats are written with ``repr`` so they read back
-    exactly. Existing CSV files are never overwritten.
-    """
-    from mcap.reader import make_reader
+    exactly. Existing CSV files are never overwritten; a CSV that cannot be
+    written whole is removed.
 
+    Raises
+    ------
+    LogError
+        If the log is damaged or not a run log, or a CSV file exists.
+    OutputError
+        If ``out_dir`` or a CSV file cannot be written.
+    """
     path, out_dir = Path(path), Path(out_dir)
-    read_run_log(path)  # validates the file, its run record and format version
-    out_dir.mkdir(parents=True, exist_ok=True)
+    scan = checked_scan(path)
+    run_log_from_scan(path, scan)  # validates its run record and format version
     step_columns = []
     for name, _, count in STEP_FIELDS:
         step_columns += [name] if count == 1 else [f"{name}_{i}" for i in range(1, count + 1)]
     rows: dict[str, list[dict[str, Any]]] = {}
-    with open(path, "rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages():
-            row: dict[str, Any] = {"log_time_ns": message.log_time}
-            if channel.topic == STEP_TOPIC:
-                record = decode_step(message.data)
-                for name, _, count in STEP_FIELDS:
-                    value = getattr(record, name)
-                    if count == 1:
-                        row[name] = value
-                    else:
-                        for i, v in enumerate(value, start=1):
-                            row[f"{name}_{i}"] = v.item()
-            elif channel.message_encoding == "json":
-                _flatten("", json.loads(message.data), row)
-            else:
-                continue
-            rows.setdefault(channel.topic, []).append(row)
+    for channel, message in in_time_order(scan.messages()):
+        row: dict[str, Any] = {"log_time_ns": message.log_time}
+        if channel.topic == STEP_TOPIC:
+            record = decode_step(message.data)
+            for name, _, count in STEP_FIELDS:
+                value = getattr(record, name)
+                if count == 1:
+                    row[name] = value
+                else:
+                    for i, v in enumerate(value, start=1):
+                        row[f"{name}_{i}"] = v.item()
+        elif channel.message_encoding == "json":
+            _flatten("", json.loads(message.data), row)
+        else:
+            continue
+        rows.setdefault(channel.topic, []).append(row)
     targets = {topic: out_dir / topic_file_name(topic) for topic in rows}
     existing = [str(p) for p in targets.values() if p.exists()]
     if existing:
         msg = f"refusing to overwrite existing CSV file(s): {', '.join(existing)}"
         raise LogError(msg)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise output_error(out_dir, exc, "create the directory") from None
     written = []
     for topic, topic_rows in rows.items():
         if topic == STEP_TOPIC:
             columns = ["log_time_ns", *step_columns]
         else:
             columns = list(dict.fromkeys(k for r in topic_rows for k in r))
-        with open(targets[topic], "x", newline="", encoding="utf-8") as f:
-            w = csv.DictWriter(f, fieldnames=columns)
-            w.writeheader()
-            for r in topic_rows:
-                w.writerow({k: repr(v) if isinstance(v, float) else v for k, v in r.items()})
+        _write_csv(targets[topic], columns, topic_rows)
         written.append(targets[topic])
     return written
 
 
-def _message_key(entry) -> tuple:
-    _schema, channel, message = entry
+def _write_csv(target: Path, columns: list[str], rows: list[dict[str, Any]]) -> None:
+    """One topic's CSV file, created new; removed again if it cannot be written whole."""
+    try:
+        f = open(target, "x", newline="", encoding="utf-8")  # noqa: SIM115 - closed below
+    except OSError as exc:
+        raise output_error(target, exc) from None
+    try:
+        with f:
+            w = csv.DictWriter(f, fieldnames=columns)
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: repr(v) if isinstance(v, float) else v for k, v in r.items()})
+    except BaseException as exc:
+        with suppress(OSError):
+            target.unlink()
+        if isinstance(exc, OSError):
+            raise output_error(target, exc) from None
+        raise
+
+
+def _message_key(channel, message) -> tuple:
     return (channel.topic, message.log_time, message.publish_time, message.sequence, message.data)
 
 
@@ -199,21 +257,21 @@ def first_message_difference(path_a: Path, path_b: Path) -> str | None:
 
     Messages are compared in file order by topic, log and publish time,
     sequence number and data: the metadata records (the ``run`` record names
-    the master and the FMUs' hashes) and the indexes are not compared.
-    """
-    from mcap.reader import make_reader
+    the master and the FMUs' hashes) and the indexes are not compared. Both
+    files are checked as :func:`co_sim.log.reader.read_run_log` checks a log.
 
-    with open(path_a, "rb") as fa, open(path_b, "rb") as fb:
-        pairs = zip_longest(
-            make_reader(fa).iter_messages(log_time_order=False),
-            make_reader(fb).iter_messages(log_time_order=False),
-        )
-        for i, (a, b) in enumerate(pairs):
-            if a is None or b is None:
-                longer = path_a if b is None else path_b
-                return f"{str(longer)!r} has more messages (the first {i} are equal)"
-            key_a, key_b = _message_key(a), _message_key(b)
-            if key_a != key_b:
-                what = "other data" if key_a[:2] == key_b[:2] else f"{key_b[0]} at {key_b[1]} ns"
-                return f"message {i}: {key_a[0]} at {key_a[1]} ns against {what}"
+    Raises
+    ------
+    LogError
+        If either file is damaged or cut off.
+    """
+    pairs = zip_longest(checked_scan(path_a).messages(), checked_scan(path_b).messages())
+    for i, (a, b) in enumerate(pairs):
+        if a is None or b is None:
+            longer = path_a if b is None else path_b
+            return f"{str(longer)!r} has more messages (the first {i} are equal)"
+        key_a, key_b = _message_key(*a), _message_key(*b)
+        if key_a != key_b:
+            what = "other data" if key_a[:2] == key_b[:2] else f"{key_b[0]} at {key_b[1]} ns"
+            return f"message {i}: {key_a[0]} at {key_a[1]} ns against {what}"
     return None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from contextlib import suppress
 from pathlib import Path
 from typing import IO, Any
 
@@ -29,6 +30,7 @@ from co_sim.log.schemas import (
     json_schema_bytes,
 )
 from co_sim.log.step_layout import step_messages
+from co_sim.outputs import OutputError, os_error_text, output_error
 
 __all__ = ["RunLogWriter", "LIBRARY_NAME"]
 
@@ -37,8 +39,9 @@ LIBRARY_NAME = "odin-ftc-cosim"
 
 
 def _metadata(values: dict[str, Any]) -> dict[str, str]:
-    """A dict as MCAP's string map: each value JSON-encoded with sorted keys."""
-    return {k: json.dumps(v, sort_keys=True) for k, v in values.items()}
+    """A dict as MCAP's string map: each value JSON-encoded with sorted keys (finite
+    numbers only: NaN and infinity are not JSON)."""
+    return {k: json.dumps(v, sort_keys=True, allow_nan=False) for k, v in values.items()}
 
 
 class RunLogWriter:
@@ -52,6 +55,11 @@ class RunLogWriter:
     loses at most that); within a chunk the messages are in time order: step
     ``k``'s scene and FDI events, its ``/odin/step`` message, then its ``/tf``
     pose. The writer must be closed with :meth:`close` (call it in a ``finally``).
+
+    When the file cannot be written (a full disk, ...), the writer closes it and
+    raises :class:`~co_sim.outputs.OutputError` saying how much of the log is on
+    disk for ``ftc-cosim log recover``; a file that holds no complete second is
+    removed. A writer whose :meth:`open` fails leaves no file.
 
     Parameters
     ----------
@@ -82,6 +90,7 @@ class RunLogWriter:
         self._run_record = run_record
         self._events: list[tuple[int, int, bytes]] = []  # (step, channel, data)
         self.steps_written = 0
+        self.steps_on_disk = 0  # steps of the chunks written out whole
 
     @property
     def is_open(self) -> bool:
@@ -89,8 +98,28 @@ class RunLogWriter:
         return self._writer is not None
 
     def open(self) -> RunLogWriter:
-        """Create the file, write the header, schemas, channels and ``run`` record."""
-        self._file = open(self.path, "xb")  # noqa: SIM115 - closed in close()
+        """Create the file, write the header, schemas, channels and ``run`` record.
+
+        Raises
+        ------
+        OutputError
+            If the file cannot be created (it exists, the directory is read-only, ...).
+        """
+        try:
+            self._file = open(self.path, "xb")  # noqa: SIM115 - closed in close()
+        except OSError as exc:
+            raise output_error(self.path, exc, "create the log") from None
+        try:
+            self._start()
+        except BaseException as exc:  # an interrupt or an error before any step: no log
+            self._abandon()
+            if isinstance(exc, OSError):
+                raise output_error(self.path, exc, "write the log") from None
+            raise
+        return self
+
+    def _start(self) -> None:
+        """Write the header, schemas, channels, ``run`` record and the world frame."""
         # BlockChunkWriter compresses every chunk with LZ4: a second's chunk takes
         # ~0.03 ms against zstd's ~0.2 ms (measured), a step's worth of time per
         # simulated second; Foxglove reads both.
@@ -111,7 +140,39 @@ class RunLogWriter:
         self._scene_channel = w.register_channel(SCENE_TOPIC, "json", scene_schema)
         w.add_metadata(RUN_RECORD, _metadata(self._run_record))
         w.add_message(self._tf_channel, 0, world_to_ned_transform())
-        return self
+
+    def _abandon(self) -> None:
+        """Close the file without writing more, and remove it if no chunk reached it."""
+        self._writer = None
+        if self._file is not None:
+            with suppress(OSError):  # flushing what is buffered may fail again
+                self._file.close()
+            self._file = None
+        if self.steps_on_disk == 0:
+            with suppress(OSError):
+                self.path.unlink()
+
+    def _failed(self, exc: OSError) -> OutputError:
+        """Abandon the file after a failed write; the error saying what is left of it."""
+        self._abandon()
+        if self.steps_on_disk:
+            kept = (
+                f"its first {self.steps_on_disk} steps (t < "
+                f"{self.steps_on_disk * self.period_ns / 1e9:g} s) are in it: "
+                f"'ftc-cosim log recover {self.path} -o FILE' rebuilds them into a new log"
+            )
+        else:
+            kept = "no step had reached it, so it is removed"
+        msg = f"cannot write the log {str(self.path)!r}: {os_error_text(exc)}; {kept}"
+        return OutputError(msg)
+
+    def _flush(self) -> None:
+        """End the chunk in progress and write it out."""
+        try:
+            self._writer.flush()
+        except OSError as exc:
+            raise self._failed(exc) from None
+        self.steps_on_disk = self.steps_written
 
     def write_steps(self, records: np.ndarray, stop: int) -> None:
         """Log the steps ``steps_written .. stop - 1``, rows of the run's step records.
@@ -149,7 +210,7 @@ class RunLogWriter:
             )
             self.steps_written = last
             if last % self.flush_every == 0:
-                w.flush()
+                self._flush()
 
     def _with_events(self, inserts: list, first: int, last: int) -> list:
         """Merge the queued events of steps ``first .. last - 1`` into ``inserts``:
@@ -213,16 +274,28 @@ class RunLogWriter:
             logged are dropped.
         stop : int
             One past the run's last step.
+
+        Raises
+        ------
+        OutputError
+            If the file cannot be written (see the class).
         """
-        if self._writer is not None:
-            try:
-                if records is not None:
-                    self.write_steps(records, stop)
-                if result is not None:
-                    self._writer.add_metadata(RESULT_RECORD, _metadata(result))
-                self._writer.finish()
-            finally:
+        if self._writer is None:
+            return
+        try:
+            if records is not None:
+                self.write_steps(records, stop)
+            if result is not None:
+                self._writer.add_metadata(RESULT_RECORD, _metadata(result))
+            self._writer.finish()
+            self._writer = None
+            self._file.close()
+            self._file = None
+        except OSError as exc:
+            raise self._failed(exc) from None
+        finally:
+            if self._writer is not None:  # interrupted: close what is there, unfinished
                 self._writer = None
-                if self._file is not None:
+                with suppress(OSError):
                     self._file.close()
-                    self._file = None
+                self._file = None
