@@ -178,7 +178,7 @@ def test_sigkill_run_is_recovered(fmu_env, tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    log = out / "log.mcap"
+    log = out / "log.mcap.part"  # a running log's name, kept by a killed run
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline:

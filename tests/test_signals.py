@@ -49,7 +49,7 @@ def test_a_signalled_run_closes_its_log_and_writes_its_summary(tmp_path, sig, co
     out = tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     proc = _start_long_run(out, env)
-    _wait_for_chunks(out / "log.mcap", proc)
+    _wait_for_chunks(out / "log.mcap.part", proc)  # the log is renamed once closed
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == code, stderr

@@ -11,18 +11,22 @@ reading ignores and appending cuts off, so an interrupted campaign resumes.
 from __future__ import annotations
 
 import csv
+import io
 import json
+import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Any
 
 from co_sim.errors import UsageError
+from co_sim.outputs import OutputError, os_error_text, output_error, write_file
 
 __all__ = [
     "CAMPAIGN_FORMAT_VERSION",
     "ROWS_FILE",
     "CSV_COLUMNS",
+    "finite",
     "read_rows",
     "resume_rows",
     "appending_rows",
@@ -54,9 +58,21 @@ CSV_COLUMNS = (
 """Columns of ``campaign.csv``; the error maxima are over ``t >= fault onset``."""
 
 
+def finite(value: Any) -> Any:
+    """``value`` with every float that is not finite replaced by None (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {k: finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite(v) for v in value]
+    return value
+
+
 def _line(record: Mapping[str, Any]) -> str:
-    """One line of the rows file: a JSON object with sorted keys."""
-    return json.dumps(record, sort_keys=True) + "\n"
+    """One line of the rows file: a JSON object with sorted keys, finite numbers only
+    (a non-finite one, which a row's status explains, is written as null)."""
+    return json.dumps(finite(record), sort_keys=True, allow_nan=False) + "\n"
 
 
 def read_rows(path: Path) -> tuple[dict[str, Any] | None, dict[str, dict[str, Any]]]:
@@ -130,24 +146,46 @@ def appending_rows(
     A new file starts with the ``identity`` header; an existing one first loses
     a partial last line (a killed write). ``append`` writes one row and flushes
     it, so a finished run is on disk before the next one is reported.
+
+    Raises
+    ------
+    OutputError
+        If the file cannot be written (a new one is then removed, so no empty
+        rows file is left); the rows already in it stay for a rerun to resume.
     """
     path = Path(path)
-    if path.exists():
-        with open(path, "rb+") as f:
-            data = f.read()
-            end = data.rfind(b"\n") + 1
-            if end < len(data):
-                f.truncate(end)
-    else:
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(_line({"header": identity}))
-    with open(path, "a", encoding="utf-8") as f:
+    try:
+        if path.exists():
+            with open(path, "rb+") as f:
+                data = f.read()
+                end = data.rfind(b"\n") + 1
+                if end < len(data):
+                    f.truncate(end)
+        else:
+            write_file(path, _line({"header": identity}))
+        f = open(path, "a", encoding="utf-8")  # noqa: SIM115 - closed below
+    except OSError as exc:
+        raise output_error(path, exc) from None
+    count = [0]
 
-        def append(row: Mapping[str, Any]) -> None:
+    def append(row: Mapping[str, Any]) -> None:
+        try:
             f.write(_line({"row": row}))
             f.flush()
+        except OSError as exc:
+            msg = (
+                f"cannot append a row to {str(path)!r}: {os_error_text(exc)}; the rows "
+                f"finished before ({count[0]} this time) are in it: run the same command "
+                "again to resume"
+            )
+            raise OutputError(msg) from None
+        count[0] += 1
 
+    try:
         yield append
+    finally:
+        with suppress(OSError):  # a full disk: what is in the file is what was flushed
+            f.close()
 
 
 def _csv_value(column: str, row: Mapping[str, Any]) -> str:
@@ -175,10 +213,11 @@ def write_csv(rows: Iterable[Mapping[str, Any]], path: Path) -> Path:
     Lists are space-separated (``faults`` ``"1 8"``, ``held_dofs`` ``"x y z yaw"``);
     ``detected_at_s`` pairs each faulty thruster with its detection time
     (``"1:12.03 8:12.15"``, ``-`` if undetected, empty for oracle methods).
+    The file is written whole or not at all (:func:`co_sim.outputs.write_file`).
     """
-    with open(path, "w", encoding="utf-8", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(CSV_COLUMNS)
-        for row in rows:
-            writer.writerow([_csv_value(column, row) for column in CSV_COLUMNS])
-    return Path(path)
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(CSV_COLUMNS)
+    for row in rows:
+        writer.writerow([_csv_value(column, row) for column in CSV_COLUMNS])
+    return write_file(Path(path), text.getvalue())

@@ -22,11 +22,12 @@ from co_sim.campaign.rows import (
     CAMPAIGN_FORMAT_VERSION,
     ROWS_FILE,
     appending_rows,
+    finite,
     resume_rows,
     write_csv,
 )
 from co_sim.campaign.task import failed_row, run_task
-from co_sim.outputs import prepare_output_dir
+from co_sim.outputs import output_error, output_lock, prepare_output_dir, write_file
 
 __all__ = [
     "SUMMARY_FILE",
@@ -129,10 +130,18 @@ def run_campaign(
     -------
     CampaignResult
 
+    The campaign holds ``out_dir`` (:func:`co_sim.outputs.output_lock`) from
+    start to end, so two campaigns never write into one directory; its outputs
+    are each written whole (:func:`co_sim.outputs.write_file`).
+
     Raises
     ------
     UsageError
         For a finished campaign without ``force``, or rows of a different identity.
+    OutputLockedError
+        If another command is writing into ``out_dir``.
+    OutputError
+        If a file cannot be written; the rows already on disk stay for a rerun.
     KeyboardInterrupt
         Propagated after the finished rows are on disk (a rerun resumes).
     """
@@ -141,6 +150,19 @@ def run_campaign(
         from co_sim.campaign.executors import LocalPoolExecutor
 
         executor = LocalPoolExecutor()
+    with output_lock(out_dir, "campaign"):
+        return _run_into(plan, out_dir, executor, force, figure, progress)
+
+
+def _run_into(
+    plan: CampaignPlan,
+    out_dir: Path,
+    executor,
+    force: bool,
+    figure: bool,
+    progress: Callable[[int, int], None] | None,
+) -> CampaignResult:
+    """:func:`run_campaign` once ``out_dir`` is held."""
     prepare_output_dir(out_dir, (ROWS_FILE, *OUTPUT_FILES), force, "campaign", finished=_finished)
     done = resume_rows(out_dir / ROWS_FILE, plan.identity)
     wanted = set(plan.keys)
@@ -230,10 +252,12 @@ def _write_outputs(
     }
     paths["csv"] = write_csv(result.rows, out_dir / CSV_FILE)
     if figure:
-        paths["figure"] = plot_campaign(result.rows, result.totals, out_dir / FIGURE_FILE)
+        try:
+            paths["figure"] = plot_campaign(result.rows, result.totals, out_dir / FIGURE_FILE)
+        except OSError as exc:
+            (out_dir / FIGURE_FILE).unlink(missing_ok=True)
+            raise output_error(out_dir / FIGURE_FILE, exc) from None
     # the summary last: its presence with complete = true marks a finished campaign
-    paths["json"] = out_dir / SUMMARY_FILE
-    with open(paths["json"], "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, sort_keys=True)
-        f.write("\n")
+    text = json.dumps(finite(summary), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    paths["json"] = write_file(out_dir / SUMMARY_FILE, text)
     return paths

@@ -134,21 +134,22 @@ def run(args: argparse.Namespace) -> int:
         disagreements,
         write_analysis,
     )
-    from co_sim.outputs import fresh_dir, prepare_output_dir
+    from co_sim.outputs import fresh_dir, output_lock, prepare_output_dir
 
     scenario, eta0 = resolve_analysis_scenario(args)
     out_dir = (
         args.out if args.out is not None else fresh_dir(Path("runs") / f"analyze-{scenario.name}")
     )
-    prepare_output_dir(out_dir, OUTPUT_FILES, args.force, "analysis")
-    analysis = analyze_scenario(
-        scenario,
-        eta0,
-        plant=args.plant,
-        fmi_version=args.fmi_version,
-        confirm_bounds=not args.no_confirm,
-    )
-    write_analysis(analysis, out_dir)
+    with output_lock(out_dir, "analyze"):
+        prepare_output_dir(out_dir, OUTPUT_FILES, args.force, "analysis")
+        analysis = analyze_scenario(
+            scenario,
+            eta0,
+            plant=args.plant,
+            fmi_version=args.fmi_version,
+            confirm_bounds=not args.no_confirm,
+        )
+        write_analysis(analysis, out_dir)
     _print_summary(analysis, out_dir)
     disagreeing = disagreements(analysis)
     if disagreeing:

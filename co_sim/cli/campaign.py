@@ -18,8 +18,8 @@ from co_sim.campaign.plan import (
 )
 from co_sim.campaign.rows import ROWS_FILE
 from co_sim.campaign.runner import FIGURE_FILE, CampaignResult, run_campaign
+from co_sim.cli.run import read_scenario
 from co_sim.cli.types import int_at_least, seconds
-from co_sim.scenario.spec import load_scenario
 from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
 
 __all__ = ["configure", "run", "DEFAULT_OUT"]
@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``ftc-cosim campaign``; exit 0 when every run has a row, 1 if some were lost."""
     from co_sim.campaign.executors import campaign_executor
 
-    base = load_scenario(args.scenario)
+    base = read_scenario(args.scenario)
     executor = campaign_executor(args.dask, args.workers)
     fmu = campaign_fmu(args.fmu, args.fmi_version)
     plan = plan_campaign(

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
+from co_sim.outputs import output_error, write_file
 from co_sim.run.names import FMU_PLANT
 from co_sim.run.replay import log_scenario, provenance_notes, replay_commands, thrust_statistics
 from ftc_component.allocation import ALLOCATOR_NAMES
@@ -76,7 +77,10 @@ def _out_dir(args: argparse.Namespace, default_name: str) -> Path:
     if out.exists() and any(out.iterdir()):
         msg = f"output directory {str(out)!r} is not empty; choose another --out"
         raise UsageError(msg)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise output_error(out, exc, "create the output directory") from None
     return out
 
 
@@ -110,9 +114,7 @@ def _what_if(log, args: argparse.Namespace) -> int:
         },
     }
     out = _out_dir(args, "what_if")
-    with open(out / _COMPARISON_FILE, "x", encoding="utf-8") as f:
-        json.dump(comparison, f, indent=2)
-        f.write("\n")
+    write_file(out / _COMPARISON_FILE, json.dumps(comparison, indent=2) + "\n")
     _plot_what_if(
         out / _COMPARISON_FIGURE,
         t,
@@ -141,8 +143,13 @@ def _plot_what_if(path, t, original, what_if, new_name, old_name) -> None:
     axes[0, 0].legend(loc="best", fontsize=8)
     fig.suptitle("Thruster commands on the logged measurement stream (open loop)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        Path(path).unlink(missing_ok=True)
+        raise output_error(path, exc) from None
+    finally:
+        plt.close(fig)
 
 
 def _closed_loop(log, args: argparse.Namespace) -> int:
@@ -158,9 +165,7 @@ def _closed_loop(log, args: argparse.Namespace) -> int:
     for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
         print(f"note: {note}", file=sys.stderr)
     report = rerun_closed_loop(args.log, log, out, fmu_path)
-    with open(out / _CLOSED_LOOP_FILE, "x", encoding="utf-8") as f:
-        json.dump(report, f, indent=2)
-        f.write("\n")
+    write_file(out / _CLOSED_LOOP_FILE, json.dumps(report, indent=2) + "\n")
     print(json.dumps(report, indent=2))
     return 0 if report["identical"] else 1
 

@@ -7,14 +7,14 @@ import sys
 from pathlib import Path
 
 from co_sim.cli.types import int_at_least, seconds
-from co_sim.errors import UsageError
-from co_sim.outputs import fresh_dir
+from co_sim.errors import ScenarioError, UsageError
+from co_sim.outputs import fresh_dir, os_error_text
 from co_sim.run.directory import OSP_DIR, plot_runs_together, run_to_directory
 from co_sim.run.names import FMU_PLANT, MASTERS, NATIVE_MASTER, PLANT_KINDS
 from co_sim.scenario.spec import FAULT_BELIEFS, Scenario, load_scenario
 from ftc_component.allocation import ALLOCATOR_NAMES
 
-__all__ = ["configure", "run", "add_scenario_options", "resolve_scenario"]
+__all__ = ["configure", "run", "add_scenario_options", "read_scenario", "resolve_scenario"]
 
 _RUNS_DIR = Path("runs")
 """Where runs go without ``--out``: ``runs/<scenario>``, a fresh one each time."""
@@ -73,9 +73,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def read_scenario(spec: str) -> Scenario:
+    """:func:`~co_sim.scenario.spec.load_scenario`, with an OS error (a directory
+    the user may not enter) as a :class:`~co_sim.errors.ScenarioError` naming the file."""
+    try:
+        return load_scenario(spec)
+    except OSError as exc:
+        msg = f"cannot read scenario file {spec!r}: {os_error_text(exc)}"
+        raise ScenarioError(msg) from None
+
+
 def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
     """Load a scenario and apply the command-line overrides (validated again)."""
-    scenario = load_scenario(spec)
+    scenario = read_scenario(spec)
     changes: dict = {}
     if getattr(args, "seed", None) is not None:
         changes["seed"] = args.seed
@@ -97,7 +107,7 @@ def _report(result, out_dir: Path) -> None:
     s = result.summary
     # the status's first word here; a stopped run's full reason goes to stderr
     line = f"{s['scenario']}: {result.status.split(':')[0]}, {result.steps} steps"
-    if "position_error_rms_m" in s:
+    if s.get("position_error_rms_m") is not None and s.get("attitude_error_rms_deg") is not None:
         line += (
             f", position error RMS {s['position_error_rms_m'] * 1e3:.2f} mm"
             f" (max {s['position_error_max_m'] * 1e3:.2f} mm),"

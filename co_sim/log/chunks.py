@@ -47,9 +47,12 @@ def _record_bytes(record: McapRecord) -> bytes:
     return builder.end()
 
 
-def _message_record(channel_id: int, log_time: int, data: bytes, sequence: int) -> bytes:
+def _message_record(
+    channel_id: int, log_time: int, data: bytes, sequence: int, publish_time: int | None = None
+) -> bytes:
+    publish = log_time if publish_time is None else publish_time
     header = _MESSAGE_HEADER.pack(
-        Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, sequence, log_time, log_time
+        Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, sequence, log_time, publish
     )
     return header + data
 
@@ -128,20 +131,26 @@ class BlockChunkWriter:
         self._write(MCAP0_MAGIC + _record_bytes(Header(profile, library)))
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
-        """Register a schema (recorded in the first chunk); returns its id."""
+        """Register a schema (recorded in the chunk in progress); returns its id."""
         schema = Schema(id=len(self._schemas) + 1, data=data, encoding=encoding, name=name)
         self._schemas.append(schema)
         self._chunk.add_bytes(_record_bytes(schema))
         return schema.id
 
-    def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
-        """Register a channel (recorded in the first chunk); returns its id."""
+    def register_channel(
+        self,
+        topic: str,
+        message_encoding: str,
+        schema_id: int,
+        metadata: dict[str, str] | None = None,
+    ) -> int:
+        """Register a channel (recorded in the chunk in progress); returns its id."""
         channel = Channel(
             id=len(self._channels) + 1,
             topic=topic,
             message_encoding=message_encoding,
             schema_id=schema_id,
-            metadata={},
+            metadata=dict(metadata or {}),
         )
         self._channels.append(channel)
         self._chunk.add_bytes(_record_bytes(channel))
@@ -156,10 +165,17 @@ class BlockChunkWriter:
         self._metadata_count += 1
         self._write(record)
 
-    def add_message(self, channel_id: int, log_time: int, data: bytes, sequence: int = 0) -> None:
-        """Add one message to the chunk (``publish_time`` = ``log_time``, ns)."""
+    def add_message(
+        self,
+        channel_id: int,
+        log_time: int,
+        data: bytes,
+        sequence: int = 0,
+        publish_time: int | None = None,
+    ) -> None:
+        """Add one message to the chunk (times in ns; ``publish_time`` defaults to ``log_time``)."""
         offset = np.array([self._chunk.size], dtype=np.uint64)
-        self._chunk.add_bytes(_message_record(channel_id, log_time, data, sequence))
+        self._chunk.add_bytes(_message_record(channel_id, log_time, data, sequence, publish_time))
         self._note(channel_id, np.array([log_time], dtype=np.uint64), offset)
 
     def add_message_block(

@@ -54,24 +54,37 @@ class RunLog:
         return int(self.run.get(COMMAND_DELAY_KEY, 0))
 
 
-def check_mcap_file(path: Path) -> None:
-    """Raise :class:`LogError` unless ``path`` is a file that starts with MCAP's magic."""
+def _log_bytes(path: Path, size: int | None = None) -> bytes:
+    """The first ``size`` bytes (all when None) of the MCAP file at ``path``.
+
+    Raises
+    ------
+    LogError
+        If ``path`` is a directory, is missing or unreadable, or does not start
+        with MCAP's magic.
+    """
     path = Path(path)
-    if path.is_dir():
-        msg = f"{str(path)!r} is a directory, not a log file (a run's log is DIR/log.mcap)"
-        raise LogError(msg)
-    if not path.is_file():
-        msg = f"log file {str(path)!r} does not exist"
-        raise LogError(msg)
     try:
         with open(path, "rb") as f:
-            head = f.read(len(MCAP_MAGIC))
-    except OSError as exc:
-        msg = f"cannot read log file {str(path)!r}: {exc.strerror}"
+            data = f.read() if size is None else f.read(size)
+    except IsADirectoryError:
+        msg = f"{str(path)!r} is a directory, not a log file (a run's log is DIR/log.mcap)"
         raise LogError(msg) from None
-    if head != MCAP_MAGIC:
+    except FileNotFoundError:
+        msg = f"log file {str(path)!r} does not exist"
+        raise LogError(msg) from None
+    except OSError as exc:
+        msg = f"cannot read log file {str(path)!r}: {exc.strerror or exc}"
+        raise LogError(msg) from None
+    if data[: len(MCAP_MAGIC)] != MCAP_MAGIC:
         msg = f"{str(path)!r} is not an MCAP file (no MCAP magic at its start)"
         raise LogError(msg)
+    return data
+
+
+def check_mcap_file(path: Path) -> None:
+    """Raise :class:`LogError` unless ``path`` is a file that starts with MCAP's magic."""
+    _log_bytes(path, len(MCAP_MAGIC))
 
 
 def scan_file(path: Path) -> LogScan:
@@ -85,14 +98,7 @@ def scan_file(path: Path) -> LogScan:
     LogError
         If the file is missing, unreadable or not MCAP.
     """
-    path = Path(path)
-    check_mcap_file(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        msg = f"cannot read log file {str(path)!r}: {exc.strerror}"
-        raise LogError(msg) from None
-    return scan_log(data)
+    return scan_log(_log_bytes(path))
 
 
 def _problems_message(path: Path, scan: LogScan) -> str:

@@ -52,6 +52,7 @@ MCAP_MAGIC = MCAP0_MAGIC
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length of what follows
 _MESSAGE_FIELDS = struct.Struct("<HIQQ")  # channel id, sequence, log and publish time
 _FOOTER_FIELDS = struct.Struct("<QQI")  # summary start, summary offset start, summary CRC
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 _FOOTER_RECORD = _RECORD_HEAD.size + _FOOTER_FIELDS.size
 _DATA_END_RECORD = _RECORD_HEAD.size + 4
 _MAX_UNCOMPRESSED = 1 << 32
@@ -115,21 +116,24 @@ class _Fields:
         return fmt.unpack_from(self.buf, self._take(fmt.size))
 
     def u16(self) -> int:
-        return struct.unpack_from("<H", self.buf, self._take(2))[0]
+        return _U16.unpack_from(self.buf, self._take(2))[0]
 
     def u32(self) -> int:
-        return struct.unpack_from("<I", self.buf, self._take(4))[0]
+        return _U32.unpack_from(self.buf, self._take(4))[0]
 
     def u64(self) -> int:
-        return struct.unpack_from("<Q", self.buf, self._take(8))[0]
+        return _U64.unpack_from(self.buf, self._take(8))[0]
 
     def raw(self, n: int) -> bytes:
         start = self._take(n)
         return bytes(self.buf[start : start + n])
 
     def string(self) -> str:
+        start = self._take(4)
+        n = _U32.unpack_from(self.buf, start)[0]
+        start = self._take(n)
         try:
-            return self.raw(self.u32()).decode("utf-8")
+            return str(self.buf[start : start + n], "utf-8")
         except UnicodeDecodeError:
             raise _Malformed("a string is not UTF-8") from None
 
@@ -694,6 +698,10 @@ class _Scanner:
                     elif opcode == Opcode.DATA_END:
                         self.data_end(pos, f)
                         section = "summary"
+                        if self.trusted is not None and end == self.trusted.start:
+                            # the summary read (and its CRC checked) already: on to the footer
+                            self.summary = self.trusted
+                            nxt = size - len(MCAP_MAGIC) - _FOOTER_RECORD
                     elif opcode == Opcode.FOOTER:
                         self.footer(pos, f)
                         break

@@ -9,16 +9,15 @@ from itertools import zip_longest
 from pathlib import Path
 from typing import Any
 
-from mcap.writer import CompressionType, Writer
-
 from co_sim.errors import LogError
+from co_sim.log.chunks import BlockChunkWriter
 from co_sim.log.reader import (
-    check_mcap_file,
     checked_scan,
     in_time_order,
     run_log_from_scan,
     scan_file,
 )
+from co_sim.log.scan import LogScan
 from co_sim.log.schemas import RUN_RECORD, STEP_TOPIC
 from co_sim.log.step_layout import STEP_FIELDS, decode_step
 from co_sim.log.writer import LIBRARY_NAME
@@ -76,7 +75,8 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
     chunk whose CRC holds is kept, every other one is dropped, and a file that
     ends early (the tail a crash or ``kill -9`` left) loses only that tail.
     Schemas, channels, the metadata records and the kept chunks' messages are
-    rewritten with a summary and index, plus a :data:`RECOVERY_RECORD` record.
+    rewritten, one LZ4 chunk per kept chunk, with a summary and index, plus a
+    :data:`RECOVERY_RECORD` record.
     The source is never changed.
 
     Returns
@@ -96,14 +96,13 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
         If ``out`` cannot be written (nothing is left of it then).
     """
     path, out = Path(path), Path(out)
-    check_mcap_file(path)
     if out.exists():
         msg = f"output {str(out)!r} exists; recover never overwrites a file"
         raise LogError(msg)
     if out.resolve() == path.resolve():
         msg = "the recovered log must be written to a new file"
         raise LogError(msg)
-    scan = scan_file(path)
+    scan = scan_file(path)  # a missing or foreign file is refused here
     metadata = [record for _, _, record in scan.metadata]
     if RUN_RECORD not in [m.name for m in metadata]:
         problems = "; ".join(scan.problems[:3])
@@ -122,7 +121,7 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
     }
     try:
         with open(out, "xb") as f:
-            _write_recovered(f, scan, metadata, messages, info)
+            _write_recovered(f, scan, metadata, info)
     except BaseException as exc:
         with suppress(OSError):
             out.unlink()
@@ -132,11 +131,10 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
     return info
 
 
-def _write_recovered(f, scan, metadata, messages, info: dict[str, Any]) -> None:
-    """Write the recovered log into the open file ``f``."""
-    writer = Writer(f, compression=CompressionType.ZSTD)
+def _write_recovered(f, scan: LogScan, metadata: list, info: dict[str, Any]) -> None:
+    """Write the recovered log into the open file ``f``: one chunk per intact source chunk."""
+    writer = BlockChunkWriter(f)
     writer.start(profile="", library=LIBRARY_NAME)
-    used = {channel.id for channel, _ in messages} | set(scan.channels)
     schema_ids = {
         sid: writer.register_schema(s.name, s.encoding, s.data)
         for sid, s in sorted(scan.schemas.items())
@@ -146,12 +144,18 @@ def _write_recovered(f, scan, metadata, messages, info: dict[str, Any]) -> None:
             c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), c.metadata
         )
         for cid, c in sorted(scan.channels.items())
-        if cid in used
     }
     for record in metadata:
         writer.add_metadata(record.name, dict(record.metadata))
-    for channel, m in messages:
-        writer.add_message(channel_ids[channel.id], m.log_time, m.data, m.publish_time, m.sequence)
+    for chunk in scan.chunks:
+        if not chunk.intact:
+            continue
+        for m in chunk.messages:
+            if m.channel_id in channel_ids:
+                writer.add_message(
+                    channel_ids[m.channel_id], m.log_time, m.data, m.sequence, m.publish_time
+                )
+        writer.flush()
     writer.add_metadata(RECOVERY_RECORD, {k: json.dumps(v) for k, v in info.items()})
     writer.finish()
 

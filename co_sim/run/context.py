@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from time import perf_counter
 from typing import Any
@@ -27,7 +28,37 @@ from co_sim.scenario.spec import Scenario
 from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.parameters import N_THRUSTERS
 
-__all__ = ["RunContext", "NativeRun", "open_plant"]
+__all__ = ["RunContext", "NativeRun", "open_plant", "refuse_non_finite"]
+
+
+def refuse_non_finite(status: str, stats: dict[str, Any]) -> str:
+    """A run's status once its statistics are checked: NaN and infinity are not results.
+
+    Each statistic that is not finite (a state so large that its square
+    overflows, say) is replaced in ``stats`` by None, and a run that would
+    otherwise count as completed gets the status ``plant_error: ...`` naming
+    them; any other status is kept.
+
+    Parameters
+    ----------
+    status : str
+        The master's status for the run.
+    stats : dict
+        :func:`co_sim.run.result.summarize_errors`, changed in place.
+    """
+    bad = [
+        name
+        for name, value in stats.items()
+        if not all(math.isfinite(v) for v in np.ravel(np.asarray(value, dtype=float)))
+    ]
+    for name in bad:
+        stats[name] = None
+    if bad and status == "completed":
+        status = (
+            f"plant_error: non-finite result ({', '.join(bad)}): the vehicle's state or the "
+            "thrust commands left the range of floating-point numbers"
+        )
+    return status
 
 
 def open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0):
@@ -109,13 +140,16 @@ class RunContext:
         self.summary_extra: dict[str, Any] = {}
         self.arrays: dict[str, np.ndarray] = {}
         self.stats: dict[str, Any] = {}
+        self.status: str | None = None  # the final status, set by finish()
         self.log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
 
     def finish(self, status: str, done: int) -> float:
         """Take the arrays and statistics of steps ``0 .. done - 1`` and close the log.
 
         Steps the master has not logged yet are logged first; the ``result``
-        record holds ``status``, ``done``, the statistics and the detection times.
+        record holds the status, ``done``, the statistics and the detection
+        times. The status is ``status`` unless the statistics are not finite
+        (:func:`refuse_non_finite`); :attr:`status` holds it.
 
         Returns
         -------
@@ -123,7 +157,9 @@ class RunContext:
             Wall time spent finishing the log (s): loop work (SPEC sec. 7).
         """
         self.arrays = step_arrays(self.records[:done])
-        self.stats = summarize_errors(self.scenario, self.arrays, done)
+        with np.errstate(over="ignore", invalid="ignore"):  # refused just below
+            self.stats = summarize_errors(self.scenario, self.arrays, done)
+        self.status = status = refuse_non_finite(status, self.stats)
         if self.log is None:
             return 0.0
         start = perf_counter()
@@ -137,7 +173,11 @@ class RunContext:
         return perf_counter() - start
 
     def result(self, status: str, done: int, wall: float) -> RunResult:
-        """The run's outcome after :meth:`finish`: arrays, statistics and summary."""
+        """The run's outcome after :meth:`finish`: arrays, statistics and summary.
+
+        ``status`` is the master's; the one :meth:`finish` settled on wins.
+        """
+        status = self.status if self.status is not None else status
         summary = run_summary(
             self.scenario,
             done=done,

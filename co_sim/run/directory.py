@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
+from contextlib import suppress
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from co_sim.errors import UsageError
-from co_sim.outputs import prepare_output_dir
+from co_sim.errors import LogError, UsageError
+from co_sim.log.reader import scan_file
+from co_sim.outputs import (
+    output_error,
+    output_lock,
+    part_path,
+    prepare_output_dir,
+    write_file,
+)
 from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
 from co_sim.scenario.spec import Scenario
 
@@ -32,6 +41,8 @@ OSP_DIR = "osp"
 """Where ``--master libcosim`` exports the OSP system it runs."""
 OUTPUT_FILES = (SUMMARY_FILE, LOG_FILE)
 """Files a run writes besides its figures; an existing one is never overwritten silently."""
+_EARLIER_FILES = (*OUTPUT_FILES, *(part_path(Path(name)).name for name in OUTPUT_FILES))
+"""What an earlier run may have left: its outputs, or the part files of one that was killed."""
 
 
 def _progress_bar(total: int, label: str):
@@ -87,17 +98,63 @@ def run_to_directory(
         ``"libcosim"`` exports the OSP system into ``out_dir/osp`` and runs it in
         libcosim (:func:`co_sim.run.libcosim.simulate_libcosim`; FMI 2.0 FMU plant only).
 
+    The run holds ``out_dir`` (:func:`co_sim.outputs.output_lock`) from start to
+    end, so two runs never write into one directory. The log is written as
+    ``log.mcap.part`` and renamed once closed, the summary written whole last:
+    a run that fails or is interrupted before its first step leaves no log, and
+    one that fails later (a full disk) leaves the part log, which
+    ``ftc-cosim log recover`` reads.
+
     Raises
     ------
     UsageError
         For libcosim with another plant, or outputs of an earlier run without ``force``.
+    OutputLockedError
+        If another command is writing into ``out_dir``.
+    OutputError
+        If ``out_dir`` or a file in it cannot be written (the message says what
+        of the log is left).
     """
-    from co_sim.run.master import simulate
-
     if master == LIBCOSIM_MASTER and (plant != FMU_PLANT or fmi_version != 2):
         msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
         raise UsageError(msg)
-    prepare_output_dir(out_dir, OUTPUT_FILES, force, "run")
+    with output_lock(out_dir, "run"):
+        prepare_output_dir(out_dir, _EARLIER_FILES, force, "run")
+        return _run_into(
+            scenario,
+            out_dir,
+            plant=plant,
+            fmi_version=fmi_version,
+            figures=figures,
+            show_progress=show_progress,
+            master=master,
+        )
+
+
+def _holds_no_step(log: Path) -> bool:
+    """Whether ``log`` is missing, or holds no intact chunk (so no step to recover)."""
+    if not log.exists():
+        return True
+    try:
+        return not any(c.intact for c in scan_file(log).chunks)
+    except LogError:
+        return True
+
+
+def _run_into(
+    scenario: Scenario,
+    out_dir: Path,
+    *,
+    plant: str,
+    fmi_version: int,
+    figures: bool,
+    show_progress: bool,
+    master: str,
+) -> RunResult:
+    """:func:`run_to_directory` once ``out_dir`` is held and prepared."""
+    from co_sim.run.master import simulate
+
+    log_part = part_path(out_dir / LOG_FILE)
     fmu_path = None
     if plant == FMU_PLANT:
         from co_sim.fmu.build import ensure_fmu
@@ -108,26 +165,38 @@ def run_to_directory(
         from co_sim.run.libcosim import load_libcosim
 
         load_libcosim()  # a missing extra fails before the export
-        export_system(scenario, out_dir / OSP_DIR, plant_fmu=fmu_path)
+        try:
+            export_system(scenario, out_dir / OSP_DIR, plant_fmu=fmu_path)
+        except OSError as exc:
+            raise output_error(out_dir / OSP_DIR, exc, "export the OSP system into") from None
     bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
     try:
         if master == LIBCOSIM_MASTER:
             from co_sim.run.libcosim import simulate_libcosim
 
-            result = simulate_libcosim(
-                scenario, out_dir / OSP_DIR, log_path=out_dir / LOG_FILE, progress=update
-            )
+            system = out_dir / OSP_DIR
+            result = simulate_libcosim(scenario, system, log_path=log_part, progress=update)
         else:
             result = simulate(
                 scenario,
                 plant=plant,
                 fmu_path=fmu_path,
-                log_path=out_dir / LOG_FILE,
+                log_path=log_part,
                 progress=update,
             )
+    except BaseException:
+        # interrupted or failed before the log held a step: nothing is left of the run
+        if _holds_no_step(log_part):
+            with suppress(OSError):
+                log_part.unlink()
+        raise
     finally:
         if bar is not None:
             bar.close()
+    try:
+        os.replace(log_part, out_dir / LOG_FILE)
+    except OSError as exc:
+        raise output_error(out_dir / LOG_FILE, exc, "rename the finished log to") from None
     summary = dict(result.summary)
     summary["master"] = master
     summary["log"] = LOG_FILE
@@ -136,13 +205,15 @@ def run_to_directory(
 
         arr = {key: value[: result.steps] for key, value in result.arrays.items()}
         onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
-        paths = write_run_figures(
-            out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
-        )
+        try:
+            paths = write_run_figures(
+                out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
+            )
+        except OSError as exc:
+            raise output_error(out_dir, exc, "draw the figures into") from None
         summary["figures"] = [p.name for p in paths]
-    with open(out_dir / SUMMARY_FILE, "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, sort_keys=True)
-        f.write("\n")
+    text = json.dumps(summary, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    write_file(out_dir / SUMMARY_FILE, text)
     return result
 
 
