@@ -11,7 +11,6 @@ against does not come from the code under test.
 from __future__ import annotations
 
 import struct
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,7 +226,8 @@ def test_a_log_cut_at_any_byte_is_recovered_up_to_its_last_complete_chunk(
 def test_a_stub_of_a_log_is_refused_with_a_message(short_log, tmp_path, capsys, size):
     path = tmp_path / "stub.mcap"
     path.write_bytes(short_log["data"][:size])
-    for argv in (["log", "info", str(path)], ["log", "recover", str(path), "-o", str(tmp_path / "r")]):
+    recover = ["log", "recover", str(path), "-o", str(tmp_path / "r")]
+    for argv in (["log", "info", str(path)], recover):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert "Traceback" not in err
