@@ -141,6 +141,12 @@ class RunLogWriter:
         w.add_metadata(RUN_RECORD, _metadata(self._run_record))
         w.add_message(self._tf_channel, 0, world_to_ned_transform())
 
+    def __del__(self) -> None:
+        # dropped open (an interrupt between opening the log and the master's loop):
+        # close the file as a failed write would, so no unfinished stub is left
+        if getattr(self, "_file", None) is not None:
+            self._abandon()
+
     def _abandon(self) -> None:
         """Close the file without writing more, and remove it if no chunk reached it."""
         self._writer = None
