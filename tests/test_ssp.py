@@ -538,3 +538,66 @@ def test_export_system_refuses_incomplete_requests(argv, match, capsys, tmp_path
     assert main(argv) == 2
     assert re.search(match, capsys.readouterr().err)
     assert list(tmp_path.iterdir()) == []
+
+
+# --- the run command on a package ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cli_package(tmp_path_factory):
+    from co_sim.cli import main
+
+    target = tmp_path_factory.mktemp("cli-ssp") / "system.ssp"
+    assert main(["export-system", "--format", "ssp", "case1", "case2", "-o", str(target)]) == 0
+    return target
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("master", ["fmpy", "libcosim"])
+def test_run_writes_a_packages_parameter_set_like_a_scenario(cli_package, tmp_path, master):
+    from co_sim.cli import main
+
+    out = tmp_path / master
+    argv = ["run", str(cli_package), "--parameter-set", "case2", "--master", master]
+    assert main([*argv, "--no-figures", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    assert summary["scenario"] == "case2"
+    assert summary["master"] == master
+    assert summary["position_error_rms_m"] < 0.012
+    log = read_run_log(out / "log.mcap")
+    after = log.steps["t"] >= 12.01
+    assert np.all(log.steps["thrust"][after][:, [0, 7]] == 0.0)
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--seed", "3"], r"--seed change a scenario"),
+        (["--parameter-set", "case9"], r"case9"),
+        (["--master", "native"], r"runs in one of libcosim, ecos, fmpy"),
+        (["case1"], r"runs alone"),
+    ],
+)
+def test_run_refuses_what_a_package_cannot_do(cli_package, tmp_path, capsys, extra, match):
+    from co_sim.cli import main
+
+    out = tmp_path / "refused"
+    assert main(["run", str(cli_package), *extra, "--no-figures", "--out", str(out)]) == 2
+    assert re.search(match, capsys.readouterr().err)
+    assert not (out / "log.mcap").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["run", "case1", "--master", "ecos"], r"--master ecos runs an SSP package"),
+        (["run", "case1", "--parameter-set", "case1"], r"--parameter-set chooses"),
+        (["run", "missing.ssp"], r"does not exist"),
+    ],
+)
+def test_run_refuses_package_options_without_a_package(argv, match, capsys, tmp_path):
+    from co_sim.cli import main
+
+    assert main([*argv, "--no-figures", "--out", str(tmp_path / "x")]) == 2
+    assert re.search(match, capsys.readouterr().err)

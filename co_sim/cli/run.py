@@ -8,10 +8,18 @@ from pathlib import Path
 
 from co_sim.cli.types import int_at_least, seconds
 from co_sim.errors import ScenarioError, UsageError
+from co_sim.osp.formats import SSP_SUFFIX
 from co_sim.outputs import fresh_dir, os_error_text
 from co_sim.run.directory import OSP_DIR, plot_runs_together, run_to_directory
 from co_sim.run.live import DEFAULT_LIVE_PORT, DEFAULT_PACE, LIVE_HOST, LiveView
-from co_sim.run.names import FMU_PLANT, MASTERS, NATIVE_MASTER, PLANT_KINDS
+from co_sim.run.names import (
+    ALL_MASTERS,
+    DEFAULT_SSP_MASTER,
+    FMU_PLANT,
+    NATIVE_MASTER,
+    PLANT_KINDS,
+    SSP_MASTERS,
+)
 from co_sim.scenario.spec import FAULT_BELIEFS, Scenario, load_scenario
 from ftc_component.allocation import ALLOCATOR_NAMES
 
@@ -62,10 +70,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plant", choices=PLANT_KINDS, default=FMU_PLANT)
     parser.add_argument(
         "--master",
-        choices=MASTERS,
-        default=NATIVE_MASTER,
-        help=f"native: this package's loop; libcosim: the exported OSP system (plant FMU + "
-        f"controller FMU, in DIR/{OSP_DIR}) stepped by libcosim (needs the 'osp' extra)",
+        choices=ALL_MASTERS,
+        default=None,
+        help=f"native (default): this package's loop; libcosim: the exported OSP system "
+        f"(plant FMU + controller FMU, in DIR/{OSP_DIR}) stepped by libcosim (needs the "
+        f"'osp' extra); for an SSP package: {', '.join(SSP_MASTERS)} "
+        f"(default {DEFAULT_SSP_MASTER})",
+    )
+    parser.add_argument(
+        "--parameter-set",
+        metavar="NAME",
+        help="for an SSP package: the parameter set to run (default: the package's first)",
     )
     add_scenario_options(parser)
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -155,8 +170,41 @@ def run(args: argparse.Namespace) -> int:
         return _run_scenarios(args, live)
 
 
+_SCENARIO_OVERRIDES = ("seed", "allocator", "duration", "period", "fault_belief")
+
+
+def _is_package(spec: str) -> bool:
+    return spec.endswith(SSP_SUFFIX)
+
+
+def _resolve(args: argparse.Namespace) -> tuple[list[Scenario], Path | None]:
+    """The runs asked for: scenarios, or one SSP package's parameter set."""
+    packages = [spec for spec in args.scenarios if _is_package(spec)]
+    if not packages:
+        if args.parameter_set is not None:
+            msg = "--parameter-set chooses a parameter set of an SSP package (PACKAGE.ssp)"
+            raise UsageError(msg)
+        return [resolve_scenario(spec, args) for spec in args.scenarios], None
+    if len(args.scenarios) != 1:
+        msg = f"an SSP package runs alone, got {len(args.scenarios)} scenarios and packages"
+        raise UsageError(msg)
+    given = [f"--{name.replace('_', '-')}" for name in _SCENARIO_OVERRIDES if getattr(args, name)]
+    if given:
+        msg = f"{', '.join(given)} change a scenario; an SSP package's parameter set is fixed"
+        raise UsageError(msg)
+    from co_sim.run.ssp import ssp_scenario
+
+    package = Path(packages[0])
+    if not package.is_file():
+        msg = f"SSP package {str(package)!r} does not exist"
+        raise UsageError(msg)
+    return [ssp_scenario(package, args.parameter_set)], package
+
+
 def _run_scenarios(args: argparse.Namespace, live: LiveView | None) -> int:
-    scenarios = [resolve_scenario(spec, args) for spec in args.scenarios]
+    scenarios, package = _resolve(args)
+    if args.master is None:
+        args.master = NATIVE_MASTER if package is None else DEFAULT_SSP_MASTER
     for scenario in scenarios:
         for note in scenario.notices():
             print(f"ftc-cosim run: warning: {scenario.name}: {note}", file=sys.stderr)
@@ -181,6 +229,7 @@ def _run_scenarios(args: argparse.Namespace, live: LiveView | None) -> int:
             force=args.force,
             master=args.master,
             live=live,
+            package=package,
         )
         results[scenario.name] = result
         _report(result, out_dir)

@@ -22,6 +22,7 @@ from co_sim.osp.controller_fmu import (
     export_controller_fmu,
 )
 from co_sim.osp.errors import OspError
+from co_sim.osp.formats import SSP_SUFFIX
 from co_sim.osp.system import (
     CONTROLLER_FILE,
     CONTROLLER_NAME,
@@ -35,6 +36,7 @@ from co_sim.osp.system import (
 from co_sim.scenario.spec import Scenario
 
 __all__ = [
+    "SSP_SUFFIX",
     "SSP_VERSION",
     "SSD_NAMESPACE",
     "SSC_NAMESPACE",
@@ -638,8 +640,8 @@ def export_ssp(
         or XML that fails the schema.
     """
     output = Path(output)
-    if output.suffix != ".ssp":
-        msg = f"SSP package path {str(output)!r} must end in .ssp"
+    if output.suffix != SSP_SUFFIX:
+        msg = f"SSP package path {str(output)!r} must end in {SSP_SUFFIX}"
         raise SspError(msg)
     if output.is_dir():
         msg = f"SSP package path {str(output)!r} is a directory"

@@ -18,7 +18,7 @@ from co_sim.outputs import (
     prepare_output_dir,
     write_file,
 )
-from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
+from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, MASTERS, NATIVE_MASTER, SSP_MASTERS
 from co_sim.scenario.spec import Scenario
 
 if TYPE_CHECKING:  # the masters are imported when a run starts: the CLI's parser stays light
@@ -77,6 +77,7 @@ def run_to_directory(
     show_progress: bool = True,
     master: str = NATIVE_MASTER,
     live: LiveView | None = None,
+    package: Path | None = None,
 ) -> RunResult:
     """Run one scenario into ``out_dir``: :data:`SUMMARY_FILE`, :data:`LOG_FILE`, figures.
 
@@ -102,6 +103,10 @@ def run_to_directory(
     live : LiveView, optional
         Serve the run to Foxglove as it goes (:mod:`co_sim.run.live`; native master
         only); the run starts when a client subscribes to it.
+    package : Path, optional
+        An SSP package that ``scenario`` is one parameter set of
+        (:func:`co_sim.run.ssp.ssp_scenario`): run it in ``master``, one of
+        :data:`co_sim.run.names.SSP_MASTERS` (:func:`co_sim.run.ssp.simulate_ssp`).
 
     The run holds ``out_dir`` (:func:`co_sim.outputs.output_lock`) from start to
     end, so two runs never write into one directory. The log is written as
@@ -124,8 +129,14 @@ def run_to_directory(
     if master == LIBCOSIM_MASTER and (plant != FMU_PLANT or fmi_version != 2):
         msg = "--master libcosim runs the FMI 2.0 plant FMU (--plant fmu --fmi-version 2)"
         raise UsageError(msg)
-    if master == LIBCOSIM_MASTER and live is not None:
+    if master != NATIVE_MASTER and live is not None:
         msg = "--live serves the native master's run (--master native)"
+        raise UsageError(msg)
+    if package is None and master not in MASTERS:
+        msg = f"--master {master} runs an SSP package (ftc-cosim run PACKAGE.ssp)"
+        raise UsageError(msg)
+    if package is not None and master not in SSP_MASTERS:
+        msg = f"an SSP package runs in one of {', '.join(SSP_MASTERS)}, not {master!r}"
         raise UsageError(msg)
     with output_lock(out_dir, "run"):
         prepare_output_dir(out_dir, _EARLIER_FILES, force, "run")
@@ -138,6 +149,7 @@ def run_to_directory(
             show_progress=show_progress,
             master=master,
             live=live,
+            package=package,
         )
 
 
@@ -161,17 +173,18 @@ def _run_into(
     show_progress: bool,
     master: str,
     live: LiveView | None,
+    package: Path | None,
 ) -> RunResult:
     """:func:`run_to_directory` once ``out_dir`` is held and prepared."""
     from co_sim.run.master import simulate
 
     log_part = part_path(out_dir / LOG_FILE)
     fmu_path = None
-    if plant == FMU_PLANT:
+    if plant == FMU_PLANT and package is None:
         from co_sim.fmu.build import ensure_fmu
 
         fmu_path = ensure_fmu(fmi_version)
-    if master == LIBCOSIM_MASTER:
+    if master == LIBCOSIM_MASTER and package is None:
         from co_sim.osp.system import export_system
         from co_sim.run.libcosim import load_libcosim
 
@@ -184,7 +197,17 @@ def _run_into(
         live.wait_for_viewer()  # the whole run for the viewer, from its first step
     bar, update = _progress_bar(scenario.steps, scenario.name) if show_progress else (None, None)
     try:
-        if master == LIBCOSIM_MASTER:
+        if package is not None:
+            from co_sim.run.ssp import simulate_ssp
+
+            result = simulate_ssp(
+                package,
+                parameter_set=scenario.name,
+                master=master,
+                log_path=log_part,
+                progress=update,
+            )
+        elif master == LIBCOSIM_MASTER:
             from co_sim.run.libcosim import simulate_libcosim
 
             system = out_dir / OSP_DIR
@@ -213,6 +236,8 @@ def _run_into(
         raise output_error(out_dir / LOG_FILE, exc, "rename the finished log to") from None
     summary = dict(result.summary)
     summary["master"] = master
+    if package is not None:
+        summary["ssp_package"] = str(package)
     summary["log"] = LOG_FILE
     if figures and result.steps > 0:
         from co_sim.run.figures import write_run_figures

@@ -6,6 +6,11 @@ __all__ = [
     "NATIVE_MASTER",
     "LIBCOSIM_MASTER",
     "MASTERS",
+    "ECOS_MASTER",
+    "FMPY_MASTER",
+    "SSP_MASTERS",
+    "DEFAULT_SSP_MASTER",
+    "ALL_MASTERS",
     "FMU_PLANT",
     "PYTHON_PLANT",
     "PLANT_KINDS",
@@ -16,7 +21,17 @@ NATIVE_MASTER = "native"
 LIBCOSIM_MASTER = "libcosim"
 """DNV's libcosim on the exported OSP system (:func:`co_sim.run.libcosim.simulate_libcosim`)."""
 MASTERS = (NATIVE_MASTER, LIBCOSIM_MASTER)
-"""The masters a run can use, by name."""
+"""The masters a scenario can run in, by name."""
+ECOS_MASTER = "ecos"
+"""NTNU's Ecos (``ecospy``) on an SSP package."""
+FMPY_MASTER = "fmpy"
+"""A Jacobi loop over fmpy's SSP reader and FMU classes (:mod:`co_sim.run.ssp`)."""
+SSP_MASTERS = (LIBCOSIM_MASTER, ECOS_MASTER, FMPY_MASTER)
+"""Masters that run an SSP package."""
+DEFAULT_SSP_MASTER = LIBCOSIM_MASTER
+"""The master of ``ftc-cosim run PACKAGE.ssp`` unless told otherwise."""
+ALL_MASTERS = tuple(dict.fromkeys(MASTERS + SSP_MASTERS))
+"""Every master ``ftc-cosim run`` knows."""
 
 FMU_PLANT = "fmu"
 """The plant FMU (C, FMI 2.0 or 3.0 Co-Simulation)."""

@@ -40,6 +40,13 @@ from co_sim.run.libcosim import (
     split_blocks,
     variable_references,
 )
+from co_sim.run.names import (
+    DEFAULT_SSP_MASTER,
+    ECOS_MASTER,
+    FMPY_MASTER,
+    LIBCOSIM_MASTER,
+    SSP_MASTERS,
+)
 from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
 from co_sim.scenario.build import FaultSchedule
 from co_sim.scenario.spec import Scenario
@@ -55,11 +62,6 @@ __all__ = [
     "simulate_ssp",
 ]
 
-SSP_MASTERS = ("libcosim", "ecos", "fmpy")
-"""Masters that run a package: DNV's libcosim (``libcosimpy``), NTNU's Ecos
-(``ecospy``), and this module's Jacobi loop over fmpy's SSP reader and FMU classes."""
-
-DEFAULT_SSP_MASTER = "libcosim"
 
 TBB_LIBRARY = "libtbb.so.12"
 """oneTBB runtime that ecospy's ``libecosc.so`` links but its wheel does not ship;
@@ -110,7 +112,7 @@ def _failed_status(reason: str) -> str:
 class _LibcosimStepper(_Stepper):
     """libcosim loads the variant ``.ssd`` as it is; its scenario manager applies the faults."""
 
-    master = "libcosim"
+    master = LIBCOSIM_MASTER
 
     def __init__(self, checked: CheckedParameterSet, unpacked: Path):
         CosimExecution, CosimManipulator, CosimObserver = load_libcosim()
@@ -205,7 +207,7 @@ class _EcosStepper(_Stepper):
     scenario applied the fault (the one row that differs from libcosim's).
     """
 
-    master = "ecos"
+    master = ECOS_MASTER
 
     def __init__(self, checked: CheckedParameterSet, unpacked: Path):
         ecospy = load_ecos()
@@ -272,7 +274,7 @@ class _FmpyStepper(_Stepper):
     libcosim and Ecos refuse), so it cannot reproduce this loop.
     """
 
-    master = "fmpy"
+    master = FMPY_MASTER
 
     def __init__(self, checked: CheckedParameterSet, unpacked: Path):
         from fmpy import extract, read_model_description
@@ -399,7 +401,11 @@ class _FmpyStepper(_Stepper):
 _ECOS_HELD_CONTROLLER = (("eta", N_DOF), ("nu", N_DOF))
 """The controller's inputs among :data:`CONTROLLER_REALS`: sampled before Ecos's step."""
 
-_STEPPERS = {"libcosim": _LibcosimStepper, "ecos": _EcosStepper, "fmpy": _FmpyStepper}
+_STEPPERS = {
+    LIBCOSIM_MASTER: _LibcosimStepper,
+    ECOS_MASTER: _EcosStepper,
+    FMPY_MASTER: _FmpyStepper,
+}
 
 
 def ssp_scenario(package: Path, parameter_set: str | None = None) -> Scenario:
