@@ -240,7 +240,7 @@ def _run_into(
         summary["ssp_package"] = str(package)
     summary["log"] = LOG_FILE
     if figures and result.steps > 0:
-        from co_sim.run.figures import write_run_figures
+        from co_sim.run.figures import FIGURE_FILES, write_run_figures
 
         arr = {key: value[: result.steps] for key, value in result.arrays.items()}
         onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
@@ -248,7 +248,9 @@ def _run_into(
             paths = write_run_figures(
                 out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
             )
-        except OSError as exc:
+        except OSError as exc:  # no half-drawn figure is left; the finished log stays
+            for name in FIGURE_FILES.values():
+                (out_dir / name).unlink(missing_ok=True)
             raise output_error(out_dir, exc, "draw the figures into") from None
         summary["figures"] = [p.name for p in paths]
     text = json.dumps(summary, indent=2, sort_keys=True, allow_nan=False) + "\n"
@@ -268,5 +270,9 @@ def plot_runs_together(results: dict[str, RunResult], out_dir: Path) -> Path | N
     if not arrays:
         return None
     path = out_dir / FIGURE_FILES["paths"]
-    plot_paths(arrays, path)
+    try:
+        plot_paths(arrays, path)
+    except OSError as exc:
+        path.unlink(missing_ok=True)
+        raise output_error(path, exc) from None
     return path
