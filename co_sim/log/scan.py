@@ -61,8 +61,8 @@ _MAX_UNCOMPRESSED = 1 << 32
 _NAMES = {op.value: op.name.lower().replace("_", " ") for op in Opcode}
 _COMPRESSIONS = ("", "lz4", "zstd")
 
-# The records each part of a run log may hold: ours and mcap's Writer (which
-# ``log recover`` uses) put schemas, channels and messages in chunks only.
+# The records each part of a run log may hold: our writer (which ``log recover``
+# also uses) and mcap's Writer put schemas, channels and messages in chunks only.
 _IN_CHUNK = {Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE}
 _DATA_SECTION = {Opcode.METADATA, Opcode.CHUNK, Opcode.MESSAGE_INDEX, Opcode.DATA_END}
 _SUMMARY_SECTION = {
@@ -75,8 +75,6 @@ _SUMMARY_SECTION = {
     Opcode.METADATA_INDEX,
     Opcode.SUMMARY_OFFSET,
 }
-
-
 _SECTIONS = {"header": {Opcode.HEADER}, "data": _DATA_SECTION, "summary": _SUMMARY_SECTION}
 _WHERE = {
     "header": "at the start of the file",
