@@ -65,3 +65,18 @@ def test_sigterm_handler_is_restored_after_a_command(tmp_path):
     before = signal.getsignal(signal.SIGTERM)
     assert cli_main(["log", "info", str(tmp_path / "missing.mcap")]) == 2
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_ctrl_c_while_a_command_is_loading_is_no_traceback(monkeypatch, capsys):
+    import co_sim.cli as cli
+
+    real_import = cli.importlib.import_module
+
+    def interrupted_import(name, *args, **kwargs):
+        if name == "co_sim.cli.run":
+            raise KeyboardInterrupt
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(cli.importlib, "import_module", interrupted_import)
+    assert cli_main(["run", "case1"]) == 130
+    assert capsys.readouterr().err == "ftc-cosim: interrupted\n"

@@ -84,7 +84,11 @@ def main(argv: list[str] | None = None) -> int:
     closes its log and writes its summary with status ``interrupted``.
     """
     words = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(words).parse_args(words)
+    try:  # importing the command's module can take a while: Ctrl-C there is no traceback
+        args = build_parser(words).parse_args(words)
+    except KeyboardInterrupt:
+        print("ftc-cosim: interrupted", file=sys.stderr)
+        return 130
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main_thread else None
     terminated = False
