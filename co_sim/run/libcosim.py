@@ -38,6 +38,7 @@ __all__ = [
     "last_error",
     "variable_references",
     "split_blocks",
+    "record_step",
     "restore_sys_path",
     "simulate_libcosim",
 ]
@@ -166,6 +167,46 @@ def _open_execution(system_file: Path, faults_file: Path):
     return execution, observer, manager
 
 
+def record_step(
+    rec, k, t, c, ci_vals, p, fault, saturated, schedule, detected_at, log, master
+) -> str | None:
+    """Step ``k``'s record from what a Jacobi master read back; a status if out of step.
+
+    ``c``/``ci_vals`` are the controller's real/integer outputs and ``p`` the
+    plant's, split by block (:func:`split_blocks`); ``fault`` the plant's fault
+    inputs. A declared fault goes to ``detected_at`` and the log's FDI events.
+    Returns ``"plant_error: ..."`` when the sample time or the plant's faults do
+    not match the scenario (nothing is recorded then), else None.
+    """
+    if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
+        return (
+            f"plant_error: {master} step {k} out of step with the scenario: sample "
+            f"time {c['sample_time'][0]!r} s (expected {t!r}), plant faults "
+            f"{fault.tolist()} (expected {schedule.fault.tolist()})"
+        )
+    for i in range(N_THRUSTERS):
+        declared = c["fdi_detected_at"][i]
+        if detected_at[i] is None and declared >= 0.0:
+            detected_at[i] = float(declared)
+            if log is not None:
+                log.write_fdi_event(k, i + 1, int(ci_vals["fdi_mode"][i]), "fault_declared")
+    row = rec[k]
+    row["step"] = k
+    row["t"] = t
+    row["eta_true"] = c["eta"]
+    row["nu_true"] = c["nu"]
+    for name in ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot", "thrust_cmd"):
+        row[name] = c[name]
+    row["thrust"] = p["thrust"]
+    row["current"] = p["current"]
+    for name in ("current_meas", "psi", "unallocated"):
+        row[name] = c[name]
+    row["fault"] = fault
+    row["held_dofs"] = ci_vals["held_dofs"]
+    row["saturated"] = saturated
+    return None
+
+
 def simulate_libcosim(
     scenario: Scenario,
     system_dir: Path,
@@ -279,33 +320,13 @@ def simulate_libcosim(
             saturated = bool(observer.last_boolean_values(ci, c_bool)[0])
             p = split_blocks(observer.last_real_values(pi, p_real), PLANT_REALS)
             fault = np.asarray(observer.last_integer_values(pi, p_int), dtype=np.int64)
-            if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
-                status = (
-                    f"plant_error: libcosim step {k} out of step with the scenario: sample "
-                    f"time {c['sample_time'][0]!r} s (expected {t!r}), plant faults "
-                    f"{fault.tolist()} (expected {schedule.fault.tolist()})"
-                )
+            problem = record_step(
+                rec, k, t, c, ci_vals, p, fault, saturated, schedule, detected_at, log,
+                LIBCOSIM_MASTER,
+            )
+            if problem is not None:
+                status = problem
                 break
-            for i in range(N_THRUSTERS):
-                declared = c["fdi_detected_at"][i]
-                if detected_at[i] is None and declared >= 0.0:
-                    detected_at[i] = float(declared)
-                    if log is not None:
-                        log.write_fdi_event(k, i + 1, int(ci_vals["fdi_mode"][i]), "fault_declared")
-            row = rec[k]
-            row["step"] = k
-            row["t"] = t
-            row["eta_true"] = c["eta"]
-            row["nu_true"] = c["nu"]
-            for name in ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot", "thrust_cmd"):
-                row[name] = c[name]
-            row["thrust"] = p["thrust"]
-            row["current"] = p["current"]
-            for name in ("current_meas", "psi", "unallocated"):
-                row[name] = c[name]
-            row["fault"] = fault
-            row["held_dofs"] = ci_vals["held_dofs"]
-            row["saturated"] = saturated
             if log is not None:
                 log.write_steps(rec, k + 1)
             done = k + 1

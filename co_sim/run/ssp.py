@@ -36,6 +36,7 @@ from co_sim.run.libcosim import (
     PLANT_REALS,
     last_error,
     load_libcosim,
+    record_step,
     restore_sys_path,
     split_blocks,
     variable_references,
@@ -536,33 +537,12 @@ def _run(
             ci_vals = split_blocks(c_int, CONTROLLER_INTEGERS)
             p = split_blocks(p_real, PLANT_REALS)
             fault = np.asarray(p_int, dtype=np.int64)
-            if c["sample_time"][0] != t or not np.array_equal(fault, schedule.fault):
-                status = (
-                    f"plant_error: {master} step {k} out of step with the scenario: sample "
-                    f"time {c['sample_time'][0]!r} s (expected {t!r}), plant faults "
-                    f"{fault.tolist()} (expected {schedule.fault.tolist()})"
-                )
+            problem = record_step(
+                rec, k, t, c, ci_vals, p, fault, bool(c_bool[0]), schedule, detected_at, log, master
+            )
+            if problem is not None:
+                status = problem
                 break
-            for i in range(N_THRUSTERS):
-                declared = c["fdi_detected_at"][i]
-                if detected_at[i] is None and declared >= 0.0:
-                    detected_at[i] = float(declared)
-                    if log is not None:
-                        log.write_fdi_event(k, i + 1, int(ci_vals["fdi_mode"][i]), "fault_declared")
-            row = rec[k]
-            row["step"] = k
-            row["t"] = t
-            row["eta_true"] = c["eta"]
-            row["nu_true"] = c["nu"]
-            for name in ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot", "thrust_cmd"):
-                row[name] = c[name]
-            row["thrust"] = p["thrust"]
-            row["current"] = p["current"]
-            for name in ("current_meas", "psi", "unallocated"):
-                row[name] = c[name]
-            row["fault"] = fault
-            row["held_dofs"] = ci_vals["held_dofs"]
-            row["saturated"] = bool(c_bool[0])
             if log is not None:
                 log.write_steps(rec, k + 1)
             done = k + 1
