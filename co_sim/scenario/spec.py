@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 import re
-import sys
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from co_sim.errors import ScenarioError
+from co_sim.scenario.toml_file import read_toml
 from ftc_component.allocation import ALLOCATOR_NAMES, DEFAULT_ALLOCATOR
 from ftc_component.controller import DEFAULT_WN, DEFAULT_ZETA
 from ftc_component.parameters import (
@@ -20,11 +20,6 @@ from ftc_component.parameters import (
     PITCH_LIMIT_DEG,
     OdinParameters,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -373,13 +368,6 @@ def load_scenario(spec: str | Path) -> Scenario:
             "nor an existing file"
         )
         raise ScenarioError(msg)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        msg = f"cannot read scenario file {text!r}: {exc}"
-        raise ScenarioError(msg) from None
-    except tomllib.TOMLDecodeError as exc:
-        msg = f"scenario file {text!r} is not valid TOML: {exc}"
-        raise ScenarioError(msg) from None
+    data = read_toml(path, text, "scenario", ScenarioError)
     data.setdefault("name", path.stem)
     return scenario_from_dict(data, origin=f"file {text!r}")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -19,6 +18,7 @@ from pydantic import (
 
 from co_sim.errors import VehicleError
 from co_sim.scenario.spec import FiniteFloat, NonNegFloat, PositiveFloat
+from co_sim.scenario.toml_file import read_toml
 from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import N_DOF
 from ftc_component.vehicle import Thruster, Vehicle
@@ -29,11 +29,6 @@ from ftc_component.vehicle.validation import (
     inertia_matrix,
     unit_vector,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 __all__ = [
     "VEHICLE_DIR",
@@ -246,13 +241,6 @@ def load_vehicle(spec: str | Path) -> Vehicle:
             "nor an existing file"
         )
         raise VehicleError(msg)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        msg = f"cannot read vehicle file {text!r}: {exc}"
-        raise VehicleError(msg) from None
-    except tomllib.TOMLDecodeError as exc:
-        msg = f"vehicle file {text!r} is not valid TOML: {exc}"
-        raise VehicleError(msg) from None
+    data = read_toml(path, text, "vehicle", VehicleError)
     data.setdefault("name", path.stem)
     return vehicle_from_dict(data, origin=f"file {text!r}")
