@@ -204,29 +204,38 @@ def test_missing_dask_names_the_extra(fmu_env, tmp_path, monkeypatch, capsys):
 # --- resume, refusal, force ---------------------------------------------------------
 
 
-def test_killed_campaign_resumes_to_the_same_rows(full_campaign, fmu_env, tmp_path, capsys):
-    """SIGKILL a campaign mid-way (pool and all), then resume it in the same directory."""
-    _, summary, _ = full_campaign
-    out = tmp_path / "killed"
-    args = ["campaign", "--max-faults", "2", "--methods", "paper", "--workers", "1",
-            "--out", str(out), "--no-figure"]
-    env = {**os.environ, "ODIN_FTC_CACHE_DIR": str(fmu_env)}
+def _start_campaign(args: list[str], fmu_cache: Path) -> subprocess.Popen:
+    """``ftc-cosim campaign ARGS`` as a child process in a session of its own."""
+    env = {**os.environ, "ODIN_FTC_CACHE_DIR": str(fmu_cache)}
     env["PYTHONPATH"] = os.pathsep.join([str(_REPO), env.get("PYTHONPATH", "")])
-    proc = subprocess.Popen(
+    return subprocess.Popen(
         [sys.executable, "-m", "co_sim.cli", *args],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
+
+
+def _wait_for_rows(proc: subprocess.Popen, rows_file: Path, lines: int) -> None:
+    """Until ``rows_file`` holds ``lines`` lines (header included), at most 60 s."""
+    deadline = time.monotonic() + 60.0
+    while not (rows_file.exists() and rows_file.read_text().count("\n") >= lines):
+        assert proc.poll() is None, "the campaign ended before it could be killed"
+        assert time.monotonic() < deadline, f"fewer than {lines} lines within 60 s"
+        time.sleep(0.02)
+
+
+def test_killed_campaign_resumes_to_the_same_rows(full_campaign, fmu_env, tmp_path, capsys):
+    """SIGKILL a campaign mid-way (pool and all), then resume it in the same directory."""
+    _, summary, _ = full_campaign
+    out = tmp_path / "killed"
+    args = ["campaign", "--max-faults", "2", "--methods", "paper", "--workers", "1",
+            "--out", str(out), "--no-figure"]
+    proc = _start_campaign(args, fmu_env)
     rows_file = out / ROWS_FILE
     try:
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline:
-            if rows_file.exists() and rows_file.read_text().count("\n") >= 6:
-                break
-            assert proc.poll() is None, "the campaign ended before it could be killed"
-            time.sleep(0.02)
+        _wait_for_rows(proc, rows_file, 6)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
@@ -660,22 +669,9 @@ def test_pool_workers_exit_when_the_campaign_process_is_killed(fmu_env, tmp_path
     out = tmp_path / "orphans"
     args = ["campaign", "--max-faults", "2", "--methods", "paper", "--workers", "2",
             "--out", str(out), "--no-figure"]
-    env = {**os.environ, "ODIN_FTC_CACHE_DIR": str(fmu_env)}
-    env["PYTHONPATH"] = os.pathsep.join([str(_REPO), env.get("PYTHONPATH", "")])
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "co_sim.cli", *args],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
-    rows_file = out / ROWS_FILE
+    proc = _start_campaign(args, fmu_env)
     try:
-        deadline = time.monotonic() + 60.0
-        while not (rows_file.exists() and rows_file.read_text().count("\n") >= 3):
-            assert proc.poll() is None, "the campaign ended before it could be killed"
-            assert time.monotonic() < deadline, "no row within 60 s"
-            time.sleep(0.02)
+        _wait_for_rows(proc, out / ROWS_FILE, 3)
         workers = _descendants(proc.pid)
         assert len(workers) >= 2, workers  # the fork server and its workers
         os.kill(proc.pid, signal.SIGKILL)  # the campaign process alone, not its group
