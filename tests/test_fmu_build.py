@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import math
 import re
 import shutil
@@ -20,6 +19,9 @@ from co_sim.cli import main as cli_main
 from co_sim.errors import FmuBuildError, UsageError
 from co_sim.fmu import build as fmu_build
 from co_sim.fmu import variables as fv
+from co_sim.fmu.plant_parameters import fmu_parameter_values
+from co_sim.fmu.render import GENERATED_FILES, rendered_files
+from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component.parameters import PITCH_LIMIT_RAD, OdinParameters
 
 SRC = Path(__file__).resolve().parent.parent / "fmu_src"
@@ -131,26 +133,38 @@ def test_config_h_agrees_with_fmu_variables() -> None:
         assert int(d[macro]) == vrs[0], macro
         assert list(vrs) == list(range(vrs[0], vrs[0] + len(vrs))), macro
     assert int(d["VR_INTERNAL_STEP"]) == fv.PARAMETERS["internal_step"]
-    assert int(d["VR_PARAM_FIRST"]) == fv.PARAMETERS["r"]
+    assert int(d["VR_PARAM_FIRST"]) == fv.PARAMETERS["m"]
     assert int(d["VR_COUNT"]) == max(fv.VARIABLES.values()) + 1
-    # the per-parameter macros, in OdinParameters order
-    macro_of = {"R": "VR_R_V", "rho_v": "VR_RHO_V", "zG": "VR_ZG", "k_I": "VR_K_I"}
-    for name in fv.PHYSICAL_PARAMETERS:
-        macro = macro_of.get(name, f"VR_{name.upper()}")
-        assert int(d[macro]) == fv.PARAMETERS[name], name
+    assert int(d["ODIN_N_PARAMS"]) == len(fv.PHYSICAL_PARAMETERS)
 
 
-def test_config_h_defaults_are_the_python_defaults() -> None:
-    d = _config_defines()
-    macro_of = {
-        "R": "DEFAULT_R_V",
-        "rho_v": "DEFAULT_RHO_V",
-        "zG": "DEFAULT_ZG",
-        "k_I": "DEFAULT_K_I",
-    }
-    for name, value in OdinParameters().as_dict().items():
-        assert float(d[macro_of.get(name, f"DEFAULT_{name.upper()}")]) == value, name
-    assert [f.name for f in dataclasses.fields(OdinParameters)] == list(fv.PHYSICAL_PARAMETERS)
+@pytest.mark.parametrize("path", GENERATED_FILES)
+def test_checked_in_copies_are_the_rendering_for_odin(path: str) -> None:
+    assert (SRC / path).read_text() == rendered_files(load_vehicle("odin"))[path]
+
+
+def test_odin_parameters_map_to_the_start_values() -> None:
+    starts = {v.name: v.start for v in fv.variable_table(load_vehicle("odin"))}
+    mapped = fmu_parameter_values(OdinParameters())
+    assert list(mapped) == list(fv.PHYSICAL_PARAMETERS)
+    assert mapped == {name: starts[name] for name in fv.PHYSICAL_PARAMETERS}
+
+
+@pytest.mark.parametrize(
+    ("odin", "value", "entries"),
+    [
+        ("thrust_max", 25.0, ("max_forward[1]", "max_reverse[8]")),
+        ("thrust_tau", 0.05, ("tau[1]", "tau[8]")),
+        ("zG", 0.07, ("r_G[3]",)),
+        ("dt1", 120.0, ("D_quad[1]", "D_quad[3]")),
+        ("d2", 200.0, ("D_lin[4]", "D_lin[6]")),
+        ("k_I", 0.07, ("k_I[1]", "k_I[8]")),
+    ],
+)
+def test_a_scenario_parameter_sets_its_generic_entries(odin, value, entries) -> None:
+    mapped = fmu_parameter_values(OdinParameters(**{odin: value}))
+    for name in entries:
+        assert mapped[name] == value, name
 
 
 def test_config_h_pitch_limit_is_the_python_limit() -> None:
@@ -198,7 +212,7 @@ def test_model_description_agrees_with_fmu_variables(version: int) -> None:
 @pytest.mark.parametrize("version", [2, 3])
 def test_model_description_start_values(version: int) -> None:
     variables = _xml_variables(version)
-    for name, value in OdinParameters().as_dict().items():
+    for name, value in fmu_parameter_values(OdinParameters()).items():
         assert float(variables[name]["start"]) == value, name
     d = _config_defines()
     assert float(variables["internal_step"]["start"]) == float(d["DEFAULT_INTERNAL_STEP"])

@@ -101,8 +101,8 @@ def test_non_finite_input_is_rejected(plant_fmu: Path, value: float, vr: int, na
 
 def test_non_finite_parameter_is_rejected(plant_fmu: Path) -> None:
     plant = Plant(plant_fmu, "cs").instantiate()
-    vr = fv.PARAMETERS["zG"]
-    _expect(plant, "error", lambda: plant.set_real([vr], [math.nan]), "zG", "must be finite")
+    vr = fv.PARAMETERS["r_G[3]"]
+    _expect(plant, "error", lambda: plant.set_real([vr], [math.nan]), "r_G[3]", "must be finite")
     assert plant.get_real([vr])[0] == 0.05
     plant.free()
 
@@ -143,9 +143,11 @@ def test_efficiency_outside_0_to_1_is_an_error(plant_fmu: Path, value: float) ->
     ("name", "value", "text"),
     [
         ("m", -1.0, "m must be > 0"),
-        ("thrust_max", 0.0, "thrust_max must be > 0"),
-        ("thrust_tau", -0.1, "thrust_tau must be >= 0"),
-        ("d2", -5.0, "d2 must be >= 0"),
+        ("max_forward[1]", 0.0, "max_forward[1] must be > 0"),
+        ("max_reverse[8]", -1.0, "max_reverse[8] must be > 0"),
+        ("tau[3]", -0.1, "tau[3] must be >= 0"),
+        ("D_lin[5]", -5.0, "D_lin[5] must be >= 0"),
+        ("V", 0.0, "V must be > 0"),
         ("internal_step", 0.0, "internal_step must be > 0 s"),
     ],
 )
@@ -159,15 +161,15 @@ def test_parameter_out_of_range_is_an_error(
 
 def test_unphysical_mass_matrix_is_refused_at_initialization(plant_fmu: Path) -> None:
     plant = Plant(plant_fmu, "cs").instantiate()
-    plant.set_real([fv.PARAMETERS["zG"]], [0.3])  # (m zG)^2 > (m + m_a) I
+    plant.set_real([fv.PARAMETERS["r_G[3]"]], [0.3])  # (m zG)^2 > (m + m_a) I
     if plant.version == 2:
         plant.fmu.setupExperiment()
     plant.fmu.enterInitializationMode()
-    _expect(plant, "error", plant.fmu.exitInitializationMode, "not positive definite")
+    _expect(plant, "error", plant.fmu.exitInitializationMode, "not symmetric positive definite")
     plant.free()
 
 
-@pytest.mark.parametrize("vr", [0, 200, fv.FAULT[0]])
+@pytest.mark.parametrize("vr", [0, max(fv.VARIABLES.values()) + 1, fv.FAULT[0]])
 def test_unknown_real_value_reference_is_an_error(plant_fmu: Path, vr: int) -> None:
     plant = Plant(plant_fmu, "cs").start()
     if vr == 0 and plant.version == 3:

@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from scipy.integrate import solve_ivp
 
 from co_sim.fmu import variables as fv
+from co_sim.fmu.plant_parameters import fmu_parameter_values
 from ftc_component.dynamics import OdinModel
 from ftc_component.parameters import OdinParameters
 from ftc_component.reference_plant import ReferencePlant, plant_derivative
@@ -30,7 +31,8 @@ CASES = {
 
 
 def _start_values(params: OdinParameters, internal_step: float, eta0=None, nu0=None):
-    reals = {fv.PARAMETERS[name]: value for name, value in params.as_dict().items()}
+    physical = fmu_parameter_values(params)
+    reals = {fv.PARAMETERS[name]: value for name, value in physical.items()}
     reals[fv.PARAMETERS["internal_step"]] = internal_step
     if eta0 is not None:
         reals.update(zip(fv.ETA0, eta0, strict=True))

@@ -1,4 +1,15 @@
-"""Case 1 and Case 2 logs stay byte-identical to those of a recorded commit.
+"""Case 1 and Case 2 stay those of a recorded commit: positions to 1e-9 m.
+
+The plant FMU's C model became Fossen's generic vehicle model (SPEC sec. 8),
+which computes ODIN's M, C, D, G and E in another order of operations, so the
+logs are no longer byte-identical to those of the digests below. The runs are
+instead compared, for FMI 2 and FMI 3 on the native master and with
+``--master libcosim``, by the true positions ``eta[1..3]`` at every tenth step
+against those recorded from commit ``0ecefa9`` (the last one before the generic
+model) in ``tests/data/case_positions.npz``, to 1e-9 m. The digest mask and its
+test are kept for the other uses of the digests.
+
+Former statement:
 
 The digests below were recorded from commit ``1a7a66e`` (the last one before the
 regrouping into rooms by job) with ``ftc-cosim run case1 case2 --no-figures`` for
@@ -15,10 +26,29 @@ import hashlib
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
+from numpy.testing import assert_allclose
 
 from co_sim.cli import main as cli_main
+from co_sim.log.reader import read_run_log
+
+POSITIONS_RECORDED_AT = "0ecefa9"
+"""The commit the reference positions come from (before the generic C model)."""
+
+REFERENCE_POSITIONS = Path(__file__).parent / "data" / "case_positions.npz"
+"""``<master>_fmi<version>_<case>``: eta[1..3] (m) at every tenth step; ``..._t``: times (s)."""
+
+POSITION_ATOL_M = 1e-9
+
+
+def _assert_positions_as_recorded(log: Path, key: str) -> None:
+    steps = read_run_log(log).steps
+    with np.load(REFERENCE_POSITIONS) as reference:
+        expected, times = reference[key], reference[f"{key}_t"]
+    assert_allclose(steps["t"][::10], times, rtol=0.0, atol=0.0)
+    assert_allclose(steps["eta_true"][::10, :3], expected, rtol=0.0, atol=POSITION_ATOL_M)
 
 RECORDED_AT = "1a7a66e"
 """The commit the digests come from."""
@@ -61,23 +91,21 @@ def _libcosim_available() -> bool:
 
 
 @pytest.mark.parametrize("fmi_version", [2, 3])
-def test_native_logs_equal_the_recorded_commit(fmu_env, tmp_path, fmi_version):
+def test_native_positions_equal_the_recorded_commit(fmu_env, tmp_path, fmi_version):
     out = tmp_path / f"fmi{fmi_version}"
     argv = ["run", "case1", "case2", "--fmi-version", str(fmi_version), "--no-figures"]
     assert cli_main([*argv, "--out", str(out)]) == 0
     for case in ("case1", "case2"):
-        digest = masked_log_digest(out / case / "log.mcap")
-        assert digest == DIGESTS[("native", fmi_version, case)], (case, RECORDED_AT)
+        _assert_positions_as_recorded(out / case / "log.mcap", f"native_fmi{fmi_version}_{case}")
 
 
 @pytest.mark.skipif(not _libcosim_available(), reason="libcosimpy is not usable here")
-def test_libcosim_logs_equal_the_recorded_commit(fmu_env, tmp_path):
+def test_libcosim_positions_equal_the_recorded_commit(fmu_env, tmp_path):
     out = tmp_path / "libcosim"
     argv = ["run", "case1", "case2", "--master", "libcosim", "--no-figures"]
     assert cli_main([*argv, "--out", str(out)]) == 0
     for case in ("case1", "case2"):
-        digest = masked_log_digest(out / case / "log.mcap")
-        assert digest == DIGESTS[("libcosim", 2, case)], (case, RECORDED_AT)
+        _assert_positions_as_recorded(out / case / "log.mcap", f"libcosim_fmi2_{case}")
 
 
 def test_the_mask_leaves_every_other_byte_counted(fmu_env, tmp_path):

@@ -153,7 +153,7 @@ def test_an_independent_ssv_reader_finds_the_same_values(package, name):
     values = {p.name: float(p.value) for p in parsed.parameters}
     assert values == plant_initial_values(scenario)
     units = {p.name: p.unit for p in parsed.parameters}
-    assert (units["eta0[1]"], units["eta0[6]"], units["m"], units["thrust_max"]) == (
+    assert (units["eta0[1]"], units["eta0[6]"], units["m"], units["max_forward[1]"]) == (
         "m",
         "rad",
         "kg",

@@ -142,20 +142,36 @@ def description_path(src: Path, version: int, name: str = "modelDescription.xml"
     return src / _MODEL_DIR / f"fmi{version}" / name
 
 
-def _fmu_inputs(src: Path, version: int) -> list[tuple[Path, str]]:
-    """(file, name inside the FMU) for everything the FMU is assembled from."""
-    files = [(description_path(src, version), "modelDescription.xml")]
+def _fmu_inputs(src: Path, version: int, vehicle=None) -> list[tuple[bytes, str]]:
+    """(content, name inside the FMU) for everything the FMU is assembled from.
+
+    ``modelDescription.xml`` and ``sources/config.h`` are rendered from the variable
+    table (``co_sim.fmu.render``) with ``vehicle``'s numbers as start values (ODIN's
+    by default); every other member is a file of ``src``.
+    """
+    from co_sim.fmu.render import render_config_header, render_model_description
+
+    if vehicle is None:
+        from co_sim.scenario.vehicle_file import load_vehicle
+
+        vehicle = load_vehicle("odin")
+    files = []
     if version == 3:
         build_description = description_path(src, 3, "buildDescription.xml")
         files.append((build_description, "sources/buildDescription.xml"))
     for name in (*_HEADERS, *source_files(version)):
-        files.append((source_path(src, name), f"sources/{name}"))
+        if name != "config.h":
+            files.append((source_path(src, name), f"sources/{name}"))
     files.append((src / "README.md", "documentation/README.md"))
     for path, _ in files:
         if not path.is_file():
             msg = f"FMU source file {path} is missing"
             raise FmuBuildError(msg)
-    return files
+    rendered = [
+        (render_model_description(vehicle, version).encode(), "modelDescription.xml"),
+        (render_config_header(vehicle).encode(), "sources/config.h"),
+    ]
+    return rendered + [(path.read_bytes(), name) for path, name in files]
 
 
 def _binary_dir(version: int) -> str:
@@ -243,8 +259,9 @@ def build_fmu(
     *,
     overwrite: bool = False,
     sources: Path | None = None,
+    vehicle=None,
 ) -> Path:
-    """Assemble, compile and zip the ODIN plant FMU.
+    """Assemble, compile and zip the plant FMU.
 
     The FMU (``modelDescription.xml``, ``sources/``, ``binaries/<platform>/odin.so``
     and, for FMI 3.0, ``sources/buildDescription.xml``) is assembled in a
@@ -261,6 +278,10 @@ def build_fmu(
         Replace an existing file at ``output`` (refused by default).
     sources : Path, optional
         Directory of the C sources and XML files; :func:`source_dir` by default.
+    vehicle : ftc_component.vehicle.Vehicle, optional
+        Whose numbers are the parameters' start values in the rendered model
+        descriptions and ``config.h``; ``load_vehicle("odin")`` by default. Its
+        thruster count must be the C model's (8).
 
     Returns
     -------
@@ -282,15 +303,15 @@ def build_fmu(
             msg = f"{output} already exists; refusing to overwrite it (use --force)"
             raise UsageError(msg)
     src = Path(sources) if sources is not None else source_dir()
-    inputs = _fmu_inputs(src, version)
+    inputs = _fmu_inputs(src, version, vehicle)
     with tempfile.TemporaryDirectory(prefix="odin-fmu-build-") as tmp:
         unzipdir = Path(tmp) / "fmu"
         build_dir = Path(tmp) / "build"
         build_dir.mkdir()
-        for path, name in inputs:
+        for content, name in inputs:
             target = unzipdir / name
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(path, target)
+            target.write_bytes(content)
         _compile(unzipdir, build_dir)
         library = unzipdir / "binaries" / _binary_dir(version) / f"{MODEL_IDENTIFIER}.so"
         if not library.is_file():
@@ -325,9 +346,9 @@ def _cache_key(src: Path, version: int) -> str:
     digest.update(f"fmi{version};{_binary_dir(version)};fmpy {fmpy.__version__};".encode())
     digest.update(f"{_PACKAGING};".encode())
     digest.update(json.dumps(_CMAKE_OPTIONS, sort_keys=True).encode())
-    for path, name in _fmu_inputs(src, version):
-        digest.update(f";{name};{path.stat().st_size};".encode())
-        digest.update(path.read_bytes())
+    for content, name in _fmu_inputs(src, version):
+        digest.update(f";{name};{len(content)};".encode())
+        digest.update(content)
     return digest.hexdigest()
 
 

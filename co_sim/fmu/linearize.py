@@ -16,6 +16,7 @@ from fmpy.fmi1 import FMICallException
 
 from co_sim.errors import PlantError
 from co_sim.fmu import variables as fv
+from co_sim.fmu.plant_parameters import fmu_parameter_values
 from ftc_component.analysis import DEFAULT_LINEARIZATION_STEP, linearize
 from ftc_component.errors import ConfigurationError
 from ftc_component.kinematics import check_pitch
@@ -80,9 +81,9 @@ class FmuModelExchange:
         self._dx_ptr = self._dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
     def _open(self, md) -> None:
-        names = list(self.params.as_dict())
-        vrs = [fv.PARAMETERS[name] for name in names]
-        values = [float(v) for v in self.params.as_dict().values()]
+        physical = fmu_parameter_values(self.params)
+        vrs = [fv.PARAMETERS[name] for name in physical]
+        values = list(physical.values())
         kwargs = {
             "guid": md.guid,
             "unzipDirectory": self._unzipdir,

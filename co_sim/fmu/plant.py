@@ -13,6 +13,7 @@ from fmpy import read_model_description
 
 from co_sim.errors import PlantError
 from co_sim.fmu import variables as fv
+from co_sim.fmu.plant_parameters import fmu_parameter_values
 from co_sim.fmu.unpack import unpacked_fmu
 from co_sim.hashing import file_sha256
 from ftc_component.errors import FtcError
@@ -174,8 +175,9 @@ class FmuPlant:
         eff_in = vr_list(fv.EFFICIENCY_NAMES)
         fault_in = vr_list(fv.FAULT_NAMES)
         out_vrs = vr_list(_OUTPUT_NAMES)
-        par_names = list(params.as_dict()) + ["internal_step"]
-        par_values = [*params.as_dict().values(), float(internal_step)]
+        physical = fmu_parameter_values(params)
+        par_names = [*physical, "internal_step"]
+        par_values = [*physical.values(), float(internal_step)]
         par_names += [*fv.ETA0_NAMES, *fv.NU0_NAMES]
         par_values += [float(x) for x in eta0] + [float(x) for x in nu0]
         par_vrs = vr_list(par_names)

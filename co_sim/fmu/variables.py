@@ -1,20 +1,34 @@
-"""Names and value references of the ODIN plant FMU's variables (SPEC sec. 3).
+"""The plant FMU's variables, defined once: names, value references, start values (SPEC sec. 3).
 
-This module is the one Python definition of the FMU's interface; the C side is
-``fmu_src/model/config.h`` and the XML side the two hand-kept ``modelDescription.xml``
-files. ``tests/test_fmu_build.py`` checks that all of them agree.
+This module is the one definition of the FMU's interface. ``co_sim.fmu.render``
+writes from :func:`variable_table` both ``modelDescription.xml`` files (FMI 2.0
+and 3.0) and the C header ``config.h`` (value references, sizes, start values);
+``tests/test_fmu_build.py`` checks the checked-in copies equal the rendering.
 
-Value references are unique across types and identical in FMI 2.0 and FMI 3.0.
-Names are structured and 1-based: ``thrust_cmd[1]`` .. ``thrust_cmd[8]``.
+Value references are unique across types and identical in FMI 2.0 and FMI 3.0
+(FMI 3.0 adds the independent variable ``time`` at 0). Names are structured and
+1-based: ``thrust_cmd[1]`` .. ``thrust_cmd[n]``, ``M_A[1,1]`` .. ``M_A[6,6]``.
+The module-level constants describe ODIN's eight thrusters; the table of any
+``n`` comes from :func:`layout` and :func:`variable_table`.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ftc_component.parameters import N_DOF, N_THRUSTERS
 
 __all__ = [
     "MODEL_IDENTIFIER",
     "INSTANTIATION_TOKEN",
     "N_STATES",
     "VR_TIME",
+    "ParameterBlock",
+    "Variable",
+    "Layout",
+    "parameter_blocks",
+    "layout",
+    "variable_table",
     "THRUST_CMD",
     "EFFICIENCY",
     "FAULT",
@@ -52,19 +66,10 @@ MODEL_IDENTIFIER = "odin"
 INSTANTIATION_TOKEN = "{04b272b9-28bb-4aae-b2b9-f133cdaeffb3}"
 """The FMI 2.0 ``guid`` and FMI 3.0 ``instantiationToken``."""
 
-N_STATES = 20
-"""Model Exchange states: ``eta`` (6), ``nu`` (6), ``thrust_lag`` (8).
-
-The number is fixed by the XML: with ``thrust_tau == 0`` the 8 lag states stay
-constant (zero derivative) and are not used.
-"""
-
 VR_TIME = 0
 """The independent variable ``time`` (FMI 3.0 only)."""
 
-
-def _block(first: int, count: int) -> tuple[int, ...]:
-    return tuple(range(first, first + count))
+_FIRST_VR = 1
 
 
 def indexed_names(base: str, count: int) -> tuple[str, ...]:
@@ -72,74 +77,334 @@ def indexed_names(base: str, count: int) -> tuple[str, ...]:
     return tuple(f"{base}[{i}]" for i in range(1, count + 1))
 
 
-THRUST_CMD = _block(1, 8)
+def _matrix_names(base: str, rows: int, cols: int) -> tuple[str, ...]:
+    return tuple(f"{base}[{i},{j}]" for i in range(1, rows + 1) for j in range(1, cols + 1))
+
+
+@dataclass(frozen=True)
+class ParameterBlock:
+    """One physical parameter of the generic vehicle model (SPEC sec. 8) as FMU variables.
+
+    Attributes
+    ----------
+    name : str
+        Base name; also the C field and the ``Vehicle`` attribute it comes from.
+    shape : tuple of int
+        ``()`` a scalar, ``(k,)`` a vector ``name[1..k]``, ``(k, l)`` a matrix
+        ``name[i,j]`` stored row-major.
+    unit : str
+        Unit of every entry ('' for none).
+    lower : {'none', 'positive', 'nonnegative'}
+        The bound the FMU enforces on every entry when it is set.
+    description : str
+        What the entries mean.
+    """
+
+    name: str
+    shape: tuple[int, ...]
+    unit: str
+    lower: str
+    description: str
+
+    @property
+    def size(self) -> int:
+        """Number of entries."""
+        size = 1
+        for extent in self.shape:
+            size *= extent
+        return size
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The FMU names of the entries, row-major."""
+        if not self.shape:
+            return (self.name,)
+        if len(self.shape) == 1:
+            return indexed_names(self.name, self.shape[0])
+        return _matrix_names(self.name, *self.shape)
+
+
+def parameter_blocks(n_thrusters: int) -> tuple[ParameterBlock, ...]:
+    """The generic model's parameters in value-reference (and C struct) order."""
+    n = int(n_thrusters)
+    return (
+        ParameterBlock("m", (), "kg", "positive", "mass"),
+        ParameterBlock("r_G", (3,), "m", "none", "centre of gravity, body frame about CO"),
+        ParameterBlock("I_O", (3, 3), "kg.m2", "none", "inertia tensor about CO"),
+        ParameterBlock("V", (), "m3", "positive", "displaced volume"),
+        ParameterBlock("r_B", (3,), "m", "none", "centre of buoyancy, body frame about CO"),
+        ParameterBlock("rho", (), "kg/m3", "positive", "water density"),
+        ParameterBlock("g", (), "m/s2", "positive", "gravity"),
+        ParameterBlock("M_A", (6, 6), "", "none", "added mass matrix (kg, kg m, kg m^2)"),
+        ParameterBlock("D_lin", (6,), "", "nonnegative", "linear damping (N s/m, N m s)"),
+        ParameterBlock(
+            "D_quad", (6,), "", "nonnegative", "quadratic damping (N s^2/m^2, N m s^2)"
+        ),
+        ParameterBlock("position", (n, 3), "m", "none", "thruster position r_i, body frame"),
+        ParameterBlock("direction", (n, 3), "", "none", "thruster unit direction d_i"),
+        ParameterBlock("max_forward", (n,), "N", "positive", "largest thrust along +d_i"),
+        ParameterBlock("max_reverse", (n,), "N", "positive", "largest thrust along -d_i"),
+        ParameterBlock("deadband", (n,), "N", "nonnegative", "commands below it give no thrust"),
+        ParameterBlock(
+            "tau", (n,), "s", "nonnegative", "first-order thruster lag (0: ideal thruster)"
+        ),
+        ParameterBlock("I_idle", (n,), "A", "nonnegative", "motor idle current"),
+        ParameterBlock("k_I", (n,), "A/N", "nonnegative", "motor current per newton of effort"),
+        ParameterBlock("I_stall", (n,), "A", "nonnegative", "motor current of a jammed thruster"),
+    )
+
+
+@dataclass(frozen=True)
+class Layout:
+    """First value reference of each block, for ``n_thrusters`` thrusters."""
+
+    n_thrusters: int
+    first: dict[str, int]
+    count: dict[str, int]
+
+    def block(self, key: str) -> tuple[int, ...]:
+        """The value references of block ``key``."""
+        return tuple(range(self.first[key], self.first[key] + self.count[key]))
+
+    @property
+    def n_states(self) -> int:
+        """Model Exchange states: ``eta`` (6), ``nu`` (6), ``thrust_lag`` (n)."""
+        return 2 * N_DOF + self.n_thrusters
+
+    @property
+    def n_param_values(self) -> int:
+        """Entries of the physical parameters."""
+        return self.count["params"]
+
+    @property
+    def vr_count(self) -> int:
+        """Value references 0 .. vr_count - 1 are used."""
+        last = "der_thrust_lag"
+        return self.first[last] + self.count[last]
+
+
+def layout(n_thrusters: int = N_THRUSTERS) -> Layout:
+    """The value-reference layout of an FMU with ``n_thrusters`` thrusters."""
+    n = int(n_thrusters)
+    n_params = sum(b.size for b in parameter_blocks(n))
+    counts = {
+        "thrust_cmd": n,
+        "efficiency": n,
+        "fault": n,
+        "eta": N_DOF,
+        "nu": N_DOF,
+        "thrust": n,
+        "current": n,
+        "eta0": N_DOF,
+        "nu0": N_DOF,
+        "params": n_params,
+        "internal_step": 1,
+        "der_eta": N_DOF,
+        "der_nu": N_DOF,
+        "thrust_lag": n,
+        "der_thrust_lag": n,
+    }
+    first, vr = {}, _FIRST_VR
+    for key, count in counts.items():
+        first[key] = vr
+        vr += count
+    return Layout(n, first, counts)
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMU variable as both model descriptions and the C header see it.
+
+    ``kind`` is ``'Real'`` or ``'Integer'`` (FMI 3.0: ``Float64`` / ``Int32``);
+    ``derivative`` the value reference of the state this is the derivative of.
+    """
+
+    name: str
+    vr: int
+    kind: str
+    causality: str
+    variability: str
+    description: str
+    unit: str = ""
+    initial: str | None = None
+    start: float | int | None = None
+    min: float | int | None = None
+    max: float | int | None = None
+    derivative: int | None = None
+
+
+_AXES_ETA = (
+    ("m", "x (north)"),
+    ("m", "y (east)"),
+    ("m", "z (down)"),
+    ("rad", "phi (roll)"),
+    ("rad", "theta (pitch)"),
+    ("rad", "psi (yaw)"),
+)
+_AXES_NU = (
+    ("m/s", "u (surge)"),
+    ("m/s", "v (sway)"),
+    ("m/s", "w (heave)"),
+    ("rad/s", "p (roll rate)"),
+    ("rad/s", "q (pitch rate)"),
+    ("rad/s", "r (yaw rate)"),
+)
+_RATE_UNIT = {"m": "m/s", "rad": "rad/s", "m/s": "m/s2", "rad/s": "rad/s2", "N": "N/s"}
+
+
+def _parameter_starts(vehicle) -> list[float]:
+    """The vehicle's numbers in the order of :func:`parameter_blocks` (row-major)."""
+    import numpy as np
+
+    values: list[float] = []
+    for block in parameter_blocks(vehicle.n_thrusters):
+        if block.name == "position":
+            array = vehicle.positions
+        elif block.name == "direction":
+            array = vehicle.directions
+        else:
+            array = getattr(vehicle, block.name)
+        values.extend(float(v) for v in np.asarray(array, dtype=float).ravel())
+    return values
+
+
+def variable_table(vehicle, internal_step: float = 1e-3) -> tuple[Variable, ...]:
+    """Every variable of the FMU of ``vehicle`` (a ``ftc_component.vehicle.Vehicle``).
+
+    The physical parameters start at the vehicle's numbers; ``time`` (FMI 3.0
+    only) is not listed. Ordered by value reference.
+    """
+    n = vehicle.n_thrusters
+    lay = layout(n)
+    out: list[Variable] = []
+    cont, fixed = "continuous", "fixed"
+    for i, vr in enumerate(lay.block("thrust_cmd")):
+        out.append(
+            Variable(f"thrust_cmd[{i + 1}]", vr, "Real", "input", cont,
+                     f"commanded force of thruster {i + 1}", "N", start=0.0)
+        )  # fmt: skip
+    for i, vr in enumerate(lay.block("efficiency")):
+        out.append(
+            Variable(f"efficiency[{i + 1}]", vr, "Real", "input", cont,
+                     f"delivered fraction of thruster {i + 1} (partial loss)",
+                     start=1.0, min=0.0, max=1.0)
+        )  # fmt: skip
+    for i, vr in enumerate(lay.block("fault")):
+        out.append(
+            Variable(f"fault[{i + 1}]", vr, "Integer", "input", "discrete",
+                     f"fault mode of thruster {i + 1}: 0 healthy, 1 lost propeller, 2 jammed",
+                     start=0, min=0, max=2)
+        )  # fmt: skip
+    for (unit, axis), vr, i in zip(_AXES_ETA, lay.block("eta"), range(N_DOF), strict=True):
+        out.append(Variable(f"eta[{i + 1}]", vr, "Real", "output", cont,
+                            f"pose, NED frame: {axis}", unit, "calculated"))  # fmt: skip
+    for (unit, axis), vr, i in zip(_AXES_NU, lay.block("nu"), range(N_DOF), strict=True):
+        out.append(Variable(f"nu[{i + 1}]", vr, "Real", "output", cont,
+                            f"body-frame velocity: {axis}", unit, "calculated"))  # fmt: skip
+    for i, vr in enumerate(lay.block("thrust")):
+        out.append(Variable(f"thrust[{i + 1}]", vr, "Real", "output", cont,
+                            f"force delivered by thruster {i + 1}", "N", "calculated"))  # fmt: skip
+    for i, vr in enumerate(lay.block("current")):
+        out.append(Variable(f"current[{i + 1}]", vr, "Real", "output", cont,
+                            f"motor current of thruster {i + 1}", "A", "calculated"))  # fmt: skip
+    for (unit, axis), vr, i in zip(_AXES_ETA, lay.block("eta0"), range(N_DOF), strict=True):
+        out.append(Variable(f"eta0[{i + 1}]", vr, "Real", "parameter", fixed,
+                            f"initial pose: {axis}", unit, "exact", 0.0))  # fmt: skip
+    for (unit, axis), vr, i in zip(_AXES_NU, lay.block("nu0"), range(N_DOF), strict=True):
+        out.append(Variable(f"nu0[{i + 1}]", vr, "Real", "parameter", fixed,
+                            f"initial body velocity: {axis}", unit, "exact", 0.0))  # fmt: skip
+    starts = iter(_parameter_starts(vehicle))
+    vr = lay.first["params"]
+    for block in parameter_blocks(n):
+        bound = 0.0 if block.lower == "nonnegative" else None
+        for name in block.names:
+            out.append(Variable(name, vr, "Real", "parameter", fixed, block.description,
+                                block.unit, "exact", next(starts), min=bound))  # fmt: skip
+            vr += 1
+    out.append(
+        Variable("internal_step", lay.first["internal_step"], "Real", "parameter", fixed,
+                 "Co-Simulation: step of the internal fixed-step RK4 solver", "s", "exact",
+                 float(internal_step))
+    )  # fmt: skip
+    states = [v for v in out if v.name.startswith(("eta[", "nu["))]
+    for state, vr in zip(states, lay.block("der_eta") + lay.block("der_nu"), strict=True):
+        out.append(Variable(f"der({state.name})", vr, "Real", "local", cont,
+                            f"time derivative of {state.name}", _RATE_UNIT[state.unit],
+                            "calculated", derivative=state.vr))  # fmt: skip
+    for i, vr in enumerate(lay.block("thrust_lag")):
+        out.append(Variable(f"thrust_lag[{i + 1}]", vr, "Real", "local", cont,
+                            f"effort of thruster {i + 1} behind its first-order lag; "
+                            "a constant, unused state when its tau = 0", "N",
+                            "calculated"))  # fmt: skip
+    for i, vr in enumerate(lay.block("der_thrust_lag")):
+        out.append(Variable(f"der(thrust_lag[{i + 1}])", vr, "Real", "local", cont,
+                            f"time derivative of thrust_lag[{i + 1}] (0 when its tau = 0)",
+                            "N/s", "calculated",
+                            derivative=lay.first["thrust_lag"] + i))  # fmt: skip
+    return tuple(out)
+
+
+_ODIN = layout(N_THRUSTERS)
+
+N_STATES = _ODIN.n_states
+"""Model Exchange states: ``eta`` (6), ``nu`` (6), ``thrust_lag`` (8).
+
+The number is fixed by the XML: with every ``tau[i] == 0`` the 8 lag states stay
+constant (zero derivative) and are not used.
+"""
+
+THRUST_CMD = _ODIN.block("thrust_cmd")
 """Inputs ``thrust_cmd[1..8]``: commanded thruster forces (N)."""
-EFFICIENCY = _block(9, 8)
+EFFICIENCY = _ODIN.block("efficiency")
 """Inputs ``efficiency[1..8]``: delivered fraction in [0, 1]."""
-FAULT = _block(17, 8)
+FAULT = _ODIN.block("fault")
 """Inputs ``fault[1..8]`` (Integer / Int32): 0 healthy, 1 lost propeller, 2 jammed."""
-ETA = _block(25, 6)
+ETA = _ODIN.block("eta")
 """Outputs ``eta[1..6]``: pose ``[x, y, z, phi, theta, psi]`` (NED m, rad)."""
-NU = _block(31, 6)
+NU = _ODIN.block("nu")
 """Outputs ``nu[1..6]``: body velocity ``[u, v, w, p, q, r]`` (m/s, rad/s)."""
-THRUST = _block(37, 8)
+THRUST = _ODIN.block("thrust")
 """Outputs ``thrust[1..8]``: delivered thruster forces (N)."""
-CURRENT = _block(45, 8)
+CURRENT = _ODIN.block("current")
 """Outputs ``current[1..8]``: motor currents (A)."""
-ETA0 = _block(53, 6)
+ETA0 = _ODIN.block("eta0")
 """Parameters ``eta0[1..6]``: initial pose."""
-NU0 = _block(59, 6)
+NU0 = _ODIN.block("nu0")
 """Parameters ``nu0[1..6]``: initial body velocity."""
 
-PHYSICAL_PARAMETERS = (
-    "r",
-    "m",
-    "zG",
-    "rho",
-    "rho_v",
-    "g",
-    "dt1",
-    "dt2",
-    "d1",
-    "d2",
-    "R",
-    "Rz",
-    "thrust_max",
-    "thrust_tau",
-    "I_idle",
-    "k_I",
-    "I_stall",
+PHYSICAL_PARAMETERS = tuple(
+    name for block in parameter_blocks(N_THRUSTERS) for name in block.names
 )
-"""The fields of ``ftc_component.parameters.OdinParameters``, in their order."""
+"""The generic model's parameter entries (``m``, ``r_G[1]``, ..., ``I_stall[8]``), in VR order."""
 
-INTERNAL_STEP = 82
+INTERNAL_STEP = _ODIN.first["internal_step"]
 """Parameter ``internal_step`` (s): the Co-Simulation RK4 step."""
 
 PARAMETERS: dict[str, int] = {
-    **{name: 65 + i for i, name in enumerate(PHYSICAL_PARAMETERS)},
+    **{name: _ODIN.first["params"] + i for i, name in enumerate(PHYSICAL_PARAMETERS)},
     "internal_step": INTERNAL_STEP,
 }
-"""Scalar parameters by name: the physical parameters and ``internal_step``."""
+"""Scalar parameters by name: the physical parameter entries and ``internal_step``."""
 
-DER_ETA = _block(83, 6)
+DER_ETA = _ODIN.block("der_eta")
 """Locals ``der(eta[1..6])``."""
-DER_NU = _block(89, 6)
+DER_NU = _ODIN.block("der_nu")
 """Locals ``der(nu[1..6])``."""
-THRUST_LAG = _block(95, 8)
+THRUST_LAG = _ODIN.block("thrust_lag")
 """Locals ``thrust_lag[1..8]``: the thruster efforts behind the lag (N)."""
-DER_THRUST_LAG = _block(103, 8)
+DER_THRUST_LAG = _ODIN.block("der_thrust_lag")
 """Locals ``der(thrust_lag[1..8])`` (N/s)."""
 
-THRUST_CMD_NAMES = indexed_names("thrust_cmd", 8)
-EFFICIENCY_NAMES = indexed_names("efficiency", 8)
-FAULT_NAMES = indexed_names("fault", 8)
-ETA_NAMES = indexed_names("eta", 6)
-NU_NAMES = indexed_names("nu", 6)
-THRUST_NAMES = indexed_names("thrust", 8)
-CURRENT_NAMES = indexed_names("current", 8)
-ETA0_NAMES = indexed_names("eta0", 6)
-NU0_NAMES = indexed_names("nu0", 6)
-_THRUST_LAG_NAMES = indexed_names("thrust_lag", 8)
+THRUST_CMD_NAMES = indexed_names("thrust_cmd", N_THRUSTERS)
+EFFICIENCY_NAMES = indexed_names("efficiency", N_THRUSTERS)
+FAULT_NAMES = indexed_names("fault", N_THRUSTERS)
+ETA_NAMES = indexed_names("eta", N_DOF)
+NU_NAMES = indexed_names("nu", N_DOF)
+THRUST_NAMES = indexed_names("thrust", N_THRUSTERS)
+CURRENT_NAMES = indexed_names("current", N_THRUSTERS)
+ETA0_NAMES = indexed_names("eta0", N_DOF)
+NU0_NAMES = indexed_names("nu0", N_DOF)
+_THRUST_LAG_NAMES = indexed_names("thrust_lag", N_THRUSTERS)
 
 STATE_NAMES = ETA_NAMES + NU_NAMES + _THRUST_LAG_NAMES
 """The Model Exchange continuous states, in the order of the state vector."""

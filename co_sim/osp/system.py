@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from co_sim.fmu.plant_parameters import fmu_parameter_values
 from co_sim.fmu.variables import indexed_names
 from co_sim.osp.controller_fmu import (
     CONTROLLER_MODEL_NAME,
@@ -93,7 +94,7 @@ def plant_initial_values(scenario: Scenario) -> dict[str, float]:
     from co_sim.scenario.build import build_trajectory, initial_state
 
     eta0, nu0 = initial_state(scenario, build_trajectory(scenario))
-    values = dict(scenario.plant_parameters().as_dict())
+    values = fmu_parameter_values(scenario.plant_parameters())
     values["internal_step"] = float(scenario.plant.internal_step_s)
     values.update(zip(indexed_names("eta0", N_DOF), (float(x) for x in eta0), strict=True))
     values.update(zip(indexed_names("nu0", N_DOF), (float(x) for x in nu0), strict=True))

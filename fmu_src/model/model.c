@@ -1,62 +1,46 @@
-/* ODIN AUV model: the math of SPEC sec. 2 on plain arrays (see model.h). */
+/* Fossen's generic vehicle model: the math of SPEC sec. 8 on plain arrays (see model.h). */
 #include "model.h"
 
-#include <math.h>
 #include <string.h>
+#include <math.h>
 
-static const double ODIN_PI = 3.141592653589793;
+/* OdinParams holds doubles only, in VR order (variables.c indexes it as an array). */
+typedef char odin_params_are_packed[(sizeof(OdinParams) == ODIN_N_PARAMS * sizeof(double)) ? 1
+                                                                                             : -1];
 
 void odin_default_params(OdinParams *p) {
-    p->r = DEFAULT_R;
-    p->m = DEFAULT_M;
-    p->zG = DEFAULT_ZG;
-    p->rho = DEFAULT_RHO;
-    p->rho_v = DEFAULT_RHO_V;
-    p->g = DEFAULT_G;
-    p->dt1 = DEFAULT_DT1;
-    p->dt2 = DEFAULT_DT2;
-    p->d1 = DEFAULT_D1;
-    p->d2 = DEFAULT_D2;
-    p->R = DEFAULT_R_V;
-    p->Rz = DEFAULT_RZ;
-    p->thrust_max = DEFAULT_THRUST_MAX;
-    p->thrust_tau = DEFAULT_THRUST_TAU;
-    p->I_idle = DEFAULT_I_IDLE;
-    p->k_I = DEFAULT_K_I;
-    p->I_stall = DEFAULT_I_STALL;
+    static const double defaults[ODIN_N_PARAMS] = DEFAULT_PARAMS;
+    memcpy(p, defaults, sizeof(defaults));
 }
 
-/* E (6x8) exactly as printed in the paper, s = sin(pi/4). */
-void odin_thruster_config(const OdinParams *p, double E[48]) {
-    const double s = sin(ODIN_PI / 4.0);
-    const double rs = p->R * s;
-    const double rz = p->Rz;
-    const double e[48] = {
-        s,   -s,  -s,  s,   0.0, 0.0, 0.0, 0.0,
-        s,   s,   -s,  -s,  0.0, 0.0, 0.0, 0.0,
-        0.0, 0.0, 0.0, 0.0, -1.0, -1.0, -1.0, -1.0,
-        0.0, 0.0, 0.0, 0.0, rs,  rs,  -rs, -rs,
-        0.0, 0.0, 0.0, 0.0, rs,  -rs, -rs, rs,
-        rz,  -rz, rz,  -rz, 0.0, 0.0, 0.0, 0.0,
-    };
-    memcpy(E, e, sizeof(e));
+/* E (6xn): column i is [d_i; r_i x d_i]. */
+void odin_thruster_config(const OdinParams *p, double E[6 * ODIN_N_THRUSTERS]) {
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        const double *r = p->position[i], *d = p->direction[i];
+        E[0 * ODIN_N_THRUSTERS + i] = d[0];
+        E[1 * ODIN_N_THRUSTERS + i] = d[1];
+        E[2 * ODIN_N_THRUSTERS + i] = d[2];
+        E[3 * ODIN_N_THRUSTERS + i] = r[1] * d[2] - r[2] * d[1];
+        E[4 * ODIN_N_THRUSTERS + i] = r[2] * d[0] - r[0] * d[2];
+        E[5 * ODIN_N_THRUSTERS + i] = r[0] * d[1] - r[1] * d[0];
+    }
 }
 
-/* M = M_RB + M_A with M_A = diag(m_a, m_a, m_a, 0, 0, 0). */
-void odin_mass_matrix(const OdinParams *p, double inertia, double added_mass, double M[36]) {
+/* M = M_RB + M_A, M_RB = [[m I3, -m S(r_G)], [m S(r_G), I_O]]. */
+void odin_mass_matrix(const OdinParams *p, double M[36]) {
     const double m = p->m;
-    const double mz = p->m * p->zG;
-    memset(M, 0, 36 * sizeof(double));
-    M[0 * 6 + 0] = m + added_mass;
-    M[0 * 6 + 4] = mz;
-    M[1 * 6 + 1] = m + added_mass;
-    M[1 * 6 + 3] = -mz;
-    M[2 * 6 + 2] = m + added_mass;
-    M[3 * 6 + 1] = -mz;
-    M[3 * 6 + 3] = inertia;
-    M[4 * 6 + 0] = mz;
-    M[4 * 6 + 4] = inertia;
-    M[5 * 6 + 5] = inertia;
+    const double x = m * p->r_G[0], y = m * p->r_G[1], z = m * p->r_G[2];
+    const double S[9] = {0.0, -z, y, z, 0.0, -x, -y, x, 0.0}; /* m S(r_G) */
+    double rb[36] = {0.0};
+    for (int i = 0; i < 3; i++) {
+        rb[i * 6 + i] = m;
+        for (int j = 0; j < 3; j++) {
+            rb[i * 6 + 3 + j] = -S[i * 3 + j];
+            rb[(3 + i) * 6 + j] = S[i * 3 + j];
+            rb[(3 + i) * 6 + 3 + j] = p->I_O[i * 3 + j];
+        }
+    }
+    for (int k = 0; k < 36; k++) M[k] = rb[k] + p->M_A[k];
 }
 
 /* Gauss-Jordan elimination with partial pivoting. Returns ODIN_SINGULAR_MASS
@@ -120,17 +104,30 @@ static int positive_definite6(const double A[36]) {
     return 1;
 }
 
+static int symmetric6(const double A[36]) {
+    for (int i = 0; i < 6; i++) {
+        for (int j = 0; j < i; j++) {
+            if (A[i * 6 + j] != A[j * 6 + i]) return 0;
+        }
+    }
+    return 1;
+}
+
 int odin_derive(const OdinParams *p, OdinDerived *d) {
-    /* The same formulas, in the same order of operations, as OdinParameters. */
-    d->inertia = 8.0 / 15.0 * ODIN_PI * p->rho_v * pow(p->r, 5.0);
-    d->added_mass = 2.0 / 3.0 * ODIN_PI * p->rho * pow(p->r, 3.0);
-    d->buoyancy = 4.0 / 3.0 * ODIN_PI * pow(p->r, 3.0) * p->rho * p->g;
-    d->net_weight = p->m * p->g - d->buoyancy;
-    d->zg_weight = p->zG * p->m * p->g;
-    odin_mass_matrix(p, d->inertia, d->added_mass, d->mass);
+    /* The order of operations of ftc_component.vehicle (W = m g, B = V rho g). */
+    const double weight = p->m * p->g;
+    const double buoyancy = p->V * p->rho * p->g;
+    d->net_weight = weight - buoyancy;
+    for (int k = 0; k < 3; k++) d->arm[k] = p->r_G[k] * weight - p->r_B[k] * buoyancy;
+    odin_mass_matrix(p, d->mass);
     odin_thruster_config(p, d->E);
+    d->lag = 0;
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        if (p->tau[i] > 0.0) d->lag = 1;
+    }
     int status = odin_invert6(d->mass, d->mass_inv);
-    if (status == ODIN_OK && !positive_definite6(d->mass)) status = ODIN_SINGULAR_MASS;
+    if (status == ODIN_OK && !(symmetric6(d->mass) && positive_definite6(d->mass)))
+        status = ODIN_SINGULAR_MASS;
     d->valid = (status == ODIN_OK);
     return status;
 }
@@ -151,36 +148,21 @@ static Trig trig_of(const double eta[6]) {
     return t;
 }
 
-/* C(nu) = C_RB(nu) + C_A(nu); C_A uses the added mass m_a (SPEC sec. 2). */
-void odin_coriolis_matrix(const OdinParams *p, const OdinDerived *d, const double nu[6],
-                          double C[36]) {
-    const double u = nu[0], v = nu[1], w = nu[2], pp = nu[3], q = nu[4], r = nu[5];
-    const double m = p->m, zg = p->zG, I = d->inertia, ma = d->added_mass;
-    const double c[36] = {
-        0.0, 0.0, 0.0, m * zg * r, m * w + ma * w, -m * v - ma * v,
-        0.0, 0.0, 0.0, -m * w - ma * w, m * zg * r, m * u + ma * u,
-        0.0, 0.0, 0.0, m * (v - zg * pp) + ma * v, -m * (u + zg * q) - ma * u, 0.0,
-        -m * zg * r, m * w + ma * w, -m * (v - zg * pp) - ma * v, 0.0, I * r, -I * q,
-        -m * w - ma * w, -m * zg * r, m * (u + zg * q) + ma * u, -I * r, 0.0, I * pp,
-        m * v + ma * v, -m * u - ma * u, 0.0, I * q, -I * pp, 0.0,
-    };
-    memcpy(C, c, sizeof(c));
-}
-
-/* D(nu) = diag(dt1|u| + dt2, ..., d1|p| + d2, ...). */
+/* D(nu) = diag(D_lin + D_quad |nu|). */
 void odin_damping_diagonal(const OdinParams *p, const double nu[6], double D[6]) {
-    for (int i = 0; i < 3; i++) D[i] = p->dt1 * fabs(nu[i]) + p->dt2;
-    for (int i = 3; i < 6; i++) D[i] = p->d1 * fabs(nu[i]) + p->d2;
+    for (int i = 0; i < 6; i++) D[i] = p->D_quad[i] * fabs(nu[i]) + p->D_lin[i];
 }
 
+/* Fossen's restoring vector: W at r_G, B at r_B (Fossen 2011, eq. 4.6). */
 static void restoring_trig(const OdinDerived *d, const Trig *t, double G[6]) {
-    const double wb = d->net_weight, zgw = d->zg_weight;
-    G[0] = wb * t->st;
-    G[1] = -wb * t->ct * t->sf;
-    G[2] = -wb * t->ct * t->cf;
-    G[3] = zgw * t->ct * t->sf;
-    G[4] = zgw * t->st;
-    G[5] = 0.0;
+    const double net = d->net_weight;
+    const double ax = d->arm[0], ay = d->arm[1], az = d->arm[2];
+    G[0] = net * t->st;
+    G[1] = -net * t->ct * t->sf;
+    G[2] = -net * t->ct * t->cf;
+    G[3] = -ay * t->ct * t->cf + az * t->ct * t->sf;
+    G[4] = az * t->st + ax * t->ct * t->cf;
+    G[5] = -ax * t->ct * t->sf - ay * t->st;
 }
 
 /* G(eta): gravity and buoyancy in the body frame (N, N m). */
@@ -189,17 +171,31 @@ void odin_restoring_forces(const OdinDerived *d, const double eta[6], double G[6
     restoring_trig(d, &t, G);
 }
 
+/* C(nu) nu by Kirchhoff's form of M = M_RB + M_A (linear in M, so C_RB + C_A):
+ * with (a; b) = M nu, C(nu) nu = [n2 x a; n1 x a + n2 x b]. */
+static void coriolis_times_nu(const OdinDerived *d, const double nu[6], double cn[6]) {
+    double mom[6];
+    for (int i = 0; i < 6; i++) {
+        const double *row = d->mass + i * 6;
+        mom[i] = row[0] * nu[0] + row[1] * nu[1] + row[2] * nu[2] + row[3] * nu[3] +
+                 row[4] * nu[4] + row[5] * nu[5];
+    }
+    const double *a = mom, *b = mom + 3, *n1 = nu, *n2 = nu + 3;
+    cn[0] = n2[1] * a[2] - n2[2] * a[1];
+    cn[1] = n2[2] * a[0] - n2[0] * a[2];
+    cn[2] = n2[0] * a[1] - n2[1] * a[0];
+    cn[3] = (n1[1] * a[2] - n1[2] * a[1]) + (n2[1] * b[2] - n2[2] * b[1]);
+    cn[4] = (n1[2] * a[0] - n1[0] * a[2]) + (n2[2] * b[0] - n2[0] * b[2]);
+    cn[5] = (n1[0] * a[1] - n1[1] * a[0]) + (n2[0] * b[1] - n2[1] * b[0]);
+}
+
 static void nonlinear_trig(const OdinParams *p, const OdinDerived *d, const Trig *t,
                            const double nu[6], double zeta[6]) {
-    double C[36], D[6], G[6];
-    odin_coriolis_matrix(p, d, nu, C);
+    double cn[6], D[6], G[6];
+    coriolis_times_nu(d, nu, cn);
     odin_damping_diagonal(p, nu, D);
     restoring_trig(d, t, G);
-    for (int i = 0; i < 6; i++) {
-        double cn = 0.0;
-        for (int j = 0; j < 6; j++) cn += C[i * 6 + j] * nu[j];
-        zeta[i] = cn + D[i] * nu[i] + G[i];
-    }
+    for (int i = 0; i < 6; i++) zeta[i] = cn[i] + D[i] * nu[i] + G[i];
 }
 
 /* zeta = C(nu) nu + D(nu) nu + G(eta). */
@@ -258,25 +254,22 @@ int odin_euler_rate_matrix(const double eta[6], double J2[9]) {
     return ODIN_OK;
 }
 
-double odin_saturate(double cmd, double thrust_max) {
-    if (cmd > thrust_max) return thrust_max;
-    if (cmd < -thrust_max) return -thrust_max;
+/* Thruster i's command after its deadband and its forward/reverse limits. */
+double odin_saturate(const OdinParams *p, int i, double cmd) {
+    if (fabs(cmd) < p->deadband[i]) return 0.0;
+    if (cmd > p->max_forward[i]) return p->max_forward[i];
+    if (cmd < -p->max_reverse[i]) return -p->max_reverse[i];
     return cmd;
 }
 
-int odin_state_count(const OdinParams *p) {
-    return p->thrust_tau > 0.0 ? ODIN_NX : ODIN_NX_NO_LAG;
+int odin_state_count(const OdinDerived *d) {
+    return d->lag ? ODIN_NX : ODIN_NX_NO_LAG;
 }
 
-/* u_i: the lag state when thrust_tau > 0, else the saturated command. */
-double odin_effort_of(const OdinParams *p, const double x[ODIN_NX], const double thrust_cmd[8],
+/* u_i: the lag state when tau[i] > 0, else the saturated command. */
+double odin_effort_of(const OdinParams *p, const double x[ODIN_NX], const double *thrust_cmd,
                       int i) {
-    return p->thrust_tau > 0.0 ? x[12 + i] : odin_saturate(thrust_cmd[i], p->thrust_max);
-}
-
-void odin_thruster_effort(const OdinParams *p, const double x[ODIN_NX],
-                          const double thrust_cmd[8], double effort[8]) {
-    for (int i = 0; i < 8; i++) effort[i] = odin_effort_of(p, x, thrust_cmd, i);
+    return p->tau[i] > 0.0 ? x[12 + i] : odin_saturate(p, i, thrust_cmd[i]);
 }
 
 /* efficiency_i * u_i when healthy, exactly 0 in fault modes 1 and 2. */
@@ -284,62 +277,38 @@ double odin_thruster_force(double effort, int fault, double efficiency) {
     return (fault == ODIN_FAULT_HEALTHY) ? efficiency * effort : 0.0;
 }
 
-void odin_delivered_thrust(const double effort[8], const int fault[8],
-                           const double efficiency[8], double F[8]) {
-    for (int i = 0; i < 8; i++) F[i] = odin_thruster_force(effort[i], fault[i], efficiency[i]);
-}
-
 /* I_idle + k_I |u| (healthy or degraded), I_idle (lost propeller),
  * I_stall if u != 0 else I_idle (jammed). */
-double odin_thruster_current(const OdinParams *p, double effort, int fault) {
-    if (fault == ODIN_FAULT_LOST_PROPELLER) return p->I_idle;
-    if (fault == ODIN_FAULT_JAMMED) return (effort != 0.0) ? p->I_stall : p->I_idle;
-    return p->I_idle + p->k_I * fabs(effort);
+double odin_thruster_current(const OdinParams *p, int i, double effort, int fault) {
+    if (fault == ODIN_FAULT_LOST_PROPELLER) return p->I_idle[i];
+    if (fault == ODIN_FAULT_JAMMED) return (effort != 0.0) ? p->I_stall[i] : p->I_idle[i];
+    return p->I_idle[i] + p->k_I[i] * fabs(effort);
 }
 
-void odin_motor_current(const OdinParams *p, const double effort[8], const int fault[8],
-                        double current[8]) {
-    for (int i = 0; i < 8; i++) current[i] = odin_thruster_current(p, effort[i], fault[i]);
-}
-
-/* C(nu) nu without forming C: the non-zero entries of odin_coriolis_matrix,
- * summed in the same row order. */
-static void coriolis_times_nu(const OdinParams *p, const OdinDerived *d, const double nu[6],
-                              double cn[6]) {
-    const double u = nu[0], v = nu[1], w = nu[2], pp = nu[3], q = nu[4], r = nu[5];
-    const double m = p->m, zg = p->zG, I = d->inertia, ma = d->added_mass;
-    cn[0] = m * zg * r * pp + (m * w + ma * w) * q + (-m * v - ma * v) * r;
-    cn[1] = (-m * w - ma * w) * pp + m * zg * r * q + (m * u + ma * u) * r;
-    cn[2] = (m * (v - zg * pp) + ma * v) * pp + (-m * (u + zg * q) - ma * u) * q;
-    cn[3] = -m * zg * r * u + (m * w + ma * w) * v + (-m * (v - zg * pp) - ma * v) * w +
-            I * r * q + -I * q * r;
-    cn[4] = (-m * w - ma * w) * u + -m * zg * r * v + (m * (u + zg * q) + ma * u) * w +
-            -I * r * pp + I * pp * r;
-    cn[5] = (m * v + ma * v) * u + (-m * u - ma * u) * v + I * q * pp + -I * pp * q;
-}
-
-/* The effort u and the body wrench tau = E F of the thrusters. E's zero pattern:
- * rows 1, 2 and 6 take the horizontal thrusters 1-4, rows 3-5 the vertical 5-8. */
+/* The effort u and the body wrench tau = E F of the thrusters. */
 static void thrust_wrench(const OdinParams *p, const OdinDerived *d, const OdinInputs *in,
-                          const double x[ODIN_NX], double effort[8], double tau[6]) {
-    double F[8];
-    odin_thruster_effort(p, x, in->thrust_cmd, effort);
-    odin_delivered_thrust(effort, in->fault, in->efficiency, F);
-    for (int i = 0; i < 6; i++) {
-        const int first = (i >= 2 && i <= 4) ? 4 : 0;
-        const double *row = d->E + i * 8 + first;
-        tau[i] = row[0] * F[first] + row[1] * F[first + 1] + row[2] * F[first + 2] +
-                 row[3] * F[first + 3];
+                          const double x[ODIN_NX], double effort[ODIN_N_THRUSTERS],
+                          double tau[6]) {
+    double F[ODIN_N_THRUSTERS];
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        effort[i] = odin_effort_of(p, x, in->thrust_cmd, i);
+        F[i] = odin_thruster_force(effort[i], in->fault[i], in->efficiency[i]);
+    }
+    for (int k = 0; k < 6; k++) {
+        const double *row = d->E + k * ODIN_N_THRUSTERS;
+        double s = 0.0;
+        for (int i = 0; i < ODIN_N_THRUSTERS; i++) s += row[i] * F[i];
+        tau[k] = s;
     }
 }
 
 /* dx for a given thruster effort and wrench (see odin_derivatives). */
 static int derivatives_with_wrench(const OdinParams *p, const OdinDerived *d,
                                    const OdinInputs *in, const double x[ODIN_NX],
-                                   const double effort[8], const double tau[6],
+                                   const double effort[ODIN_N_THRUSTERS], const double tau[6],
                                    double dx[ODIN_NX]) {
     const double *eta = x, *nu = x + 6;
-    double cn[6], D[6], G[6], J1[9], J2[9], rhs[6];
+    double zeta[6], J1[9], J2[9], rhs[6];
     const Trig t = trig_of(eta);
     if (!isfinite(eta[4]) || !pitch_ok_cos(t.ct)) return ODIN_PITCH_LIMIT;
     rotation_trig(&t, J1);
@@ -349,22 +318,17 @@ static int derivatives_with_wrench(const OdinParams *p, const OdinDerived *d,
         dx[3 + i] = J2[i * 3 + 0] * nu[3] + J2[i * 3 + 1] * nu[4] + J2[i * 3 + 2] * nu[5];
     }
     /* nu_dot = M^-1 (tau - zeta), zeta = C(nu) nu + D(nu) nu + G(eta) */
-    coriolis_times_nu(p, d, nu, cn);
-    odin_damping_diagonal(p, nu, D);
-    restoring_trig(d, &t, G);
-    for (int i = 0; i < 6; i++) rhs[i] = tau[i] - (cn[i] + D[i] * nu[i] + G[i]);
+    nonlinear_trig(p, d, &t, nu, zeta);
+    for (int i = 0; i < 6; i++) rhs[i] = tau[i] - zeta[i];
     for (int i = 0; i < 6; i++) {
         double a = 0.0;
         for (int j = 0; j < 6; j++) a += d->mass_inv[i * 6 + j] * rhs[j];
         dx[6 + i] = a;
     }
-    if (p->thrust_tau > 0.0) {
-        for (int i = 0; i < 8; i++) {
-            dx[12 + i] = (odin_saturate(in->thrust_cmd[i], p->thrust_max) - effort[i]) /
-                         p->thrust_tau;
-        }
-    } else {
-        for (int i = 0; i < 8; i++) dx[12 + i] = 0.0;
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        dx[12 + i] = p->tau[i] > 0.0
+                         ? (odin_saturate(p, i, in->thrust_cmd[i]) - effort[i]) / p->tau[i]
+                         : 0.0;
     }
     double check = 0.0; /* stays 0 iff every dx[i] is finite (0 * inf is NaN) */
     for (int i = 0; i < ODIN_NX; i++) check += 0.0 * dx[i];
@@ -373,7 +337,7 @@ static int derivatives_with_wrench(const OdinParams *p, const OdinDerived *d,
 
 int odin_derivatives(const OdinParams *p, const OdinDerived *d, const OdinInputs *in,
                      const double x[ODIN_NX], double dx[ODIN_NX]) {
-    double effort[8], tau[6];
+    double effort[ODIN_N_THRUSTERS], tau[6];
     thrust_wrench(p, d, in, x, effort, tau);
     return derivatives_with_wrench(p, d, in, x, effort, tau, dx);
 }
@@ -382,10 +346,10 @@ int odin_derivatives(const OdinParams *p, const OdinDerived *d, const OdinInputs
  * lag the thrust depends on the held inputs only, so its wrench is computed once. */
 int odin_rk4_substep(const OdinParams *p, const OdinDerived *d, const OdinInputs *in,
                      double x[ODIN_NX], double h, double *bad_theta) {
-    const int n = odin_state_count(p);
-    const int lag = p->thrust_tau > 0.0;
+    const int n = odin_state_count(d);
+    const int lag = d->lag;
     double k1[ODIN_NX], k2[ODIN_NX], k3[ODIN_NX], k4[ODIN_NX], xs[ODIN_NX];
-    double effort[8], tau[6];
+    double effort[ODIN_N_THRUSTERS], tau[6];
     int status;
     memcpy(xs, x, sizeof(xs));
     thrust_wrench(p, d, in, x, effort, tau);

@@ -1,11 +1,11 @@
-/* ODIN AUV model (Podder & Sarkar 2001, Eq. 1-5 and 17; SPEC sec. 2) as plain
- * C functions on arrays. Nothing here knows about FMI.
+/* Fossen's generic 6-DOF vehicle model (SPEC sec. 8; for ODIN exactly SPEC sec. 2)
+ * as plain C functions on arrays. Nothing here knows about FMI.
  *
  * Conventions: eta = [x, y, z, phi, theta, psi] (NED m, rad), nu = [u, v, w,
  * p, q, r] (body m/s, rad/s). Matrices are row-major: A[i*ncols + j].
- * The state vector is x = [eta (6), nu (6), thrust_lag (8)] (ODIN_NX = 20);
- * the lag entries are the thruster efforts u_i (N) and are only integrated
- * when thrust_tau > 0.
+ * The state vector is x = [eta (6), nu (6), thrust_lag (n)] (ODIN_NX);
+ * the lag entries are the thruster efforts u_i (N); they are integrated when
+ * some tau[i] > 0, and stay constant for the thrusters with tau[i] == 0.
  */
 #ifndef ODIN_MODEL_H
 #define ODIN_MODEL_H
@@ -18,46 +18,56 @@
 #define ODIN_NONFINITE 2       /* a derivative or a new state is inf/NaN */
 #define ODIN_SINGULAR_MASS 3   /* the mass matrix is not symmetric positive definite */
 
-/* The physical parameters, the fields of ftc_component.parameters.OdinParameters (SI). */
+/* The physical parameters of the generic model (SI, body frame about CO), in the
+ * order of their value references (config.h, ODIN_PARAMETER_BLOCKS): doubles only,
+ * so that entry k of the parameters is ((double *)p)[k]. Matrices are row-major. */
 typedef struct {
-    double r, m, zG, rho, rho_v, g;   /* m, kg, m, kg/m^3, kg/m^3, m/s^2 */
-    double dt1, dt2, d1, d2;          /* N s^2/m^2, N s/m, N m s^2, N m s */
-    double R, Rz;                     /* m: vertical / horizontal thruster lever arms */
-    double thrust_max, thrust_tau;    /* N, s */
-    double I_idle, k_I, I_stall;      /* A, A/N, A */
+    double m;                                      /* kg */
+    double r_G[3];                                 /* m: centre of gravity */
+    double I_O[9];                                 /* kg m^2: inertia about CO */
+    double V;                                      /* m^3: displaced volume */
+    double r_B[3];                                 /* m: centre of buoyancy */
+    double rho, g;                                 /* kg/m^3, m/s^2 */
+    double M_A[36];                                /* added mass */
+    double D_lin[6], D_quad[6];                    /* damping: D_lin + D_quad |nu| */
+    double position[ODIN_N_THRUSTERS][3];          /* m: r_i */
+    double direction[ODIN_N_THRUSTERS][3];         /* unit d_i */
+    double max_forward[ODIN_N_THRUSTERS];          /* N */
+    double max_reverse[ODIN_N_THRUSTERS];          /* N (a positive number) */
+    double deadband[ODIN_N_THRUSTERS];             /* N */
+    double tau[ODIN_N_THRUSTERS];                  /* s: lag time constant, 0 ideal */
+    double I_idle[ODIN_N_THRUSTERS];               /* A */
+    double k_I[ODIN_N_THRUSTERS];                  /* A/N */
+    double I_stall[ODIN_N_THRUSTERS];              /* A */
 } OdinParams;
 
 /* Quantities derived from the parameters once (odin_derive). */
 typedef struct {
-    double inertia;        /* Ixx = Iyy = Izz = (8/15) pi rho_v r^5 (kg m^2) */
-    double added_mass;     /* m_a = (2/3) pi rho r^3 (kg) */
-    double buoyancy;       /* B_f = (4/3) pi r^3 rho g (N) */
-    double net_weight;     /* m g - B_f (N) */
-    double zg_weight;      /* zG m g (N m) */
+    double net_weight;     /* W - B = m g - rho g V (N) */
+    double arm[3];         /* r_G W - r_B B (N m) */
     double mass[36];       /* M = M_RB + M_A */
     double mass_inv[36];   /* M^-1 */
-    double E[48];          /* thruster configuration matrix, 6x8 */
-    int valid;             /* 1 when M is positive definite and mass_inv holds M^-1 */
+    double E[6 * ODIN_N_THRUSTERS];  /* thruster configuration matrix, column i [d_i; r_i x d_i] */
+    int lag;               /* 1 when some tau[i] > 0 */
+    int valid;             /* 1 when M is symmetric positive definite and mass_inv holds M^-1 */
 } OdinDerived;
 
 /* The inputs held over a step. */
 typedef struct {
-    const double *thrust_cmd;   /* [8] commanded forces (N) */
-    const int *fault;           /* [8] 0 healthy, 1 lost propeller, 2 jammed */
-    const double *efficiency;   /* [8] in [0, 1] */
+    const double *thrust_cmd;   /* [n] commanded forces (N) */
+    const int *fault;           /* [n] 0 healthy, 1 lost propeller, 2 jammed */
+    const double *efficiency;   /* [n] in [0, 1] */
 } OdinInputs;
 
 void odin_default_params(OdinParams *p);
 
-/* Derived quantities; returns ODIN_SINGULAR_MASS unless M is positive definite. */
+/* Derived quantities; returns ODIN_SINGULAR_MASS unless M is symmetric positive definite. */
 int odin_derive(const OdinParams *p, OdinDerived *d);
 
 /* Matrices and forces of Eq. 1 */
-void odin_thruster_config(const OdinParams *p, double E[48]);
-void odin_mass_matrix(const OdinParams *p, double inertia, double added_mass, double M[36]);
+void odin_thruster_config(const OdinParams *p, double E[6 * ODIN_N_THRUSTERS]);
+void odin_mass_matrix(const OdinParams *p, double M[36]);
 int odin_invert6(const double A[36], double A_inv[36]);
-void odin_coriolis_matrix(const OdinParams *p, const OdinDerived *d, const double nu[6],
-                          double C[36]);
 void odin_damping_diagonal(const OdinParams *p, const double nu[6], double D[6]);
 void odin_restoring_forces(const OdinDerived *d, const double eta[6], double G[6]);
 void odin_nonlinear_forces(const OdinParams *p, const OdinDerived *d, const double eta[6],
@@ -68,28 +78,21 @@ int odin_pitch_ok(double theta);
 void odin_rotation_matrix(const double eta[6], double J1[9]);
 int odin_euler_rate_matrix(const double eta[6], double J2[9]);
 
-/* Thruster model (SPEC sec. 2) */
-double odin_saturate(double cmd, double thrust_max);
-int odin_state_count(const OdinParams *p);  /* 20 with a lag, else 12 */
-/* Thruster i (0-based): effort u_i (N), delivered force (N), motor current (A). */
-double odin_effort_of(const OdinParams *p, const double x[ODIN_NX], const double thrust_cmd[8],
+/* Thruster model (SPEC sec. 2 and 8); i is 0-based */
+double odin_saturate(const OdinParams *p, int i, double cmd);
+int odin_state_count(const OdinDerived *d);  /* ODIN_NX with a lag, else 12 */
+/* Thruster i: effort u_i (N), delivered force (N), motor current (A). */
+double odin_effort_of(const OdinParams *p, const double x[ODIN_NX], const double *thrust_cmd,
                       int i);
 double odin_thruster_force(double effort, int fault, double efficiency);
-double odin_thruster_current(const OdinParams *p, double effort, int fault);
-/* The same for all eight thrusters. */
-void odin_thruster_effort(const OdinParams *p, const double x[ODIN_NX],
-                          const double thrust_cmd[8], double effort[8]);
-void odin_delivered_thrust(const double effort[8], const int fault[8],
-                           const double efficiency[8], double F[8]);
-void odin_motor_current(const OdinParams *p, const double effort[8], const int fault[8],
-                        double current[8]);
+double odin_thruster_current(const OdinParams *p, int i, double effort, int fault);
 
-/* dx/dt of the full state; the lag derivatives are 0 when thrust_tau == 0.
+/* dx/dt of the full state; a lag derivative is 0 when its tau[i] == 0.
  * Returns ODIN_OK, ODIN_PITCH_LIMIT or ODIN_NONFINITE (dx is then unspecified). */
 int odin_derivatives(const OdinParams *p, const OdinDerived *d, const OdinInputs *in,
                      const double x[ODIN_NX], double dx[ODIN_NX]);
 
-/* One classical RK4 step of length h (s) on the odin_state_count() states.
+/* One classical RK4 step of length h (s) on the odin_state_count(d) states.
  * x is updated only on success; on failure *bad_theta holds the pitch (rad) of
  * the stage that failed. */
 int odin_rk4_substep(const OdinParams *p, const OdinDerived *d, const OdinInputs *in,

@@ -30,45 +30,52 @@ static const Block BLOCKS[] = {
     {VR_DER_THRUST_LAG, ODIN_N_THRUSTERS, "der(thrust_lag"},
 };
 
-/* The physical parameters: VR_PARAM_FIRST + index, in OdinParameters order. */
+/* The physical parameters: entry k (VR_PARAM_FIRST + k) is ((double *)&p)[k], in the
+ * blocks of config.h's ODIN_PARAMETER_BLOCKS (name[i] or name[i,j], row-major). */
 typedef enum { LOWER_NONE, LOWER_POSITIVE, LOWER_NONNEGATIVE } Lower;
 
 typedef struct {
+    unsigned first;   /* value reference of the first entry */
+    unsigned count;   /* entries */
+    unsigned cols;    /* 0: a scalar (count 1) or a vector; else the columns of a matrix */
     const char *name;
-    size_t offset;
     Lower lower;
-} ParamInfo;
+} ParamBlock;
 
-static const ParamInfo PARAMS[ODIN_N_PARAMS] = {
-    {"r", offsetof(OdinParams, r), LOWER_POSITIVE},
-    {"m", offsetof(OdinParams, m), LOWER_POSITIVE},
-    {"zG", offsetof(OdinParams, zG), LOWER_NONE},
-    {"rho", offsetof(OdinParams, rho), LOWER_POSITIVE},
-    {"rho_v", offsetof(OdinParams, rho_v), LOWER_POSITIVE},
-    {"g", offsetof(OdinParams, g), LOWER_POSITIVE},
-    {"dt1", offsetof(OdinParams, dt1), LOWER_NONNEGATIVE},
-    {"dt2", offsetof(OdinParams, dt2), LOWER_NONNEGATIVE},
-    {"d1", offsetof(OdinParams, d1), LOWER_NONNEGATIVE},
-    {"d2", offsetof(OdinParams, d2), LOWER_NONNEGATIVE},
-    {"R", offsetof(OdinParams, R), LOWER_POSITIVE},
-    {"Rz", offsetof(OdinParams, Rz), LOWER_POSITIVE},
-    {"thrust_max", offsetof(OdinParams, thrust_max), LOWER_POSITIVE},
-    {"thrust_tau", offsetof(OdinParams, thrust_tau), LOWER_NONNEGATIVE},
-    {"I_idle", offsetof(OdinParams, I_idle), LOWER_NONNEGATIVE},
-    {"k_I", offsetof(OdinParams, k_I), LOWER_NONNEGATIVE},
-    {"I_stall", offsetof(OdinParams, I_stall), LOWER_NONNEGATIVE},
-};
+#define ODIN_PARAM_BLOCK_ENTRY(field, vr, count, cols, name, lower) {vr, count, cols, name, lower},
+static const ParamBlock PARAMS[] = {ODIN_PARAMETER_BLOCKS(ODIN_PARAM_BLOCK_ENTRY)};
+#undef ODIN_PARAM_BLOCK_ENTRY
+#define N_PARAM_BLOCKS (sizeof(PARAMS) / sizeof(PARAMS[0]))
+
+static const ParamBlock *param_block(unsigned vr) {
+    for (size_t b = 0; b < N_PARAM_BLOCKS; b++) {
+        if (vr >= PARAMS[b].first && vr < PARAMS[b].first + PARAMS[b].count) return &PARAMS[b];
+    }
+    return NULL;
+}
+
+static void param_name(unsigned vr, char *buf, size_t n) {
+    const ParamBlock *b = param_block(vr);
+    const unsigned k = vr - b->first;
+    if (b->count == 1 && b->cols == 0) {
+        snprintf(buf, n, "%s", b->name);
+    } else if (b->cols == 0) {
+        snprintf(buf, n, "%s[%u]", b->name, k + 1);
+    } else {
+        snprintf(buf, n, "%s[%u,%u]", b->name, k / b->cols + 1, k % b->cols + 1);
+    }
+}
 
 static int in_block(unsigned vr, unsigned first, unsigned count) {
     return vr >= first && vr < first + count;
 }
 
 static double *param_slot(OdinParams *p, unsigned index) {
-    return (double *)((char *)p + PARAMS[index].offset);
+    return (double *)p + index;
 }
 
 static double param_value(const OdinParams *p, unsigned index) {
-    return *(const double *)((const char *)p + PARAMS[index].offset);
+    return ((const double *)p)[index];
 }
 
 VarKind model_var_kind(unsigned vr) {
@@ -101,7 +108,7 @@ void model_var_name(unsigned vr, char *buf, size_t n) {
         }
     }
     if (in_block(vr, VR_PARAM_FIRST, ODIN_N_PARAMS)) {
-        snprintf(buf, n, "%s", PARAMS[vr - VR_PARAM_FIRST].name);
+        param_name(vr, buf, n);
         return;
     }
     if (vr == VR_INTERNAL_STEP) {
@@ -116,7 +123,7 @@ static void reset_state_from_start(ModelData *md) {
         md->x[i] = md->eta0[i];
         md->x[ODIN_N_DOF + i] = md->nu0[i];
     }
-    for (int i = 0; i < ODIN_N_THRUSTERS; i++) md->x[12 + i] = 0.0;
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) md->x[2 * ODIN_N_DOF + i] = 0.0;
 }
 
 void model_set_start_values(ModelData *md) {
@@ -134,9 +141,19 @@ void model_set_start_values(ModelData *md) {
 
 int model_check_initial(const ModelData *md, char *msg, size_t n) {
     if (!md->d.valid) {
-        snprintf(msg, n, "the mass matrix M = M_RB + M_A is not positive definite for these "
-                         "parameters (is zG too large for m, r, rho, rho_v?)");
+        snprintf(msg, n, "the mass matrix M = M_RB + M_A is not symmetric positive definite for "
+                         "these parameters (check m, r_G, I_O and M_A)");
         return MODEL_ERROR;
+    }
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        const double limit = fmin(md->p.max_forward[i], md->p.max_reverse[i]);
+        if (!(md->p.deadband[i] < limit)) {
+            snprintf(msg, n, "deadband[%d] = %.17g N must be below both thrust limits of "
+                             "thruster %d (max_forward %.17g N, max_reverse %.17g N)",
+                     i + 1, md->p.deadband[i], i + 1, md->p.max_forward[i],
+                     md->p.max_reverse[i]);
+            return MODEL_ERROR;
+        }
     }
     if (!odin_pitch_ok(md->x[4])) {
         snprintf(msg, n, "initial pitch eta0[5] = %.6g rad reaches the Euler singularity "
@@ -198,8 +215,8 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
                                      md->fault[i], md->efficiency[i]);
     } else if (in_block(vr, VR_CURRENT, ODIN_N_THRUSTERS)) {
         const int i = (int)(vr - VR_CURRENT);
-        *value = odin_thruster_current(&md->p, odin_effort_of(&md->p, md->x, md->thrust_cmd, i),
-                                       md->fault[i]);
+        *value = odin_thruster_current(
+            &md->p, i, odin_effort_of(&md->p, md->x, md->thrust_cmd, i), md->fault[i]);
     } else if (in_block(vr, VR_ETA0, ODIN_N_DOF)) {
         *value = md->eta0[vr - VR_ETA0];
     } else if (in_block(vr, VR_NU0, ODIN_N_DOF)) {
@@ -213,11 +230,11 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
         if (model_get_derivatives(md, dx, msg, n) != MODEL_OK) return MODEL_ERROR;
         *value = dx[vr - VR_DER_ETA];
     } else if (in_block(vr, VR_THRUST_LAG, ODIN_N_THRUSTERS)) {
-        *value = md->x[12 + vr - VR_THRUST_LAG];
+        *value = md->x[2 * ODIN_N_DOF + vr - VR_THRUST_LAG];
     } else if (in_block(vr, VR_DER_THRUST_LAG, ODIN_N_THRUSTERS)) {
         double dx[ODIN_NX];
         if (model_get_derivatives(md, dx, msg, n) != MODEL_OK) return MODEL_ERROR;
-        *value = dx[12 + vr - VR_DER_THRUST_LAG];
+        *value = dx[2 * ODIN_N_DOF + vr - VR_DER_THRUST_LAG];
     } else {
         snprintf(msg, n, "value reference %u is not a Real variable of this model", vr);
         return MODEL_ERROR;
@@ -226,13 +243,14 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
 }
 
 static int set_parameter(ModelData *md, unsigned index, double value, char *msg, size_t n) {
-    const ParamInfo *info = &PARAMS[index];
-    if (info->lower == LOWER_POSITIVE && !(value > 0.0)) {
-        snprintf(msg, n, "parameter %s must be > 0, got %.17g", info->name, value);
-        return MODEL_ERROR;
-    }
-    if (info->lower == LOWER_NONNEGATIVE && !(value >= 0.0)) {
-        snprintf(msg, n, "parameter %s must be >= 0, got %.17g", info->name, value);
+    const unsigned vr = VR_PARAM_FIRST + index;
+    const ParamBlock *info = param_block(vr);
+    char name[48];
+    if ((info->lower == LOWER_POSITIVE && !(value > 0.0)) ||
+        (info->lower == LOWER_NONNEGATIVE && !(value >= 0.0))) {
+        param_name(vr, name, sizeof(name));
+        snprintf(msg, n, "parameter %s must be %s 0, got %.17g", name,
+                 info->lower == LOWER_POSITIVE ? ">" : ">=", value);
         return MODEL_ERROR;
     }
     *param_slot(&md->p, index) = value;
