@@ -303,7 +303,7 @@ def render_config_header(vehicle) -> str:
     for block in blocks:
         cols = block.shape[1] if len(block.shape) == 2 else 0
         lines.append(
-            f'    X({block.name}, VR_P_{block.name.upper()}, {block.size}, {cols}, '
+            f"    X({block.name}, VR_P_{block.name.upper()}, {block.size}, {cols}, "
             f'"{block.name}", {_LOWER_MACRO[block.lower]}) \\'
         )
     lines[-1] = lines[-1][: -len(" \\")]

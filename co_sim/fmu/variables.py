@@ -137,9 +137,7 @@ def parameter_blocks(n_thrusters: int) -> tuple[ParameterBlock, ...]:
         ParameterBlock("g", (), "m/s2", "positive", "gravity"),
         ParameterBlock("M_A", (6, 6), "", "none", "added mass matrix (kg, kg m, kg m^2)"),
         ParameterBlock("D_lin", (6,), "", "nonnegative", "linear damping (N s/m, N m s)"),
-        ParameterBlock(
-            "D_quad", (6,), "", "nonnegative", "quadratic damping (N s^2/m^2, N m s^2)"
-        ),
+        ParameterBlock("D_quad", (6,), "", "nonnegative", "quadratic damping (N s^2/m^2, N m s^2)"),
         ParameterBlock("position", (n, 3), "m", "none", "thruster position r_i, body frame"),
         ParameterBlock("direction", (n, 3), "", "none", "thruster unit direction d_i"),
         ParameterBlock("max_forward", (n,), "N", "positive", "largest thrust along +d_i"),
@@ -372,9 +370,7 @@ ETA0 = _ODIN.block("eta0")
 NU0 = _ODIN.block("nu0")
 """Parameters ``nu0[1..6]``: initial body velocity."""
 
-PHYSICAL_PARAMETERS = tuple(
-    name for block in parameter_blocks(N_THRUSTERS) for name in block.names
-)
+PHYSICAL_PARAMETERS = tuple(name for block in parameter_blocks(N_THRUSTERS) for name in block.names)
 """The generic model's parameter entries (``m``, ``r_G[1]``, ..., ``I_stall[8]``), in VR order."""
 
 INTERNAL_STEP = _ODIN.first["internal_step"]
