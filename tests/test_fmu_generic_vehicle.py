@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -114,3 +115,18 @@ def test_co_simulation_matches_a_tight_integration_of_its_model_exchange(
     me_at = np.column_stack([np.interp(t_cs, t_me, me[:, k]) for k in range(me.shape[1])])
     assert np.max(np.abs(cs[-1, :6] - np.asarray(ETA0))) > 0.1  # it moved
     assert_allclose(cs, me_at, rtol=0.0, atol=1e-6)
+
+
+def test_the_thruster_count_is_a_parameter_of_the_rendering(tmp_path: Path) -> None:
+    """Six of the BlueROV2's thrusters: the C model compiles for n = 6 and validates."""
+    vehicle = load_vehicle(VEHICLE)
+    hexa = dataclasses.replace(vehicle, name="hexa", thrusters=vehicle.thrusters[:6])
+    path = build_fmu(2, tmp_path / "hexa.fmu", vehicle=hexa)
+    assert validate_fmu(str(path)) == []
+    names = {v.name for v in fmpy.read_model_description(str(path)).modelVariables}
+    assert {"thrust_cmd[6]", "position[6,3]", "I_stall[6]"} <= names
+    assert not names & {"thrust_cmd[7]", "position[7,1]", "I_stall[7]"}
+    result = fmpy.simulate_fmu(
+        str(path), stop_time=0.5, start_values={"thrust_cmd[1]": 10.0}, output=["eta[1]"]
+    )
+    assert result["eta[1]"][-1] > 0.0
