@@ -33,7 +33,14 @@ from co_sim.fmu.linearize import FmuModelExchange, linearize_fmu
 from co_sim.run.result import RunResult
 from co_sim.scenario.spec import builtin_scenario
 from ftc_component import analysis as la
-from ftc_component.dynamics import mass_matrix, thruster_config_matrix
+from ftc_component.dynamics import (
+    coriolis_matrix,
+    damping_matrix,
+    mass_matrix,
+    restoring_forces,
+    thruster_config_matrix,
+)
+from ftc_component.kinematics import kinematics_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
@@ -74,14 +81,48 @@ def test_fmu_linearisation_equals_python_to_1e6_relative(plant_fmu, point):
     python = la.linearize_python_plant(eta0, nu0, thrust0, params)
     n = 20 if params.thrust_tau > 0.0 else 12
     assert (fmu.nstates, fmu.ninputs, fmu.noutputs) == (n, 8, 12)
+    allowance = _round_off_allowance(params, eta0, nu0, thrust0, n)
     for name in ("A", "B"):
         got, want = np.asarray(getattr(fmu, name)), np.asarray(getattr(python, name))
-        scale = np.max(np.abs(want))
-        # Per entry to 1e-6 relative; entries that are zero up to round-off of
-        # the matrix's largest entry compare absolutely.
-        assert_allclose(got, want, rtol=1e-6, atol=1e-12 * scale, err_msg=name)
-        assert np.max(np.abs(got - want)) <= 1e-6 * scale
+        # Per entry to 1e-6 relative, plus what rounding alone can make two
+        # implementations' central differences differ by.
+        excess = np.abs(got - want) - (1e-6 * np.abs(want) + allowance[name])
+        assert np.max(excess) <= 0.0, f"{name}: {np.unravel_index(np.argmax(excess), excess.shape)}"
+        assert np.max(np.abs(got - want)) <= 1e-6 * np.max(np.abs(want))
     assert_allclose(fmu.C, python.C, rtol=0, atol=0)
+
+
+def _round_off_allowance(params, eta0, nu0, thrust0, nstates):
+    """Bound on how far two roundings of one central-difference Jacobian differ.
+
+    Row ``i`` of the vector field is a sum of terms whose magnitudes add up to
+    ``S_i`` (``|J| |nu|`` for the pose rows; ``|M^-1| (|E| |u| + |C| |nu| +
+    |D| |nu| + |g|)`` for the velocity rows; ``|u| / tau`` for a lag's effort
+    rows), so each evaluation is off by at most a few ``eps * S_i`` and a
+    central difference with step ``h_j`` by ``eps * S_i / h_j``. Two
+    implementations that round differently (the C model and this oracle) can
+    differ by twice that; a factor 4 covers the few operations per term.
+    """
+    eta0, nu0, thrust0 = (np.asarray(v, dtype=float) for v in (eta0, nu0, thrust0))
+    m_inv = np.abs(np.linalg.inv(mass_matrix(params)))
+    terms = (
+        np.abs(thruster_config_matrix(params)) @ np.abs(thrust0)
+        + (np.abs(coriolis_matrix(nu0, params)) + np.abs(damping_matrix(nu0, params))) @ np.abs(nu0)
+        + np.abs(restoring_forces(eta0, params))
+    )
+    rows = [np.abs(kinematics_matrix(eta0)) @ np.abs(nu0), m_inv @ terms]
+    if nstates > 12:
+        rows.append(2.0 * np.abs(thrust0) / params.thrust_tau)
+    scale = np.concatenate(rows)
+    step = la.DEFAULT_LINEARIZATION_STEP
+    x0 = np.concatenate([eta0, nu0, thrust0][: 3 if nstates > 12 else 2])
+    h_state = step * np.maximum(1.0, np.abs(x0))
+    h_input = step * np.maximum(1.0, np.abs(thrust0))
+    eps = np.finfo(float).eps
+    return {
+        "A": 8.0 * eps * scale[:, None] / h_state[None, :],
+        "B": 8.0 * eps * scale[:, None] / h_input[None, :],
+    }
 
 
 def test_fmu_linearisation_recovers_the_model_at_rest(plant_fmu2):
