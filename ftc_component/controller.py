@@ -24,7 +24,8 @@ from .angles import wrap_angle
 from .dynamics import OdinModel
 from .errors import ConfigurationError
 from .kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
-from .parameters import N_DOF, N_THRUSTERS, PITCH_LIMIT_RAD, OdinParameters
+from .parameters import N_DOF, PITCH_LIMIT_RAD, OdinParameters
+from .vehicle import Vehicle, VehicleModel
 
 __all__ = [
     "DEFAULT_WN",
@@ -291,18 +292,42 @@ def _mass_inverse_blocks(mass_inv: np.ndarray) -> tuple[float, ...]:
     )
 
 
+def _checked_limit(limit, n_thrusters: int) -> float | np.ndarray:
+    """A scalar limit as a float, per-thruster limits as a read-only (n,) array (N, > 0)."""
+    try:
+        values = None if isinstance(limit, (bool, str)) else np.asarray(limit, dtype=float)
+    except (TypeError, ValueError):
+        values = None
+    if (
+        values is None
+        or values.shape not in ((), (n_thrusters,))
+        or not (np.all(np.isfinite(values)) and np.all(values > 0.0))
+    ):
+        msg = f"thrust_limit must be a finite number > 0 N or {n_thrusters} of them, got {limit!r}"
+        raise ConfigurationError(msg)
+    if values.shape == ():
+        return float(values)
+    values = values.copy()
+    values.flags.writeable = False
+    return values
+
+
 class TaskSpaceController:
     """Eq. 16: ``F = Psi mu^T (mu Psi mu^T)^-1 [(x_ddot_d - beta) + Kv e_dot + Kp e]``.
 
     The task is ``x = S eta`` with ``S`` the held axes (all six unless graceful
     degradation drops some); ``mu = S B M^-1 E`` and
     ``beta = S B_dot nu - S B M^-1 zeta`` (Eq. 10) use the controller's model of
-    ODIN, whose ``M_A``, ``C_A`` and ``D`` are scaled by ``hydro_scale``.
+    the vehicle, whose ``M_A``, ``C_A`` and ``D`` are scaled by ``hydro_scale``.
 
     Parameters
     ----------
     params : OdinParameters, optional
-        The model's physical parameters (the paper's by default).
+        ODIN's physical parameters (the paper's by default), for the model of
+        SPEC sec. 2. Give this or ``vehicle``, not both.
+    vehicle : Vehicle, optional
+        Any vehicle (SPEC sec. 8): the model is Fossen's generic one on it
+        (:class:`~ftc_component.vehicle.VehicleModel`), with its ``n`` thrusters.
     gains : Gains, optional
         ``Gains.default()`` when omitted.
     hydro_scale : float, optional
@@ -320,9 +345,11 @@ class TaskSpaceController:
         False: a fault set leaving the six-axis task infeasible raises
         ``InfeasibleTaskError`` (the paper has no answer). True: the first
         feasible task of :data:`allocation.DEGRADATION_ORDER` is held.
-    thrust_limit : float, optional
+    thrust_limit : float or array_like, shape (n,), optional
         Per-thruster limit (N) of the saturation-aware allocators;
-        ``params.thrust_max`` by default.
+        ``params.thrust_max`` by default, and for a ``vehicle`` each thruster's
+        ``min(max_forward, max_reverse)`` (the allocators keep ``|F_i| <=
+        limit_i``, a symmetric box: the smaller side bounds both).
 
     Attributes
     ----------
@@ -342,12 +369,17 @@ class TaskSpaceController:
     ``B``, ``B_dot nu`` and ``zeta`` in plain floats and multiplies by the
     pseudoinverse cached per ``psi``. With fewer held axes ``mu`` is no longer
     ``T E`` with ``T`` square, and every allocator works on ``mu`` directly.
+    The fast step is written for the model of SPEC sec. 2 (ODIN's sphere);
+    with a ``vehicle`` every step is the direct evaluation of Eq. 16 on
+    ``mu`` and ``beta`` from the generic model (the same law; tested against
+    the fast step on ODIN's vehicle file).
     """
 
     def __init__(
         self,
         params: OdinParameters | None = None,
         *,
+        vehicle: Vehicle | None = None,
         gains: Gains | None = None,
         hydro_scale: float = 1.0,
         allocator: str | Allocator = DEFAULT_ALLOCATOR,
@@ -359,8 +391,22 @@ class TaskSpaceController:
         if not (math.isfinite(hydro_scale) and hydro_scale > 0.0):
             msg = f"hydro_scale must be a finite number > 0, got {hydro_scale!r}"
             raise ConfigurationError(msg)
-        self.model = OdinModel(params, hydro_scale)
-        self.params = self.model.params
+        if vehicle is None:
+            self.model = OdinModel(params, hydro_scale)
+            self.params = self.model.params
+            default_limit: float | np.ndarray = self.params.thrust_max
+        else:
+            if params is not None:
+                msg = "give the controller's model as params (ODIN) or vehicle, not both"
+                raise ConfigurationError(msg)
+            if not isinstance(vehicle, Vehicle):
+                msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
+                raise ConfigurationError(msg)
+            self.model = VehicleModel(vehicle, hydro_scale)
+            self.params = None
+            default_limit = np.minimum(vehicle.max_forward, vehicle.max_reverse)
+        self.vehicle = vehicle
+        self.n_thrusters = int(self.model.thruster_config.shape[1])
         self.gains = Gains.default() if gains is None else gains
         if not isinstance(self.gains, Gains):
             msg = f"gains must be a Gains instance, got {type(self.gains).__name__}"
@@ -368,22 +414,20 @@ class TaskSpaceController:
         self.hydro_scale = float(hydro_scale)
         self._allocator = allocator
         # The allocator's properties, read once: the per-step branches test these bools.
-        self._fast_path = allocator.uses_constant_e_fast_path
+        self._fast_path = allocator.uses_constant_e_fast_path and vehicle is None
         self._handles_saturation = allocator.handles_saturation
         self.degrade = bool(degrade)
-        limit = self.params.thrust_max if thrust_limit is None else thrust_limit
-        if not (math.isfinite(limit) and limit > 0.0):
-            msg = f"thrust_limit must be a finite number > 0 N, got {thrust_limit!r}"
-            raise ConfigurationError(msg)
-        self.thrust_limit = float(limit)
-        self._fm = _FastModel(self.model)
+        self.thrust_limit = _checked_limit(
+            default_limit if thrust_limit is None else thrust_limit, self.n_thrusters
+        )
+        self._fm = _FastModel(self.model) if vehicle is None else None
         self._mass = self.model.mass
         self._mass_inv = self.model.mass_inv
         self._config = self.model.thruster_config
         self._minv_e = self._mass_inv @ self._config
         self._kp = tuple(float(k) for k in self.gains.kp)
         self._kv = tuple(float(k) for k in self.gains.kv)
-        self._minv_blocks = _mass_inverse_blocks(self._mass_inv)
+        self._minv_blocks = _mass_inverse_blocks(self._mass_inv) if vehicle is None else None
         self._pinv = _WeightedPseudoinverse(self._config)
         self.reset()
 
@@ -400,15 +444,18 @@ class TaskSpaceController:
     def reset(self) -> None:
         """Forget the fault belief and the last command (a fresh controller)."""
         self._psi_key: bytes | None = None
-        self._psi = np.ones(N_THRUSTERS)
+        self._psi = np.ones(self.n_thrusters)
         self._held: tuple[int, ...] = FULL_TASK
         self._pinv_matrix = self._pinv.pinv(self._psi)
         self.last_output: ControlOutput | None = None
 
     def _update_fault_belief(self, psi: np.ndarray) -> None:
-        weights = validate_psi(psi)
+        weights = validate_psi(psi, self.n_thrusters)
         if self.degrade:
-            held = held_task_axes(weights, params=self.params)
+            if self.vehicle is None:
+                held = held_task_axes(weights, params=self.params)
+            else:
+                held = held_task_axes(weights, vehicle=self.vehicle)
         else:
             check_feasible(self._config, weights, FULL_TASK)
             held = FULL_TASK
@@ -440,7 +487,7 @@ class TaskSpaceController:
             Measured body velocity (m/s, rad/s).
         x_d, x_d_dot, x_d_ddot : ndarray, shape (6,)
             Task-space reference and its derivatives.
-        psi : ndarray, shape (8,)
+        psi : ndarray, shape (n,)
             Fault belief, the diagonal of ``Psi`` in [0, 1].
 
         Raises

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from co_sim.scenario.spec import DETECTOR_BELIEF, Scenario
-from ftc_component.parameters import FAULT_HEALTHY, FAULT_MODES, N_THRUSTERS
+from ftc_component.parameters import FAULT_HEALTHY, FAULT_MODES
 
 __all__ = [
     "FaultSchedule",
@@ -25,8 +25,8 @@ class FaultSchedule:
     """
 
     def __init__(self, scenario: Scenario):
-        self.fault = np.zeros(N_THRUSTERS, dtype=np.int64)
-        self.efficiency = np.ones(N_THRUSTERS)
+        self.fault = np.zeros(scenario.n_thrusters, dtype=np.int64)
+        self.efficiency = np.ones(scenario.n_thrusters)
         self._events: dict[int, list] = {}
         for event in scenario.faults:
             self._events.setdefault(scenario.fault_step(event), []).append(event)
@@ -55,18 +55,27 @@ class FaultSchedule:
         return np.where(self.fault == 0, 1.0, 0.0)
 
 
+def _model_of(scenario: Scenario) -> dict:
+    """The keyword naming the scenario's vehicle to the control block: ``params`` or ``vehicle``."""
+    if scenario.is_odin:
+        return {"params": scenario.plant_parameters()}
+    return {"vehicle": scenario.vehicle_description()}
+
+
 def build_controller(scenario: Scenario):
     """The :class:`ftc_component.controller.TaskSpaceController` the scenario configures.
 
-    The controller's model is the plant's parameters with ``M_A``, ``C_A`` and
-    ``D`` scaled by ``controller.hydro_scale`` (Case 2: 1.25).
+    The controller's model is the plant's vehicle (ODIN's parameters, or the
+    scenario's vehicle description) with ``M_A``, ``C_A`` and ``D`` scaled by
+    ``controller.hydro_scale`` (Case 2: 1.25).
     """
     from ftc_component.controller import Gains, TaskSpaceController
 
     spec = scenario.controller
     gains = Gains.from_natural_frequency(np.array(spec.wn), np.array(spec.zeta))
+    model = _model_of(scenario)
     return TaskSpaceController(
-        scenario.plant_parameters(),
+        **model,
         gains=gains,
         hydro_scale=spec.hydro_scale,
         allocator=spec.allocator,
@@ -94,8 +103,9 @@ def build_detector(scenario: Scenario):
         return None
     from ftc_component.fault_detection import CurrentFaultDetector
 
+    model = _model_of(scenario)
     return CurrentFaultDetector(
-        scenario.plant_parameters(),
+        **model,
         current_noise_sigma=max(scenario.noise.current_std_A, 1e-3),
         period=scenario.control_period_s,
     )

@@ -7,10 +7,12 @@ import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
-from co_sim.errors import ScenarioError
+from co_sim.errors import ScenarioError, VehicleError
+from co_sim.scenario.fields import STRICT, FiniteFloat, NonNegFloat, PositiveFloat
 from co_sim.scenario.toml_file import read_toml
+from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES, load_vehicle, vehicle_from_dict
 from ftc_component.allocation import ALLOCATOR_NAMES, DEFAULT_ALLOCATOR
 from ftc_component.controller import DEFAULT_WN, DEFAULT_ZETA
 from ftc_component.parameters import (
@@ -20,9 +22,11 @@ from ftc_component.parameters import (
     PITCH_LIMIT_DEG,
     OdinParameters,
 )
+from ftc_component.vehicle import Vehicle
 
 __all__ = [
     "SCHEMA_VERSION",
+    "ODIN_VEHICLE",
     "MAX_STEPS",
     "MIN_CONTROL_PERIOD_S",
     "FAULT_BELIEFS",
@@ -44,6 +48,12 @@ __all__ = [
 SCHEMA_VERSION = 1
 """Version of the scenario layout (stored in every log's ``run`` record)."""
 
+ODIN_VEHICLE = "odin"
+"""The paper's vehicle by name: a scenario naming it runs ODIN's model of SPEC sec. 2
+(``OdinParameters``, ``[plant] parameters`` overrides, the controller's fast step);
+every other vehicle (a built-in name, a file, an inline table) runs Fossen's generic
+model of SPEC sec. 8 on its description."""
+
 MAX_STEPS = 5_000_000
 """Most control steps one run holds: a run keeps one record per step in memory
 (about 0.7 KiB each), so a longer run is refused before anything is allocated."""
@@ -63,14 +73,8 @@ DETECTOR_BELIEF = "detector"
 FAULT_BELIEFS = (ORACLE_BELIEF, DETECTOR_BELIEF)
 """Where the controller's Psi comes from: the true faults (the paper) or the detector."""
 
-# pydantic is used for validation because it gives, for free, what a scenario file
-# needs: unknown keys rejected (extra="forbid"), strict types (no "1" for 1), and
-# an error location naming the offending key (e.g. ``faults.0.thruster``).
-_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+_STRICT = STRICT
 
-PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
-NonNegFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 SixFloats = Annotated[list[FiniteFloat], Field(min_length=N_DOF, max_length=N_DOF)]
 SixPositive = Annotated[list[PositiveFloat], Field(min_length=N_DOF, max_length=N_DOF)]
 
@@ -114,7 +118,7 @@ class FaultEvent(BaseModel):
     """One scheduled plant change: a thruster's fault mode and/or efficiency at a time."""
 
     model_config = _STRICT
-    thruster: Annotated[int, Field(ge=1, le=N_THRUSTERS)]
+    thruster: Annotated[int, Field(ge=1)]
     time_s: NonNegFloat
     mode: Literal[FAULT_MODE_NAMES] = "lost_propeller"
     efficiency: Annotated[float, Field(ge=0.0, le=1.0)] | None = None
@@ -182,6 +186,20 @@ class Scenario(BaseModel):
     initial: InitialSpec = InitialSpec()
     controller: ControllerSpec = ControllerSpec()
     plant: PlantSpec = PlantSpec()
+    vehicle: str | dict[str, Any] = ODIN_VEHICLE
+
+    @field_validator("vehicle", mode="before")
+    @classmethod
+    def _resolved_vehicle(cls, value: Any) -> Any:
+        # A name or file becomes the vehicle's full table, so that the scenario (and
+        # the log's run record, a campaign task) carries the vehicle, not a reference.
+        if value == ODIN_VEHICLE or not isinstance(value, (str, dict)):
+            return value
+        try:
+            vehicle = load_vehicle(value) if isinstance(value, str) else vehicle_from_dict(value)
+        except VehicleError as exc:
+            raise ValueError(str(exc)) from None
+        return vehicle.as_dict()
 
     @field_validator("name")
     @classmethod
@@ -221,8 +239,19 @@ class Scenario(BaseModel):
         if self.control_period_s > self.duration_s:
             msg = "control_period_s is longer than duration_s"
             raise ValueError(msg)
-        if len(self.faults) > N_THRUSTERS:
-            msg = f"{len(self.faults)} faults listed but ODIN has only {N_THRUSTERS} thrusters"
+        n = self.n_thrusters
+        for i, event in enumerate(self.faults):
+            if event.thruster > n:
+                msg = (
+                    f"faults.{i}.thruster: {event.thruster} is not a thruster of "
+                    f"{self.vehicle_name} (1..{n})"
+                )
+                raise ValueError(msg)
+        if self.plant.parameters and not self.is_odin:
+            msg = (
+                f"plant.parameters: {sorted(self.plant.parameters)} are ODIN's parameters;"
+                f" change {self.vehicle_name}'s numbers in its vehicle file instead"
+            )
             raise ValueError(msg)
         seen: set[tuple[int, float]] = set()
         for event in self.faults:
@@ -272,8 +301,29 @@ class Scenario(BaseModel):
         return round(self.control_period_s * 1e9)
 
     def plant_parameters(self) -> OdinParameters:
-        """The plant's :class:`OdinParameters`."""
+        """The plant's :class:`OdinParameters` (ODIN's model; see :data:`ODIN_VEHICLE`)."""
         return OdinParameters(**self.plant.parameters)
+
+    @property
+    def is_odin(self) -> bool:
+        """True when the scenario runs ODIN's model of SPEC sec. 2 (:data:`ODIN_VEHICLE`)."""
+        return self.vehicle == ODIN_VEHICLE
+
+    @property
+    def vehicle_name(self) -> str:
+        """The vehicle's name (``odin``, ``bluerov2_heavy``, a file's name)."""
+        return ODIN_VEHICLE if self.is_odin else str(self.vehicle["name"])
+
+    @property
+    def n_thrusters(self) -> int:
+        """The vehicle's number of thrusters."""
+        return N_THRUSTERS if self.is_odin else len(self.vehicle["thrusters"])
+
+    def vehicle_description(self) -> Vehicle:
+        """The vehicle, validated (for ODIN, its built-in vehicle file, SPEC sec. 8)."""
+        if self.is_odin:
+            return load_vehicle(ODIN_VEHICLE)
+        return vehicle_from_dict(self.vehicle, origin=f"of scenario {self.name!r}")
 
     def fault_step(self, event: FaultEvent) -> int:
         """First control step ``k`` with ``k h >= event.time_s`` (the fault acts from then)."""
@@ -370,4 +420,8 @@ def load_scenario(spec: str | Path) -> Scenario:
         raise ScenarioError(msg)
     data = read_toml(path, text, "scenario", ScenarioError)
     data.setdefault("name", path.stem)
+    vehicle = data.get("vehicle")
+    if isinstance(vehicle, str) and vehicle not in BUILTIN_VEHICLES:
+        # A vehicle file named by a scenario file is found next to the scenario.
+        data["vehicle"] = str(path.parent / vehicle)
     return scenario_from_dict(data, origin=f"file {text!r}")

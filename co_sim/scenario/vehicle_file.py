@@ -9,7 +9,6 @@ from typing import Annotated, Any
 from pydantic import (
     AfterValidator,
     BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
@@ -17,7 +16,7 @@ from pydantic import (
 )
 
 from co_sim.errors import VehicleError
-from co_sim.scenario.spec import FiniteFloat, NonNegFloat, PositiveFloat
+from co_sim.scenario.fields import STRICT, FiniteFloat, NonNegFloat, PositiveFloat
 from co_sim.scenario.toml_file import read_toml
 from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import N_DOF
@@ -47,9 +46,7 @@ VEHICLE_DIR = Path(__file__).parents[1] / "data" / "vehicles"
 BUILTIN_VEHICLES = tuple(sorted(path.stem for path in VEHICLE_DIR.glob("*.toml")))
 """The built-in vehicles by name: the stems of the files in :data:`VEHICLE_DIR`."""
 
-# As scenario files (co_sim.scenario.spec): unknown keys rejected, strict types,
-# the offending key's location in every message.
-_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+_STRICT = STRICT
 
 Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
 SixNonNeg = Annotated[list[NonNegFloat], Field(min_length=N_DOF, max_length=N_DOF)]
