@@ -84,6 +84,9 @@ _ZIP_BINARY_MODE = 0o755  # members under binaries/, as CMake installs the libra
 _ZIP_SYSTEM_UNIX = 3
 # characters a path may hold to be passed in CMAKE_C_FLAGS, which the generated
 # build splits at spaces and hands to a shell (and GCC splits old=new at '=')
+_CACHE_NAME_UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
+"""Characters of a vehicle's name not kept in its cached FMU's file name."""
+
 _SHELL_SAFE_PATH = re.compile(r"[A-Za-z0-9_./+-]+")
 
 _LOG = logging.getLogger(__name__)
@@ -280,8 +283,8 @@ def build_fmu(
         Directory of the C sources and XML files; :func:`source_dir` by default.
     vehicle : ftc_component.vehicle.Vehicle, optional
         Whose numbers are the parameters' start values in the rendered model
-        descriptions and ``config.h``; ``load_vehicle("odin")`` by default. Its
-        thruster count must be the C model's (8).
+        descriptions and ``config.h`` (any number of thrusters: the count is
+        compiled in); ``load_vehicle("odin")`` by default.
 
     Returns
     -------
@@ -339,14 +342,14 @@ def cache_dir() -> Path:
     return Path(base).expanduser() / "odin-ftc-cosim"
 
 
-def _cache_key(src: Path, version: int) -> str:
+def _cache_key(src: Path, version: int, vehicle=None) -> str:
     import fmpy
 
     digest = hashlib.sha256()
     digest.update(f"fmi{version};{_binary_dir(version)};fmpy {fmpy.__version__};".encode())
     digest.update(f"{_PACKAGING};".encode())
     digest.update(json.dumps(_CMAKE_OPTIONS, sort_keys=True).encode())
-    for content, name in _fmu_inputs(src, version):
+    for content, name in _fmu_inputs(src, version, vehicle):
         digest.update(f";{name};{len(content)};".encode())
         digest.update(content)
     return digest.hexdigest()
@@ -375,13 +378,14 @@ def _fmu_problem(path: Path, version: int) -> str | None:
     return None
 
 
-def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
+def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None, vehicle=None) -> Path:
     """The cached plant FMU, built on first use.
 
-    The FMU is stored as ``odin-fmi<version>-<hash>.fmu`` in :func:`cache_dir`
-    (or ``cache``), the hash covering the C sources, the XML files, the FMI
-    version, the platform and the compiler options; an edited source therefore
-    builds a new FMU. A build is written under a unique name and renamed into
+    The FMU is stored as ``<vehicle>-fmi<version>-<hash>.fmu`` in :func:`cache_dir`
+    (or ``cache``), the hash covering the C sources, the rendered model
+    descriptions and ``config.h`` (so the vehicle's numbers and thruster count),
+    the FMI version, the platform and the compiler options; an edited source or
+    vehicle therefore builds a new FMU. A build is written under a unique name and renamed into
     place, so concurrent builds never leave a partial file behind. The build is
     reproducible: the same inputs give the same bytes, so a rebuilt cache holds
     the same FMU (same SHA-256).
@@ -397,6 +401,8 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
         FMI version of the FMU.
     cache : Path, optional
         Cache directory; :func:`cache_dir` by default.
+    vehicle : ftc_component.vehicle.Vehicle, optional
+        The vehicle whose plant it is; ODIN (its vehicle file) by default.
 
     Returns
     -------
@@ -406,7 +412,8 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
     version = _check_version(fmi_version)
     src = source_dir()
     directory = Path(cache) if cache is not None else cache_dir()
-    target = directory / f"odin-fmi{version}-{_cache_key(src, version)[:24]}.fmu"
+    stem = "odin" if vehicle is None else _CACHE_NAME_UNSAFE.sub("_", vehicle.name)[:40]
+    target = directory / f"{stem}-fmi{version}-{_cache_key(src, version, vehicle)[:24]}.fmu"
     if target.is_file() or target.is_symlink():
         problem = _fmu_problem(target, version)
         if problem is None:
@@ -415,7 +422,7 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     partial = directory / f".{target.name}.{os.getpid()}.{uuid.uuid4().hex}.build"
     try:
-        build_fmu(version, partial, sources=src)
+        build_fmu(version, partial, sources=src, vehicle=vehicle)
         os.replace(partial, target)
     finally:
         partial.unlink(missing_ok=True)
