@@ -159,8 +159,9 @@ class CampaignFmu:
     sha256: str
 
 
-def campaign_fmu(fmu: Path | None = None, fmi_version: int = 2) -> CampaignFmu:
-    """The plant FMU of a campaign: the one at ``fmu``, or the cached build of ``fmi_version``.
+def campaign_fmu(fmu: Path | None = None, fmi_version: int = 2, vehicle=None) -> CampaignFmu:
+    """The plant FMU of a campaign: the one at ``fmu``, or the cached build of ``fmi_version``
+    for ``vehicle`` (a ``Vehicle``; ODIN when None).
 
     Raises
     ------
@@ -175,7 +176,7 @@ def campaign_fmu(fmu: Path | None = None, fmi_version: int = 2) -> CampaignFmu:
     else:
         from co_sim.fmu.build import ensure_fmu
 
-        path, version = ensure_fmu(fmi_version).resolve(), fmi_version
+        path, version = ensure_fmu(fmi_version, vehicle=vehicle).resolve(), fmi_version
     return CampaignFmu(path=path, fmi_version=version, sha256=file_sha256(path))
 
 

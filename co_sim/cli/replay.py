@@ -158,9 +158,11 @@ def _closed_loop(log, args: argparse.Namespace) -> int:
 
     fmu_path = None
     if log.run.get("plant", FMU_PLANT) == FMU_PLANT:
-        from co_sim.fmu.build import ensure_fmu
+        from co_sim.fmu.build import scenario_fmu
+        from co_sim.scenario.spec import scenario_from_dict
 
-        fmu_path = ensure_fmu(int(log.run.get("fmi_version") or 2))
+        scenario = scenario_from_dict(log.run["scenario"], origin="of the log's run record")
+        fmu_path = scenario_fmu(scenario, int(log.run.get("fmi_version") or 2))
     out = _out_dir(args, "closed_loop")
     for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
         print(f"note: {note}", file=sys.stderr)

@@ -30,6 +30,7 @@ __all__ = [
     "cache_dir",
     "build_fmu",
     "ensure_fmu",
+    "scenario_fmu",
 ]
 
 FMI_VERSIONS = (2, 3)
@@ -427,3 +428,14 @@ def ensure_fmu(fmi_version: int = 2, *, cache: Path | None = None, vehicle=None)
     finally:
         partial.unlink(missing_ok=True)
     return target
+
+
+def scenario_fmu(scenario, fmi_version: int = 2, *, cache: Path | None = None) -> Path:
+    """The cached plant FMU of a scenario's vehicle (:func:`ensure_fmu`).
+
+    ODIN's FMU for a scenario of ODIN (``scenario.is_odin``), whose parameters
+    the master sets at instantiation; otherwise the FMU rendered with the
+    scenario's vehicle's numbers as start values.
+    """
+    vehicle = None if scenario.is_odin else scenario.vehicle_description()
+    return ensure_fmu(fmi_version, cache=cache, vehicle=vehicle)

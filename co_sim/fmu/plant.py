@@ -121,6 +121,12 @@ CURRENT = slice(N_OUTPUTS - len(fv.CURRENT_NAMES), N_OUTPUTS)
 """``current`` within a sample."""
 
 
+def _sample_slices(n_thrusters: int) -> tuple[slice, slice, slice]:
+    """``(eta_nu, thrust_current, current)`` within a sample of a plant of ``n_thrusters``."""
+    n_out = _N_ETA_NU + 2 * n_thrusters
+    return slice(0, _N_ETA_NU), slice(_N_ETA_NU, n_out), slice(n_out - n_thrusters, n_out)
+
+
 class FmuPlant:
     """The ODIN plant FMU (FMI 2.0 or 3.0 Co-Simulation) driven through fmpy.
 
@@ -132,9 +138,11 @@ class FmuPlant:
     Parameters
     ----------
     fmu_path : Path
-        The ``.fmu`` file.
-    params : OdinParameters
-        Plant parameters, set as FMU parameters before initialisation.
+        The ``.fmu`` file: ODIN's, or any vehicle's (``co_sim.fmu.build.ensure_fmu``);
+        its thruster count ``n`` is read from the model description.
+    params : OdinParameters or None
+        ODIN's plant parameters, set as FMU parameters before initialisation;
+        None keeps the FMU's start values (a vehicle's own numbers).
     eta0, nu0 : array_like
         Initial state (NED m, rad; body m/s, rad/s).
     internal_step : float
@@ -144,7 +152,7 @@ class FmuPlant:
     def __init__(
         self,
         fmu_path: Path,
-        params: OdinParameters,
+        params: OdinParameters | None,
         eta0: np.ndarray,
         nu0: np.ndarray,
         internal_step: float = 1e-3,
@@ -171,11 +179,15 @@ class FmuPlant:
                 raise PlantError(msg)
             return [vrs[n] for n in names]
 
-        real_in = vr_list(fv.THRUST_CMD_NAMES)
-        eff_in = vr_list(fv.EFFICIENCY_NAMES)
-        fault_in = vr_list(fv.FAULT_NAMES)
-        out_vrs = vr_list(_OUTPUT_NAMES)
-        physical = fmu_parameter_values(params)
+        n = sum(1 for name in vrs if name.startswith("thrust_cmd["))
+        self.n_thrusters = n
+        real_in = vr_list(fv.indexed_names("thrust_cmd", n))
+        eff_in = vr_list(fv.indexed_names("efficiency", n))
+        fault_in = vr_list(fv.indexed_names("fault", n))
+        out_vrs = vr_list(fv.ETA_NAMES + fv.NU_NAMES + fv.indexed_names("thrust", n)
+                          + fv.indexed_names("current", n))
+        self.eta_nu, self.thrust_current, self.current = _sample_slices(n)
+        physical = fmu_parameter_values(params) if params is not None else {}
         par_names = [*physical, "internal_step"]
         par_values = [*physical.values(), float(internal_step)]
         par_names += [*fv.ETA0_NAMES, *fv.NU0_NAMES]
@@ -183,13 +195,13 @@ class FmuPlant:
         par_vrs = vr_list(par_names)
 
         vr_t = ctypes.c_uint32
-        self._cmd_vr = (vr_t * N_THRUSTERS)(*real_in)
-        self._eff_vr = (vr_t * N_THRUSTERS)(*eff_in)
-        self._fault_vr = (vr_t * N_THRUSTERS)(*fault_in)
+        self._cmd_vr = (vr_t * n)(*real_in)
+        self._eff_vr = (vr_t * n)(*eff_in)
+        self._fault_vr = (vr_t * n)(*fault_in)
         self._out_vr = (vr_t * len(out_vrs))(*out_vrs)
-        self._cmd_buf = (ctypes.c_double * N_THRUSTERS)()
-        self._eff_buf = (ctypes.c_double * N_THRUSTERS)()
-        self._fault_buf = (ctypes.c_int32 * N_THRUSTERS)()
+        self._cmd_buf = (ctypes.c_double * n)()
+        self._eff_buf = (ctypes.c_double * n)()
+        self._fault_buf = (ctypes.c_int32 * n)()
         self._out_buf = (ctypes.c_double * len(out_vrs))()
         # a numpy view of the output buffer: one copy per sample, no Python lists
         self._out_view = np.ctypeslib.as_array(self._out_buf)
@@ -265,7 +277,7 @@ class FmuPlant:
         FMI 2 and 3 differ only in names, in FMI 3's value-count argument
         (``sized``) and in what follows ``doStep``'s step size (``step_tail``).
         """
-        n8, nout = N_THRUSTERS, self._n_out
+        n8, nout = self.n_thrusters, self._n_out
 
         def sized_args(vr, n, buf):
             return (comp, vr, n, buf, n) if sized else (comp, vr, n, buf)
@@ -372,6 +384,8 @@ class PythonPlant:
     ):
         self._plant = ReferencePlant(params, internal_step, eta0=eta0, nu0=nu0)
         self._outputs = np.zeros(N_OUTPUTS)
+        self.n_thrusters = N_THRUSTERS
+        self.eta_nu, self.thrust_current, self.current = _sample_slices(N_THRUSTERS)
         self.fmi_version = None
         self.messages: list[str] = []
 

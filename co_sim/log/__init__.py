@@ -1,7 +1,7 @@
 """MCAP run logs: the step layout, the channels' schemas, the Foxglove scene, writer and reader."""
 
 from co_sim.log.reader import RunLog, check_mcap_file, read_run_log
-from co_sim.log.scene import thruster_positions
+from co_sim.log.scene import hull_radius, thruster_positions
 from co_sim.log.schemas import (
     COMMAND_DELAY_KEY,
     FDI_SCHEMA,
@@ -54,6 +54,7 @@ __all__ = [
     "encode_step",
     "decode_step",
     "thruster_positions",
+    "hull_radius",
     "RunLogWriter",
     "RunLog",
     "read_run_log",

@@ -11,10 +11,11 @@ from typing import Any
 import numpy as np
 from mcap.records import Message
 
-from co_sim.errors import LogError
+from co_sim.errors import LogError, ScenarioError
 from co_sim.log.scan import MCAP_MAGIC, LogScan, scan_log
 from co_sim.log.schemas import COMMAND_DELAY_KEY, RESULT_RECORD, RUN_RECORD, STEP_TOPIC
-from co_sim.log.step_layout import LOG_FORMAT_VERSION, STEP_DTYPE, STEP_FIELDS, decode_step
+from co_sim.log.step_layout import LOG_FORMAT_VERSION, layout_for
+from co_sim.scenario.spec import ODIN_VEHICLE, thruster_count
 
 __all__ = [
     "RunLog",
@@ -43,6 +44,11 @@ class RunLog:
     def n_steps(self) -> int:
         """Number of step records."""
         return len(self.steps["step"])
+
+    @property
+    def n_thrusters(self) -> int:
+        """The logged vehicle's thruster count (the width of ``psi``, ``thrust``, ...)."""
+        return int(self.steps["psi"].shape[1])
 
     @property
     def command_delay_steps(self) -> int:
@@ -139,6 +145,18 @@ def _decode_metadata(path: Path, record) -> dict[str, Any]:
     return out
 
 
+def _logged_thruster_count(path: Path, run: dict[str, Any]) -> int:
+    """The thruster count of the vehicle a ``run`` record's scenario names (ODIN before
+    vehicles existed: a record without one)."""
+    scenario = run.get("scenario")
+    vehicle = scenario.get("vehicle", ODIN_VEHICLE) if isinstance(scenario, dict) else ODIN_VEHICLE
+    try:
+        return thruster_count(vehicle)
+    except ScenarioError as exc:
+        msg = f"{str(path)!r}: the run record's scenario has no usable vehicle ({exc})"
+        raise LogError(msg) from None
+
+
 def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
     """The :class:`RunLog` of a checked scan (:func:`checked_scan`) of ``path``.
 
@@ -164,17 +182,18 @@ def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
             f"version {LOG_FORMAT_VERSION}"
         )
         raise LogError(msg)
+    layout = layout_for(_logged_thruster_count(path, run))
     topics: dict[str, int] = {}
     payloads = []
     for channel, message in in_time_order(scan.messages()):
         topics[channel.topic] = topics.get(channel.topic, 0) + 1
         if channel.topic == STEP_TOPIC:
-            if len(message.data) != STEP_DTYPE.itemsize:
-                decode_step(message.data)  # raises LogError naming the mismatch
+            if len(message.data) != layout.step_dtype.itemsize:
+                layout.decode(message.data)  # raises LogError naming the mismatch
             payloads.append(message.data)
-    records = np.frombuffer(b"".join(payloads), dtype=STEP_DTYPE)
+    records = np.frombuffer(b"".join(payloads), dtype=layout.step_dtype)
     steps = {}
-    for name, ros_type, _ in STEP_FIELDS:
+    for name, ros_type, _ in layout.fields:
         column = records[name]
         steps[name] = column.astype(np.int64 if ros_type == "uint8" else column.dtype)
     return RunLog(run=run, result=result, steps=steps, topics=topics)

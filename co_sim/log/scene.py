@@ -15,6 +15,7 @@ __all__ = [
     "NED_FRAME",
     "BODY_FRAME",
     "thruster_positions",
+    "hull_radius",
     "world_to_ned_transform",
     "pose_transform",
     "scene_update",
@@ -54,6 +55,12 @@ _POSE_TF_TEMPLATE = (
     + '","translation":{"x":%.17g,"y":%.17g,"z":%.17g},'
     '"rotation":{"x":%.17g,"y":%.17g,"z":%.17g,"w":%.17g}}'
 )
+
+
+def hull_radius(vehicle) -> float:
+    """Radius (m) of the sphere drawn for the hull: the sphere of the vehicle's
+    displaced volume ``V``, ``(3 V / (4 pi))^(1/3)`` (ODIN's sphere exactly)."""
+    return (3.0 * vehicle.V / (4.0 * math.pi)) ** (1.0 / 3.0)
 
 
 def thruster_positions(thruster_config: np.ndarray) -> np.ndarray:

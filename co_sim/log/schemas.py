@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from co_sim.log.step_layout import STEP_FIELDS
+from co_sim.log.step_layout import STEP_FIELDS, step_fields
 
 __all__ = [
     "RUN_RECORD",
@@ -16,6 +16,7 @@ __all__ = [
     "SCENE_TOPIC",
     "STEP_SCHEMA_NAME",
     "STEP_SCHEMA",
+    "step_schema",
     "FRAME_TRANSFORM_SCHEMA_NAME",
     "FRAME_TRANSFORM_SCHEMA",
     "FDI_SCHEMA_NAME",
@@ -43,11 +44,21 @@ FDI_TOPIC = "/odin/fdi"
 """Fault-detection events."""
 
 STEP_SCHEMA_NAME = "odin_msgs/msg/Step"
-STEP_SCHEMA = "\n".join(
-    f"{ros_type}{'' if count == 1 else f'[{count}]'} {name}"
-    for name, ros_type, count in STEP_FIELDS
-).encode()
-"""ROS 2 message definition of ``odin_msgs/msg/Step``."""
+
+
+def _message_definition(fields) -> bytes:
+    return "\n".join(
+        f"{ros_type}{'' if count == 1 else f'[{count}]'} {name}" for name, ros_type, count in fields
+    ).encode()
+
+
+def step_schema(n_thrusters: int) -> bytes:
+    """ROS 2 message definition of ``odin_msgs/msg/Step`` for ``n_thrusters``."""
+    return _message_definition(step_fields(n_thrusters))
+
+
+STEP_SCHEMA = _message_definition(STEP_FIELDS)
+"""ROS 2 message definition of ``odin_msgs/msg/Step`` (ODIN: 8 thrusters)."""
 
 # --- Foxglove schemas (JSON Schema encoding), written from Foxglove's documented
 # message fields. ---------------------------------------------------------------

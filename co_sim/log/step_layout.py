@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -10,9 +11,14 @@ from typing import Any
 import numpy as np
 
 from co_sim.errors import LogError
+from ftc_component.parameters import N_THRUSTERS
 
 __all__ = [
     "LOG_FORMAT_VERSION",
+    "step_fields",
+    "StepLayout",
+    "layout_for",
+    "ODIN_LAYOUT",
     "STEP_FIELDS",
     "CONTROLLER_INPUT_FIELDS",
     "StepRecord",
@@ -46,7 +52,26 @@ LOG_FORMAT_VERSION = 1
 # than the rest of the co-simulation step), and any ROS 2 CDR reader can decode it.
 # (field name, ROS type, count) -- the 8-byte fields (uint64, float64) first and the
 # 1-byte ones after them, so no CDR padding occurs (check_step_layout holds this).
-STEP_FIELDS: tuple[tuple[str, str, int], ...] = (
+def step_fields(n_thrusters: int) -> tuple[tuple[str, str, int], ...]:
+    """The step message's fields for a vehicle of ``n_thrusters`` (ODIN: 8, :data:`STEP_FIELDS`).
+
+    The per-thruster fields (``thrust_cmd``, ``thrust``, ``current``,
+    ``current_meas``, ``psi``, ``fault``) hold ``n_thrusters`` values each.
+    """
+    n = int(n_thrusters)
+    if n < 2:
+        # a count of 1 would make the per-thruster fields scalars in the dtype; no
+        # vehicle of one thruster is over-actuated, nor can it run the task controller
+        msg = f"a step record holds 2 or more thrusters, got {n_thrusters!r}"
+        raise LogError(msg)
+    return tuple((name, ros_type, n if count == _PER_THRUSTER else count)
+                 for name, ros_type, count in _FIELD_TEMPLATE)
+
+
+_PER_THRUSTER = -1
+"""The count of a per-thruster field in :data:`_FIELD_TEMPLATE`."""
+
+_FIELD_TEMPLATE: tuple[tuple[str, str, int], ...] = (
     ("step", "uint64", 1),
     ("t", "float64", 1),
     ("eta_true", "float64", 6),
@@ -56,16 +81,19 @@ STEP_FIELDS: tuple[tuple[str, str, int], ...] = (
     ("x_d", "float64", 6),
     ("x_d_dot", "float64", 6),
     ("x_d_ddot", "float64", 6),
-    ("thrust_cmd", "float64", 8),
-    ("thrust", "float64", 8),
-    ("current", "float64", 8),
-    ("current_meas", "float64", 8),
-    ("psi", "float64", 8),
+    ("thrust_cmd", "float64", _PER_THRUSTER),
+    ("thrust", "float64", _PER_THRUSTER),
+    ("current", "float64", _PER_THRUSTER),
+    ("current_meas", "float64", _PER_THRUSTER),
+    ("psi", "float64", _PER_THRUSTER),
     ("unallocated", "float64", 6),
-    ("fault", "uint8", 8),
+    ("fault", "uint8", _PER_THRUSTER),
     ("held_dofs", "uint8", 6),
     ("saturated", "bool", 1),
 )
+
+STEP_FIELDS = step_fields(N_THRUSTERS)
+"""ODIN's step message fields: (name, ROS type, count), in message order."""
 
 CONTROLLER_INPUT_FIELDS = ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot")
 """The vector inputs of ``ftc_component.controller.Controller.step_packed``, in the
@@ -214,60 +242,151 @@ def check_step_layout(fields: Sequence[tuple[str, str, int]]) -> dict[str, slice
     return slices
 
 
-_SPANS = check_step_layout(STEP_FIELDS)
+class StepLayout:
+    """The step record of a vehicle with ``n_thrusters``: fields, dtypes, float-block slices.
 
-_STEP_STRUCT = _step_struct(STEP_FIELDS)
+    Built once per thruster count (:func:`layout_for`); ODIN's is :data:`ODIN_LAYOUT`,
+    whose attributes the module's constants (:data:`STEP_DTYPE`, :data:`THRUST_CMD`,
+    ...) are.
 
-STEP_DTYPE = _step_dtype(STEP_FIELDS)
-"""A packed numpy record whose bytes are exactly one CDR step message.
+    Attributes
+    ----------
+    n_thrusters : int
+    fields : tuple of (name, ROS type, count)
+    step_dtype : numpy.dtype
+        A packed record whose bytes are exactly one CDR step message (the reader
+        decodes all steps of a log with ``numpy.frombuffer``).
+    record_dtype : numpy.dtype
+        One step as the loop fills it: the fields at 8-byte-aligned offsets.
+    float_block_offset : int
+        Byte offset of the float block (the float64 fields, in order) in a record.
+    float_slices : dict of str to slice
+        Slice of each float64 field within the float block (``t`` first).
+    n_floats : int
+        Length of the float block.
+    eta_true, eta_nu_true, eta_nu_meas, controller_inputs, thrust_cmd,
+    thrust_current, current, current_meas, unallocated : slice
+        The float-block slices the masters read and write.
+    """
 
-The reader decodes all steps of a log with ``numpy.frombuffer``.
-"""
+    def __init__(self, n_thrusters: int):
+        fields = step_fields(n_thrusters)
+        spans = check_step_layout(fields)
+        self.n_thrusters = int(n_thrusters)
+        self.fields = fields
+        self._struct = _step_struct(fields)
+        self.step_dtype = _step_dtype(fields)
+        self.record_dtype = _record_dtype(self.step_dtype)
+        self.float_slices = _float_slices(fields)
+        self.float_block_offset = self.record_dtype.fields[next(iter(self.float_slices))][1]
+        self.n_floats = sum(count for _, ros_type, count in fields if ros_type == "float64")
+        self.eta_true = self.float_slices["eta_true"]
+        self.eta_nu_true = spans["eta_nu_true"]
+        self.eta_nu_meas = spans["eta_nu_meas"]
+        self.controller_inputs = spans["controller_inputs"]
+        self.thrust_cmd = self.float_slices["thrust_cmd"]
+        self.thrust_current = spans["thrust_current"]
+        self.current = self.float_slices["current"]
+        self.current_meas = self.float_slices["current_meas"]
+        self.unallocated = self.float_slices["unallocated"]
 
-STEP_RECORD_DTYPE = _record_dtype(STEP_DTYPE)
-"""One step as the co-simulation loop fills it: the fields of :data:`STEP_DTYPE`
-at 8-byte-aligned offsets; :func:`step_messages` gives the message bytes."""
+    def new_records(self, n: int) -> np.ndarray:
+        """``n`` zeroed step records (:attr:`record_dtype`), CDR header filled in."""
+        records = np.zeros(n, dtype=self.record_dtype)
+        records["cdr_header"] = np.void(_CDR_LE_HEADER)
+        return records
 
-FLOAT_BLOCK_OFFSET = STEP_RECORD_DTYPE.fields[next(iter(_float_slices(STEP_FIELDS)))][1]
-"""Byte offset of the float block (the float64 fields, in order) in a step record."""
+    def messages(self, records: np.ndarray) -> np.ndarray:
+        """The CDR message bytes of contiguous step records, a (n, message size) uint8 view."""
+        rows = records.view(np.uint8).reshape(len(records), self.record_dtype.itemsize)
+        return rows[:, _RECORD_OFFSET : _RECORD_OFFSET + self.step_dtype.itemsize]
 
-FLOAT_SLICES: dict[str, slice] = _float_slices(STEP_FIELDS)
-"""Slice of each float64 field within a record's float block (``t`` first)."""
+    def encode(self, *values: Any) -> bytes:
+        """Pack one step (values in :attr:`fields` order, arrays flattened) as CDR."""
+        return self._struct.pack(_CDR_LE_HEADER, *values)
 
-N_FLOATS = sum(count for _, ros_type, count in STEP_FIELDS if ros_type == "float64")
-"""Number of float64 values in a step record, its float block's length."""
+    def decode(self, data: bytes) -> StepRecord:
+        """Unpack one CDR ``odin_msgs/msg/Step`` message of this layout.
 
-ETA_TRUE = FLOAT_SLICES["eta_true"]
+        Raises
+        ------
+        LogError
+            If the message does not have this layout.
+        """
+        if len(data) != self._struct.size or data[:4] != _CDR_LE_HEADER:
+            msg = (
+                f"step message of {len(data)} bytes does not match odin_msgs/msg/Step "
+                f"with {self.n_thrusters} thrusters ({self._struct.size} bytes)"
+            )
+            raise LogError(msg)
+        values = self._struct.unpack(data)[1:]
+        fields: dict[str, Any] = {}
+        i = 0
+        for name, ros_type, count in self.fields:
+            chunk = values[i : i + count]
+            i += count
+            if count == 1:
+                fields[name] = chunk[0]
+            elif ros_type == "float64":
+                fields[name] = np.array(chunk, dtype=float)
+            else:
+                fields[name] = np.array(chunk, dtype=np.int64)
+        return StepRecord(**fields)
+
+
+@functools.cache
+def layout_for(n_thrusters: int) -> StepLayout:
+    """The :class:`StepLayout` of a vehicle with ``n_thrusters`` (built once per count)."""
+    return StepLayout(int(n_thrusters))
+
+
+ODIN_LAYOUT = layout_for(N_THRUSTERS)
+"""ODIN's step layout (8 thrusters); the module's constants are its attributes."""
+
+STEP_DTYPE = ODIN_LAYOUT.step_dtype
+"""ODIN's packed numpy record whose bytes are exactly one CDR step message."""
+
+STEP_RECORD_DTYPE = ODIN_LAYOUT.record_dtype
+"""One ODIN step as the co-simulation loop fills it (8-byte-aligned fields)."""
+
+FLOAT_BLOCK_OFFSET = ODIN_LAYOUT.float_block_offset
+"""Byte offset of the float block (the float64 fields, in order) in a step record
+(the same for every thruster count: the float block starts after ``step``)."""
+
+FLOAT_SLICES: dict[str, slice] = ODIN_LAYOUT.float_slices
+"""Slice of each float64 field within ODIN's float block (``t`` first)."""
+
+N_FLOATS = ODIN_LAYOUT.n_floats
+"""Number of float64 values in ODIN's step record, its float block's length."""
+
+ETA_TRUE = ODIN_LAYOUT.eta_true
 """True pose ``eta`` (m, rad; NED) in the float block."""
-ETA_NU_TRUE = _SPANS["eta_nu_true"]
+ETA_NU_TRUE = ODIN_LAYOUT.eta_nu_true
 """True ``eta`` then ``nu`` (body frame, m/s, rad/s) in the float block."""
-ETA_NU_MEAS = _SPANS["eta_nu_meas"]
+ETA_NU_MEAS = ODIN_LAYOUT.eta_nu_meas
 """Measured ``eta`` then ``nu`` in the float block."""
-CONTROLLER_INPUTS = _SPANS["controller_inputs"]
+CONTROLLER_INPUTS = ODIN_LAYOUT.controller_inputs
 """:data:`CONTROLLER_INPUT_FIELDS` in the float block: ``step_packed``'s (30,) input."""
-THRUST_CMD = FLOAT_SLICES["thrust_cmd"]
-"""Commanded thrust (N) in the float block."""
-THRUST_CURRENT = _SPANS["thrust_current"]
-"""Delivered thrust (N) then drawn motor current (A) in the float block."""
-CURRENT = FLOAT_SLICES["current"]
-"""Drawn motor current (A) in the float block."""
-CURRENT_MEAS = FLOAT_SLICES["current_meas"]
-"""Measured motor current (A) in the float block."""
-UNALLOCATED = FLOAT_SLICES["unallocated"]
-"""Unallocated task-space wrench in the float block."""
+THRUST_CMD = ODIN_LAYOUT.thrust_cmd
+"""Commanded thrust (N) in ODIN's float block."""
+THRUST_CURRENT = ODIN_LAYOUT.thrust_current
+"""Delivered thrust (N) then drawn motor current (A) in ODIN's float block."""
+CURRENT = ODIN_LAYOUT.current
+"""Drawn motor current (A) in ODIN's float block."""
+CURRENT_MEAS = ODIN_LAYOUT.current_meas
+"""Measured motor current (A) in ODIN's float block."""
+UNALLOCATED = ODIN_LAYOUT.unallocated
+"""Unallocated task-space wrench in ODIN's float block."""
 
 
-def new_step_records(n: int) -> np.ndarray:
-    """``n`` zeroed step records (:data:`STEP_RECORD_DTYPE`), CDR header filled in."""
-    records = np.zeros(n, dtype=STEP_RECORD_DTYPE)
-    records["cdr_header"] = np.void(_CDR_LE_HEADER)
-    return records
+def new_step_records(n: int, n_thrusters: int = N_THRUSTERS) -> np.ndarray:
+    """``n`` zeroed step records for ``n_thrusters`` (ODIN's by default), header filled in."""
+    return layout_for(n_thrusters).new_records(n)
 
 
 def step_messages(records: np.ndarray) -> np.ndarray:
-    """The CDR message bytes of contiguous step records, a (n, 739) uint8 view."""
-    rows = records.view(np.uint8).reshape(len(records), STEP_RECORD_DTYPE.itemsize)
-    return rows[:, _RECORD_OFFSET : _RECORD_OFFSET + STEP_DTYPE.itemsize]
+    """The CDR message bytes of contiguous step records (any thruster count), a uint8 view."""
+    return layout_for(records.dtype["psi"].shape[0]).messages(records)
 
 
 @dataclass
@@ -303,31 +422,16 @@ class StepRecord:
 
 
 def encode_step(*values: Any) -> bytes:
-    """Pack one step (values in :data:`STEP_FIELDS` order, arrays flattened) as CDR."""
-    return _STEP_STRUCT.pack(_CDR_LE_HEADER, *values)
+    """Pack one ODIN step (values in :data:`STEP_FIELDS` order, arrays flattened) as CDR."""
+    return ODIN_LAYOUT.encode(*values)
 
 
-def decode_step(data: bytes) -> StepRecord:
-    """Unpack one CDR ``odin_msgs/msg/Step`` message.
+def decode_step(data: bytes, n_thrusters: int = N_THRUSTERS) -> StepRecord:
+    """Unpack one CDR ``odin_msgs/msg/Step`` message of a vehicle with ``n_thrusters``.
 
     Raises
     ------
     LogError
-        If the message does not have the layout of this log format.
+        If the message does not have that layout.
     """
-    if len(data) != _STEP_STRUCT.size or data[:4] != _CDR_LE_HEADER:
-        msg = f"step message of {len(data)} bytes does not match odin_msgs/msg/Step"
-        raise LogError(msg)
-    values = _STEP_STRUCT.unpack(data)[1:]
-    fields: dict[str, Any] = {}
-    i = 0
-    for name, ros_type, count in STEP_FIELDS:
-        chunk = values[i : i + count]
-        i += count
-        if count == 1:
-            fields[name] = chunk[0]
-        elif ros_type == "float64":
-            fields[name] = np.array(chunk, dtype=float)
-        else:
-            fields[name] = np.array(chunk, dtype=np.int64)
-    return StepRecord(**fields)
+    return layout_for(n_thrusters).decode(data)

@@ -19,7 +19,7 @@ from co_sim.log.reader import (
 )
 from co_sim.log.scan import LogScan
 from co_sim.log.schemas import RUN_RECORD, STEP_TOPIC
-from co_sim.log.step_layout import STEP_FIELDS, decode_step
+from co_sim.log.step_layout import layout_for
 from co_sim.log.writer import LIBRARY_NAME
 from co_sim.outputs import output_error
 
@@ -191,16 +191,16 @@ def export_csv(path: Path, out_dir: Path) -> list[Path]:
     """
     path, out_dir = Path(path), Path(out_dir)
     scan = checked_scan(path)
-    run_log_from_scan(path, scan)  # validates its run record and format version
+    layout = layout_for(run_log_from_scan(path, scan).n_thrusters)  # checks run record, version
     step_columns = []
-    for name, _, count in STEP_FIELDS:
+    for name, _, count in layout.fields:
         step_columns += [name] if count == 1 else [f"{name}_{i}" for i in range(1, count + 1)]
     rows: dict[str, list[dict[str, Any]]] = {}
     for channel, message in in_time_order(scan.messages()):
         row: dict[str, Any] = {"log_time_ns": message.log_time}
         if channel.topic == STEP_TOPIC:
-            record = decode_step(message.data)
-            for name, _, count in STEP_FIELDS:
+            record = layout.decode(message.data)
+            for name, _, count in layout.fields:
                 value = getattr(record, name)
                 if count == 1:
                     row[name] = value

@@ -23,14 +23,15 @@ from co_sim.log.schemas import (
     SCENE_TOPIC,
     SCENE_UPDATE_SCHEMA,
     SCENE_UPDATE_SCHEMA_NAME,
-    STEP_SCHEMA,
     STEP_SCHEMA_NAME,
     STEP_TOPIC,
     TF_TOPIC,
     json_schema_bytes,
+    step_schema,
 )
 from co_sim.log.step_layout import step_messages
 from co_sim.outputs import OutputError, os_error_text, output_error
+from ftc_component.parameters import N_THRUSTERS
 
 __all__ = ["RunLogWriter", "LIBRARY_NAME"]
 
@@ -72,6 +73,8 @@ class RunLogWriter:
     tf_period_ns : int, optional
         Period of the ``/tf`` pose messages (ns), 50 ms by default (a rate for the
         3D view; every step's pose is in ``/odin/step``).
+    n_thrusters : int, optional
+        The vehicle's thruster count, which sizes the step message (ODIN's 8).
     """
 
     def __init__(
@@ -80,8 +83,10 @@ class RunLogWriter:
         run_record: dict[str, Any],
         period_ns: int,
         tf_period_ns: int = 50_000_000,
+        n_thrusters: int = N_THRUSTERS,
     ):
         self.path = Path(path)
+        self.n_thrusters = int(n_thrusters)
         self.period_ns = int(period_ns)
         self.flush_every = max(1, round(1_000_000_000 / self.period_ns))
         self.tf_every = max(1, round(tf_period_ns / self.period_ns))
@@ -126,12 +131,14 @@ class RunLogWriter:
         w = BlockChunkWriter(self._file)
         self._writer = w
         w.start(profile="", library=LIBRARY_NAME)
-        step_schema = w.register_schema(STEP_SCHEMA_NAME, "ros2msg", STEP_SCHEMA)
+        step_schema_id = w.register_schema(
+            STEP_SCHEMA_NAME, "ros2msg", step_schema(self.n_thrusters)
+        )
         tf_schema = w.register_schema(
             FRAME_TRANSFORM_SCHEMA_NAME, "jsonschema", json_schema_bytes(FRAME_TRANSFORM_SCHEMA)
         )
         fdi_schema = w.register_schema(FDI_SCHEMA_NAME, "jsonschema", json_schema_bytes(FDI_SCHEMA))
-        self._step_channel = w.register_channel(STEP_TOPIC, "cdr", step_schema)
+        self._step_channel = w.register_channel(STEP_TOPIC, "cdr", step_schema_id)
         self._tf_channel = w.register_channel(TF_TOPIC, "json", tf_schema)
         self._fdi_channel = w.register_channel(FDI_TOPIC, "json", fdi_schema)
         scene_schema = w.register_schema(

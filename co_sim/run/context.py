@@ -12,8 +12,8 @@ import numpy as np
 from co_sim.errors import UsageError
 from co_sim.fmu.plant import FmuPlant, PythonPlant
 from co_sim.hashing import file_sha256
-from co_sim.log import COMMAND_DELAY_KEY, RunLogWriter, new_step_records, thruster_positions
-from co_sim.log.step_layout import CURRENT_MEAS, ETA_NU_MEAS, FLOAT_BLOCK_OFFSET, N_FLOATS
+from co_sim.log import COMMAND_DELAY_KEY, RunLogWriter, hull_radius
+from co_sim.log.step_layout import layout_for
 from co_sim.run.names import FMU_PLANT, PLANT_KINDS, PYTHON_PLANT
 from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
 from co_sim.scenario.build import (
@@ -25,8 +25,6 @@ from co_sim.scenario.build import (
 )
 from co_sim.scenario.sensors import SensorModel
 from co_sim.scenario.spec import Scenario
-from ftc_component.dynamics import thruster_config_matrix
-from ftc_component.parameters import N_THRUSTERS
 
 __all__ = ["RunContext", "NativeRun", "open_plant", "refuse_non_finite"]
 
@@ -78,10 +76,26 @@ def open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0)
     if plant not in PLANT_KINDS:
         msg = f"plant must be one of {PLANT_KINDS}, got {plant!r}"
         raise UsageError(msg)
-    params = scenario.plant_parameters()
     if plant == PYTHON_PLANT:
+        if not scenario.is_odin:
+            msg = (
+                f"the Python reference plant is ODIN's model; {scenario.vehicle_name} runs "
+                "in its plant FMU (--plant fmu)"
+            )
+            raise UsageError(msg)
+        params = scenario.plant_parameters()
         return PythonPlant(params, eta0, nu0, scenario.plant.internal_step_s)
-    return FmuPlant(fmu_path, params, eta0, nu0, scenario.plant.internal_step_s)
+    params = scenario.plant_parameters() if scenario.is_odin else None
+    plant = FmuPlant(fmu_path, params, eta0, nu0, scenario.plant.internal_step_s)
+    if plant.n_thrusters != scenario.n_thrusters:
+        plant.close()
+        msg = (
+            f"the plant FMU {fmu_path} has {plant.n_thrusters} thrusters but "
+            f"{scenario.vehicle_name} has {scenario.n_thrusters}: build its FMU with "
+            f"ftc-cosim build-fmu --vehicle"
+        )
+        raise UsageError(msg)
+    return plant
 
 
 class RunContext:
@@ -132,16 +146,24 @@ class RunContext:
         self.command_delay_steps = command_delay_steps
         self.record = record
         self.schedule = FaultSchedule(scenario)
-        self.params = scenario.plant_parameters()
-        self.thruster_xyz = thruster_positions(thruster_config_matrix(self.params))
-        self.records = new_step_records(scenario.steps)
-        self.detected_at: list[float | None] = [None] * N_THRUSTERS
+        vehicle = scenario.vehicle_description()
+        self.layout = layout_for(scenario.n_thrusters)
+        self.thruster_xyz = np.array(vehicle.positions)
+        self.hull_radius = hull_radius(vehicle)
+        self.records = self.layout.new_records(scenario.steps)
+        self.detected_at: list[float | None] = [None] * scenario.n_thrusters
         self.progress_every = max(1, scenario.steps // 100)
         self.summary_extra: dict[str, Any] = {}
         self.arrays: dict[str, np.ndarray] = {}
         self.stats: dict[str, Any] = {}
         self.status: str | None = None  # the final status, set by finish()
-        self.log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+        self.log = (
+            RunLogWriter(
+                log_path, record, scenario.period_ns, n_thrusters=scenario.n_thrusters
+            ).open()
+            if log_path
+            else None
+        )
 
     def finish(self, status: str, done: int) -> float:
         """Take the arrays and statistics of steps ``0 .. done - 1`` and close the log.
@@ -231,7 +253,7 @@ class NativeRun(RunContext):
         eta0, nu0 = initial_state(scenario, self.trajectory)
         self.controller = build_controller(scenario)
         self.detector = build_detector(scenario)
-        self.sensors = SensorModel(scenario.noise, scenario.seed)
+        self.sensors = SensorModel(scenario.noise, scenario.seed, scenario.n_thrusters)
         fmu_sha = file_sha256(fmu_path) if plant == FMU_PLANT and fmu_path is not None else None
         self.plant = open_plant(scenario, plant, fmu_path, eta0, nu0)
         fmi_version = getattr(self.plant, "fmi_version", None)
@@ -274,10 +296,12 @@ class NativeRun(RunContext):
         rec["t"] = times
         rec["x_d"], rec["x_d_dot"], rec["x_d_ddot"] = self.trajectory.sample(times)
         flat = rec.view(np.uint8).reshape(n_steps, rec.dtype.itemsize)
-        f64 = flat[:, FLOAT_BLOCK_OFFSET : FLOAT_BLOCK_OFFSET + 8 * N_FLOATS].view("<f8")
+        layout = self.layout
+        start = layout.float_block_offset
+        f64 = flat[:, start : start + 8 * layout.n_floats].view("<f8")
         rec["fault"][:] = self.schedule.fault
         rec["psi"][:] = self.schedule.oracle_psi()
-        self.sensors.noise_into(f64[:, ETA_NU_MEAS], f64[:, CURRENT_MEAS])
+        self.sensors.noise_into(f64[:, layout.eta_nu_meas], f64[:, layout.current_meas])
         return f64
 
     def finish(self, status: str, done: int) -> float:

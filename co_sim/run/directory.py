@@ -181,9 +181,9 @@ def _run_into(
     log_part = part_path(out_dir / LOG_FILE)
     fmu_path = None
     if plant == FMU_PLANT and package is None:
-        from co_sim.fmu.build import ensure_fmu
+        from co_sim.fmu.build import scenario_fmu
 
-        fmu_path = ensure_fmu(fmi_version)
+        fmu_path = scenario_fmu(scenario, fmi_version)
     if master == LIBCOSIM_MASTER and package is None:
         from co_sim.osp.system import export_system
         from co_sim.run.libcosim import load_libcosim

@@ -10,15 +10,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from co_sim.errors import PlantError, UsageError
-from co_sim.fmu.plant import CURRENT, ETA_NU, THRUST_CURRENT
-from co_sim.log import step_layout
 from co_sim.run.context import NativeRun
 from co_sim.run.names import FMU_PLANT
 from co_sim.run.result import RunResult, run_record, run_summary
 from co_sim.scenario.spec import Scenario
 from ftc_component.allocation import FULL_TASK
 from ftc_component.errors import FtcError
-from ftc_component.parameters import N_THRUSTERS
 
 if TYPE_CHECKING:
     from co_sim.run.live import LiveView
@@ -30,19 +27,9 @@ __all__ = [
     "simulate",
 ]
 
-# The step record's float-block slices (defined and checked in co_sim.log.step_layout),
-# bound as module globals for the loop.
-_ETA_NU_TRUE = step_layout.ETA_NU_TRUE
-_ETA_NU_MEAS = step_layout.ETA_NU_MEAS
-_CONTROLLER_INPUTS = step_layout.CONTROLLER_INPUTS
-_THRUST_CMD = step_layout.THRUST_CMD
-_THRUST_CURRENT = step_layout.THRUST_CURRENT
-_CURRENT = step_layout.CURRENT
-_CURRENT_MEAS = step_layout.CURRENT_MEAS
-_UNALLOCATED = step_layout.UNALLOCATED
-
-
-def _measure_currents(f64: np.ndarray, start: int, stop: int, current0: np.ndarray) -> int:
+def _measure_currents(
+    f64: np.ndarray, layout, start: int, stop: int, current0: np.ndarray
+) -> int:
     """Add the drawn current to the current noise of steps ``start .. stop - 1``.
 
     Step ``k`` measures the current drawn over ``[t_{k-1}, t_k)``, which is step
@@ -51,9 +38,9 @@ def _measure_currents(f64: np.ndarray, start: int, stop: int, current0: np.ndarr
     """
     if start < stop:
         first = max(start, 1)
-        f64[first:stop, _CURRENT_MEAS] += f64[first - 1 : stop - 1, _CURRENT]
+        f64[first:stop, layout.current_meas] += f64[first - 1 : stop - 1, layout.current]
         if start == 0:
-            f64[0, _CURRENT_MEAS] += current0
+            f64[0, layout.current_meas] += current0
     return stop
 
 
@@ -126,11 +113,18 @@ def simulate(
     the_plant, controller, detector = run.plant, run.controller, run.detector
     schedule = run.schedule
     log, rec, detected_at = run.log, run.records, run.detected_at
-    thruster_xyz, hull_radius = run.thruster_xyz, run.params.r
+    thruster_xyz, hull_radius = run.thruster_xyz, run.hull_radius
+    n_thrusters = scenario.n_thrusters
+    # the step record's float-block slices (co_sim.log.step_layout) as locals
+    layout = run.layout
+    eta_nu_true_at, eta_nu_meas_at = layout.eta_nu_true, layout.eta_nu_meas
+    controller_inputs_at, thrust_cmd_at = layout.controller_inputs, layout.thrust_cmd
+    thrust_current_at, current_meas_at = layout.thrust_current, layout.current_meas
+    unallocated_at = layout.unallocated
     status = "completed"
     done = 0
-    last_cmd = np.zeros(N_THRUSTERS)
-    pending = np.zeros(N_THRUSTERS)  # command_delay_steps = 1: the next interval's command
+    last_cmd = np.zeros(n_thrusters)
+    pending = np.zeros(n_thrusters)  # command_delay_steps = 1: the next interval's command
     progress_every = run.progress_every
     # the log takes the finished rows a simulated second at a time (n_steps + 1: never)
     log_every = log.flush_every if log is not None else n_steps + 1
@@ -146,9 +140,9 @@ def simulate(
         out = the_plant.sample()
         # a plant's sample() fills the same buffer every call: views taken once
         out_eta_nu, out_current, out_thrust_current = (
-            out[ETA_NU],
-            out[CURRENT],
-            out[THRUST_CURRENT],
+            out[the_plant.eta_nu],
+            out[the_plant.current],
+            out[the_plant.thrust_current],
         )
         current0 = out_current.copy()  # drawn before the run: step 0's measured current
         currents_measured = 0
@@ -169,25 +163,25 @@ def simulate(
                     psi_col[k:] = psi
             if log is not None and (changed or k == 0):
                 log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
-            row[_ETA_NU_TRUE] = out_eta_nu
-            meas = row[_ETA_NU_MEAS]
+            row[eta_nu_true_at] = out_eta_nu
+            meas = row[eta_nu_meas_at]
             meas += out_eta_nu
             if detector is not None:
                 # the detector reads the measured current now; without one it is
                 # filled in for whole blocks of steps (_measure_currents)
-                current_meas = row[_CURRENT_MEAS]
+                current_meas = row[current_meas_at]
                 current_meas += out_current
                 fdi = detector.update(t, last_cmd, current_meas)
                 if fdi.changed:
                     psi = np.array(fdi.psi, dtype=float)
                     psi_col[k:] = psi
-                    for i in range(N_THRUSTERS):
+                    for i in range(n_thrusters):
                         if detected_at[i] is None and fdi.detected_at[i] is not None:
                             detected_at[i] = float(fdi.detected_at[i])
                             if log is not None:
                                 log.write_fdi_event(k, i + 1, int(fdi.mode[i]), "fault_declared")
             try:
-                ctrl = controller_step(t, row[_CONTROLLER_INPUTS], psi)
+                ctrl = controller_step(t, row[controller_inputs_at], psi)
             except FtcError as exc:
                 status = f"controller_error: {exc}"
                 break
@@ -200,11 +194,11 @@ def simulate(
                 status = f"plant_error: {exc}"
                 break
             last_cmd = applied
-            row[_THRUST_CMD] = thrust_cmd
-            row[_THRUST_CURRENT] = out_thrust_current
+            row[thrust_cmd_at] = thrust_cmd
+            row[thrust_current_at] = out_thrust_current
             if ctrl.saturated or ctrl.held_dofs != FULL_TASK:
                 # zero otherwise: Eq. 15 solved exactly on the full task
-                row[_UNALLOCATED] = ctrl.unallocated
+                row[unallocated_at] = ctrl.unallocated
             if ctrl.saturated:
                 rec["saturated"][k] = True
             if ctrl.held_dofs != held_dofs:
@@ -214,7 +208,9 @@ def simulate(
             done = k + 1
             if done % log_every == 0:
                 if detector is None:
-                    currents_measured = _measure_currents(f64, currents_measured, done, current0)
+                    currents_measured = _measure_currents(
+                        f64, layout, currents_measured, done, current0
+                    )
                 log.write_steps(rec, done)
             if progress is not None and done % progress_every == 0:
                 progress(done)
@@ -222,7 +218,7 @@ def simulate(
         status = "interrupted"
     finally:
         if detector is None and done:
-            _measure_currents(f64, currents_measured, done, current0)
+            _measure_currents(f64, layout, currents_measured, done, current0)
         # SPEC sec. 7: the loop's time, plus finishing the log (its summary and
         # index); shutting the plant down and the run statistics are not loop work
         wall = time.perf_counter() - wall_start

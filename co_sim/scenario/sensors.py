@@ -12,16 +12,15 @@ from ftc_component.parameters import N_DOF, N_THRUSTERS
 __all__ = ["SensorModel"]
 
 _BLOCK_STEPS = 4096
-_N_DRAWS = N_DOF + N_DOF + N_THRUSTERS  # pose, velocity, current per step
 
 
 class SensorModel:
     """Adds the scenario's measurement noise, one seeded generator per run.
 
-    Each step consumes exactly 20 standard normal draws in a fixed order (6 pose,
-    6 velocity, 8 current), drawn in blocks of 4096 steps; a block of draws gives
-    the same numbers as draws made one at a time, so the noise of step ``k`` depends
-    only on the seed and ``k``.
+    Each step consumes exactly ``12 + n`` standard normal draws in a fixed order (6
+    pose, 6 velocity, ``n`` current: 20 for ODIN), drawn in blocks of 4096 steps; a
+    block of draws gives the same numbers as draws made one at a time, so the noise of
+    step ``k`` depends only on the seed and ``k``.
 
     Parameters
     ----------
@@ -29,28 +28,32 @@ class SensorModel:
         Means and standard deviations (m, deg, m/s, deg/s, A).
     seed : int
         Seed of the ``numpy.random.Generator`` (PCG64).
+    n_thrusters : int, optional
+        The vehicle's thruster count (ODIN's 8).
     """
 
-    def __init__(self, noise: NoiseSpec, seed: int):
+    def __init__(self, noise: NoiseSpec, seed: int, n_thrusters: int = N_THRUSTERS):
+        n_draws = 2 * N_DOF + n_thrusters  # pose, velocity, current per step
+        self._currents = slice(2 * N_DOF, n_draws)
         deg = math.pi / 180.0
-        self._mean = np.zeros(_N_DRAWS)
-        self._std = np.zeros(_N_DRAWS)
+        self._mean = np.zeros(n_draws)
+        self._std = np.zeros(n_draws)
         self._mean[0:3] = noise.position_mean_m
         self._std[0:3] = noise.position_std_m
         self._mean[3:6] = noise.attitude_mean_deg * deg
         self._std[3:6] = noise.attitude_std_deg * deg
         self._std[6:9] = noise.linear_velocity_std_mps
         self._std[9:12] = noise.angular_velocity_std_dps * deg
-        self._std[12:20] = noise.current_std_A
+        self._std[self._currents] = noise.current_std_A
         self._rng = np.random.default_rng(seed)
-        self._block = np.empty((0, _N_DRAWS))
+        self._block = np.empty((0, n_draws))
         self._row = 0
         self.eta_meas = np.zeros(N_DOF)
         self.nu_meas = np.zeros(N_DOF)
-        self.current_meas = np.zeros(N_THRUSTERS)
+        self.current_meas = np.zeros(n_thrusters)
 
     def _refill(self) -> None:
-        draws = self._rng.standard_normal((_BLOCK_STEPS, _N_DRAWS))
+        draws = self._rng.standard_normal((_BLOCK_STEPS, len(self._mean)))
         self._block = self._mean + self._std * draws
         self._row = 0
 
@@ -83,7 +86,7 @@ class SensorModel:
             take = min(n - done, len(self._block) - self._row)
             rows = self._block[self._row : self._row + take]
             eta_nu_noise[done : done + take] = rows[:, 0:12]
-            current_noise[done : done + take] = rows[:, 12:20]
+            current_noise[done : done + take] = rows[:, self._currents]
             self._row += take
             done += take
 
@@ -92,4 +95,4 @@ class SensorModel:
         row = self._next_row()
         np.add(eta, row[0:6], out=self.eta_meas)
         np.add(nu, row[6:12], out=self.nu_meas)
-        np.add(current, row[12:20], out=self.current_meas)
+        np.add(current, row[self._currents], out=self.current_meas)

@@ -43,6 +43,7 @@ __all__ = [
     "BUILTIN_SCENARIOS",
     "load_scenario",
     "scenario_from_dict",
+    "thruster_count",
 ]
 
 SCHEMA_VERSION = 1
@@ -317,7 +318,7 @@ class Scenario(BaseModel):
     @property
     def n_thrusters(self) -> int:
         """The vehicle's number of thrusters."""
-        return N_THRUSTERS if self.is_odin else len(self.vehicle["thrusters"])
+        return thruster_count(self.vehicle)
 
     def vehicle_description(self) -> Vehicle:
         """The vehicle, validated (for ODIN, its built-in vehicle file, SPEC sec. 8)."""
@@ -341,6 +342,21 @@ class Scenario(BaseModel):
                 value = value.model_dump(mode="json")
             data[key] = value
         return scenario_from_dict(data)
+
+
+def thruster_count(vehicle: str | dict[str, Any]) -> int:
+    """The thruster count of a scenario's ``vehicle`` value (ODIN's name or a table).
+
+    A log reader sizes the step message with it before validating anything else
+    of the ``run`` record.
+    """
+    if vehicle == ODIN_VEHICLE:
+        return N_THRUSTERS
+    thrusters = vehicle.get("thrusters") if isinstance(vehicle, dict) else None
+    if not isinstance(thrusters, list):
+        msg = f"vehicle {str(vehicle)[:60]!r} is neither {ODIN_VEHICLE!r} nor a vehicle table"
+        raise ScenarioError(msg)
+    return len(thrusters)
 
 
 def _format_validation_error(exc: ValidationError, origin: str) -> str:
