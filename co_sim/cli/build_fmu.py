@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from co_sim.cli.types import add_vehicle_option
 from co_sim.fmu.build import FMI_VERSIONS, build_fmu, ensure_fmu
+from co_sim.scenario.vehicle_file import load_vehicle
 
 __all__ = ["configure", "run"]
 
@@ -31,13 +33,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="overwrite an existing file at --output",
     )
+    add_vehicle_option(parser, "whose numbers are the parameters' start values; default odin")
 
 
 def run(args: argparse.Namespace) -> int:
     """Build (or find in the cache) the FMU and print its path."""
+    vehicle = None if args.vehicle is None else load_vehicle(args.vehicle)
     if args.output is not None:
-        path = build_fmu(args.fmi_version, args.output, overwrite=args.force)
+        path = build_fmu(args.fmi_version, args.output, overwrite=args.force, vehicle=vehicle)
     else:
-        path = ensure_fmu(args.fmi_version)
+        path = ensure_fmu(args.fmi_version, vehicle=vehicle)
     print(path)
     return 0

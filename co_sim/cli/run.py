@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from co_sim.cli.types import int_at_least, seconds
+from co_sim.cli.types import add_vehicle_option, int_at_least, seconds
 from co_sim.errors import ScenarioError, UsageError
 from co_sim.osp.formats import SSP_SUFFIX
 from co_sim.outputs import fresh_dir, os_error_text
@@ -20,7 +20,7 @@ from co_sim.run.names import (
     PLANT_KINDS,
     SSP_MASTERS,
 )
-from co_sim.scenario.spec import FAULT_BELIEFS, Scenario, load_scenario
+from co_sim.scenario.spec import BUILTIN_SCENARIOS, FAULT_BELIEFS, Scenario, load_scenario
 from ftc_component.allocation import ALLOCATOR_NAMES
 
 __all__ = ["configure", "run", "add_scenario_options", "read_scenario", "resolve_scenario"]
@@ -50,6 +50,7 @@ def add_scenario_options(parser: argparse.ArgumentParser) -> None:
         choices=FAULT_BELIEFS,
         help="where Psi comes from: the true faults (the paper) or the current-based detector",
     )
+    add_vehicle_option(parser, "overrides the scenario's; its plant FMU is built on first use")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -58,7 +59,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "scenarios",
         nargs="+",
         metavar="SCENARIO",
-        help="built-in name (case1, case2) or a scenario TOML file; several run in turn",
+        help=f"built-in name ({', '.join(BUILTIN_SCENARIOS)}) or a scenario TOML file;"
+        " several run in turn",
     )
     parser.add_argument(
         "--out",
@@ -129,6 +131,8 @@ def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
         changes["duration_s"] = args.duration
     if getattr(args, "period", None) is not None:
         changes["control_period_s"] = args.period
+    if getattr(args, "vehicle", None) is not None:
+        changes["vehicle"] = args.vehicle
     controller = scenario.controller.model_dump(mode="json")
     if getattr(args, "allocator", None) is not None:
         controller["allocator"] = args.allocator

@@ -6,7 +6,7 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["int_at_least", "positive_float", "seconds"]
+__all__ = ["int_at_least", "positive_float", "seconds", "add_vehicle_option"]
 
 
 def int_at_least(low: int, what: str) -> Callable[[str], int]:
@@ -60,3 +60,15 @@ def positive_float(what: str) -> Callable[[str], float]:
         return value
 
     return parse
+
+
+def add_vehicle_option(parser: argparse.ArgumentParser, effect: str) -> None:
+    """``--vehicle NAME|FILE``: a built-in vehicle or a vehicle TOML file (SPEC sec. 8)."""
+    from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES
+
+    parser.add_argument(
+        "--vehicle",
+        metavar="NAME|FILE",
+        help=f"the vehicle: a built-in ({', '.join(BUILTIN_VEHICLES)}) or a vehicle TOML file"
+        f" ({effect})",
+    )

@@ -240,14 +240,14 @@ def _run_into(
         summary["ssp_package"] = str(package)
     summary["log"] = LOG_FILE
     if figures and result.steps > 0:
-        from co_sim.run.figures import FIGURE_FILES, write_run_figures
+        from co_sim.run.figures import FIGURE_FILES, ThrusterPanels, write_run_figures
 
         arr = {key: value[: result.steps] for key, value in result.arrays.items()}
         onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
         try:
-            paths = write_run_figures(
-                out_dir, scenario.name, arr, onsets, scenario.plant_parameters().thrust_max
-            )
+            limit = scenario.plant_parameters().thrust_max if scenario.is_odin else None
+            panels = ThrusterPanels.of_vehicle(scenario.vehicle_description(), limit)
+            paths = write_run_figures(out_dir, scenario.name, arr, onsets, panels)
         except OSError as exc:  # no half-drawn figure is left; the finished log stays
             for name in FIGURE_FILES.values():
                 (out_dir / name).unlink(missing_ok=True)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +17,7 @@ __all__ = [
     "plot_paths",
     "plot_task_trajectories",
     "plot_task_errors",
+    "ThrusterPanels",
     "plot_thruster_forces",
     "write_run_figures",
 ]
@@ -99,29 +102,66 @@ def plot_task_errors(name: str, arr: Mapping[str, np.ndarray], path: Path) -> Pa
     return _task_grid(path, title, arr["t"], [(err, "C3", 0.8, "true error")], labels)
 
 
+@dataclass(frozen=True)
+class ThrusterPanels:
+    """What Fig. 6 says of each thruster: its kind (by direction) and its limits (N)."""
+
+    kinds: tuple[str, ...]
+    max_forward: tuple[float, ...]
+    max_reverse: tuple[float, ...]
+
+    @classmethod
+    def of_vehicle(cls, vehicle, limit: float | None = None) -> ThrusterPanels:
+        """From a ``Vehicle``: ``vertical`` for a direction within 10 deg of body z,
+        ``horizontal`` within 10 deg of the x-y plane, else ``oblique``; ``limit``
+        replaces both limits of every thruster (ODIN's ``thrust_max``)."""
+        vertical = math.cos(math.radians(10.0))
+        horizontal = math.sin(math.radians(10.0))
+        kinds = []
+        for d in vehicle.directions:
+            dz = abs(float(d[2]))
+            kinds.append(
+                "vertical" if dz >= vertical else "horizontal" if dz <= horizontal else "oblique"
+            )
+        n = vehicle.n_thrusters
+        forward = (limit,) * n if limit is not None else tuple(map(float, vehicle.max_forward))
+        reverse = (limit,) * n if limit is not None else tuple(map(float, vehicle.max_reverse))
+        return cls(tuple(kinds), forward, reverse)
+
+
 def plot_thruster_forces(
     name: str,
     arr: Mapping[str, np.ndarray],
     path: Path,
     fault_onsets: Mapping[int, float] | None = None,
-    thrust_max: float | None = None,
+    thrusters: ThrusterPanels | None = None,
 ) -> Path:
-    """Fig. 6: the eight delivered thruster forces, fault instants marked."""
+    """Fig. 6: the delivered thruster forces, one panel each, fault instants marked.
+
+    ``n`` thrusters fill two columns top to bottom (ODIN: 1-4 left, 5-8 right);
+    ``thrusters`` labels each panel and draws its limits.
+    """
     plt = pyplot()
     t = arr["t"]
-    fig, axes = plt.subplots(4, 2, figsize=(10, 8.5), sharex=True, sharey=True)
-    for i in range(8):
-        ax = axes[i % 4, i // 4]
+    n = arr["thrust"].shape[1]
+    rows = -(-n // 2)
+    fig, axes = plt.subplots(
+        rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
+    )
+    for i in range(n):
+        ax = axes[i % rows, i // rows]
         ax.plot(t, arr["thrust"][:, i], "C0", lw=0.8, label="delivered")
         ax.plot(t, arr["thrust_cmd"][:, i], "C1", lw=0.6, alpha=0.7, label="commanded")
-        kind = "horizontal" if i < 4 else "vertical"
-        ax.set_ylabel(f"F{i + 1} (N)\n{kind}")
+        kind = f"\n{thrusters.kinds[i]}" if thrusters is not None else ""
+        ax.set_ylabel(f"F{i + 1} (N){kind}")
         if fault_onsets and (i + 1) in fault_onsets:
             ax.axvline(fault_onsets[i + 1], color="C3", ls=":", lw=1.5, label="fault")
-        if thrust_max is not None:
-            for sign in (-1, 1):
-                ax.axhline(sign * thrust_max, color="0.5", ls="--", lw=0.6)
+        if thrusters is not None:
+            for limit in (-thrusters.max_reverse[i], thrusters.max_forward[i]):
+                ax.axhline(limit, color="0.5", ls="--", lw=0.6)
         ax.grid(True, alpha=0.3)
+    if n % 2:
+        axes[-1, 1].set_visible(False)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     handles, labels = [], []
@@ -143,7 +183,7 @@ def write_run_figures(
     name: str,
     arr: Mapping[str, np.ndarray],
     fault_onsets: Mapping[int, float] | None = None,
-    thrust_max: float | None = None,
+    thrusters: ThrusterPanels | None = None,
 ) -> list[Path]:
     """All four figures of one run into ``out_dir``; returns their paths."""
     out_dir = Path(out_dir)
@@ -152,6 +192,6 @@ def write_run_figures(
         plot_task_trajectories(name, arr, out_dir / FIGURE_FILES["trajectories"]),
         plot_task_errors(name, arr, out_dir / FIGURE_FILES["errors"]),
         plot_thruster_forces(
-            name, arr, out_dir / FIGURE_FILES["thrusters"], fault_onsets, thrust_max
+            name, arr, out_dir / FIGURE_FILES["thrusters"], fault_onsets, thrusters
         ),
     ]

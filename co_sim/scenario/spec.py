@@ -41,6 +41,8 @@ __all__ = [
     "Scenario",
     "builtin_scenario",
     "BUILTIN_SCENARIOS",
+    "BLUEROV2_WN",
+    "BLUEROV2_VEHICLE",
     "load_scenario",
     "scenario_from_dict",
     "thruster_count",
@@ -401,12 +403,52 @@ def _case2() -> Scenario:
     )
 
 
-BUILTIN_SCENARIOS = {"case1": _case1, "case2": _case2}
-"""Built-in scenarios of SPEC sec. 5 by name."""
+BLUEROV2_WN = (4.0, 4.0, 4.0, 10.0, 10.0, 10.0)
+"""Natural frequencies (rad/s; x, y, z, roll, pitch, yaw) of the BlueROV2 scenarios.
+
+ODIN's translational 2 rad/s leaves the BlueROV2 about 23 mm RMS off the Case 2
+circle: its damping is mostly quadratic, so the 25 % model error on it is about
+2.3 N at 0.2 m/s, which ``M Kp`` must absorb, and ``Kp = wn^2`` is 4x larger at
+4 rad/s (about 6 mm, measured). ``wn h = 0.04`` at the 10 ms period is far inside
+the sampled-data bound; the README's BlueROV2 section gives the ``ftc-cosim
+analyze`` figures."""
+
+BLUEROV2_VEHICLE = "bluerov2_heavy"
+"""The built-in vehicle of the BlueROV2 scenarios (SPEC sec. 8)."""
+
+
+def _bluerov2_case1() -> Scenario:
+    controller = ControllerSpec(wn=list(BLUEROV2_WN))
+    return Scenario(name="bluerov2_case1", seed=1, vehicle=BLUEROV2_VEHICLE, controller=controller)
+
+
+def _bluerov2_case2() -> Scenario:
+    # thrusters 1 and 5: the horizontal and the vertical one at the front-starboard corner
+    faults = [
+        FaultEvent(thruster=1, time_s=12.0, mode="lost_propeller"),
+        FaultEvent(thruster=5, time_s=12.0, mode="lost_propeller"),
+    ]
+    controller = ControllerSpec(wn=list(BLUEROV2_WN), hydro_scale=1.25)
+    return Scenario(
+        name="bluerov2_case2",
+        seed=2,
+        vehicle=BLUEROV2_VEHICLE,
+        faults=faults,
+        controller=controller,
+    )
+
+
+BUILTIN_SCENARIOS = {
+    "case1": _case1,
+    "case2": _case2,
+    "bluerov2_case1": _bluerov2_case1,
+    "bluerov2_case2": _bluerov2_case2,
+}
+"""Built-in scenarios by name: SPEC sec. 5 (ODIN) and sec. 8 (the BlueROV2 Heavy)."""
 
 
 def builtin_scenario(name: str) -> Scenario:
-    """The built-in scenario ``name`` (``case1`` or ``case2``)."""
+    """The built-in scenario ``name`` (a key of :data:`BUILTIN_SCENARIOS`)."""
     try:
         return BUILTIN_SCENARIOS[name]()
     except KeyError:
