@@ -446,7 +446,9 @@ class TaskSpaceController:
         self._psi_key: bytes | None = None
         self._psi = np.ones(self.n_thrusters)
         self._held: tuple[int, ...] = FULL_TASK
-        self._pinv_matrix = self._pinv.pinv(self._psi)
+        # set by the first step's belief update (the key above matches no psi), so a
+        # vehicle whose healthy thrusters cannot hold all six axes builds too
+        self._pinv_matrix: np.ndarray | None = None
         self.last_output: ControlOutput | None = None
 
     def _update_fault_belief(self, psi: np.ndarray) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import re
-import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,93 +20,9 @@ from ftc_component.vehicle import (
     count_fault_sets,
 )
 
-# A third vehicle, only a test fixture: 6 thrusters (4 vectored horizontal, 2 vertical on
-# the centre line, so nothing rolls it: rank 5), limits that differ by direction, deadbands,
-# a full inertia tensor and a full added-mass matrix. Every line a test edits is unique.
-FIXTURE = textwrap.dedent(
-    """\
-    name = "hexa"
-    description = "six thrusters, no roll authority"
-
-    [rigid_body]
-    m = 20.0
-    r_G = [0.0, 0.0, 0.02]
-    I_O = [[0.5, -0.01, 0.0], [-0.01, 0.6, 0.02], [0.0, 0.02, 0.7]]
-    V = 0.0195
-    r_B = [0.0, 0.0, 0.0]
-    rho = 1025.0
-    g = 9.81
-
-    [hydrodynamics]
-    M_A = [
-        [8.0, 0.0, 0.0, 0.0, 0.1, 0.0],
-        [0.0, 10.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 12.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.2, 0.0, 0.0],
-        [0.1, 0.0, 0.0, 0.0, 0.3, 0.0],
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.25],
-    ]
-    D_lin = [10.0, 12.0, 14.0, 0.5, 0.6, 0.7]
-    D_quad = [50.0, 60.0, 70.0, 1.0, 1.1, 1.2]
-
-    [[thrusters]]
-    position = [0.2, 0.15, 0.0]
-    direction = [0.7071067811865475, -0.7071067811865475, 0.0]
-    max_forward = 40.0
-    max_reverse = 30.0
-    deadband = 0.5
-    I_idle = 0.2
-    k_I = 0.3
-    I_stall = 12.0
-
-    [[thrusters]]
-    position = [0.2, -0.15, 0.0]
-    direction = [0.7071067811865475, 0.7071067811865475, 0.0]
-    max_forward = 41.0
-    max_reverse = 31.0
-    deadband = 0.5
-    I_idle = 0.2
-    k_I = 0.3
-    I_stall = 12.0
-
-    [[thrusters]]
-    position = [-0.2, 0.15, 0.0]
-    direction = [-0.7071067811865475, -0.7071067811865475, 0.0]
-    max_forward = 42.0
-    max_reverse = 32.0
-    I_idle = 0.2
-    k_I = 0.3
-    I_stall = 12.0
-
-    [[thrusters]]
-    position = [-0.2, -0.15, 0.0]
-    direction = [-0.7071067811865475, 0.7071067811865475, 0.0]
-    max_forward = 43.0
-    max_reverse = 33.0
-    I_idle = 0.2
-    k_I = 0.3
-    I_stall = 12.0
-
-    [[thrusters]]
-    position = [0.25, 0.0, 0.0]
-    direction = [0.0, 0.0, -1.0]
-    max_forward = 25.0
-    max_reverse = 20.0
-    tau = 0.05
-    I_idle = 0.2
-    k_I = 0.3
-    I_stall = 12.0
-
-    [[thrusters]]
-    position = [-0.25, 0.0, 0.0]
-    direction = [0.0, 0.0, 1.0]
-    max_forward = 26.0
-    max_reverse = 21.0
-    I_idle = 0.2
-    k_I = 0.3
-    I_stall = 12.0
-    """
-)
+# A third vehicle, only a test fixture (tests/data/vehicles/hexa.toml): 6 thrusters, rank 5,
+# limits that differ by direction, deadbands, a full inertia tensor and added-mass matrix.
+FIXTURE = (Path(__file__).parent / "data" / "vehicles" / "hexa.toml").read_text()
 
 
 def _write(tmp_path, text: str, name: str = "hexa.toml"):
