@@ -369,10 +369,10 @@ class TaskSpaceController:
     ``B``, ``B_dot nu`` and ``zeta`` in plain floats and multiplies by the
     pseudoinverse cached per ``psi``. With fewer held axes ``mu`` is no longer
     ``T E`` with ``T`` square, and every allocator works on ``mu`` directly.
-    The fast step is written for the model of SPEC sec. 2 (ODIN's sphere);
-    with a ``vehicle`` every step is the direct evaluation of Eq. 16 on
-    ``mu`` and ``beta`` from the generic model (the same law; tested against
-    the fast step on ODIN's vehicle file).
+    The fast step's plain-float model terms are written for the model of
+    SPEC sec. 2 (ODIN's sphere); with a ``vehicle`` the six-axis fast step
+    takes ``zeta`` and ``M`` from the generic model in numpy, the rest as for
+    ODIN (the same law; tested against ODIN's model on ODIN's vehicle file).
     """
 
     def __init__(
@@ -414,7 +414,7 @@ class TaskSpaceController:
         self.hydro_scale = float(hydro_scale)
         self._allocator = allocator
         # The allocator's properties, read once: the per-step branches test these bools.
-        self._fast_path = allocator.uses_constant_e_fast_path and vehicle is None
+        self._fast_path = allocator.uses_constant_e_fast_path
         self._handles_saturation = allocator.handles_saturation
         self.degrade = bool(degrade)
         self.thrust_limit = _checked_limit(
@@ -531,8 +531,28 @@ class TaskSpaceController:
         self.last_output = out
         return out
 
+    def _step_fast_vehicle(self, f: list[float]) -> ControlOutput:
+        """The m = 6 fast path of a generic vehicle: ``tau = M B^-1 (v - B_dot nu) + zeta``."""
+        eta, nu = np.array(f[0:6]), np.array(f[6:12])
+        b = kinematics_matrix(eta)
+        b_dot_nu = kinematics_matrix_dot(eta, nu) @ nu
+        cmd = np.array(_command(f, (b @ nu).tolist(), self._kp, self._kv))
+        zeta = self.model.nonlinear_forces(eta, nu)
+        tau = self._mass @ np.linalg.solve(b, cmd - b_dot_nu) + zeta
+        thrust = self._pinv_matrix @ tau
+        limit = self.thrust_limit
+        saturated = bool(np.any(np.abs(thrust) > limit))
+        mu = b @ self._minv_e
+        beta = b_dot_nu - b @ (self._mass_inv @ zeta)
+        if saturated and self._handles_saturation:
+            res = self._allocator.allocate(mu, cmd - beta, self._psi, limit, task_axes=FULL_TASK)
+            return ControlOutput(res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated)
+        return ControlOutput(thrust, FULL_TASK, beta, mu, _ZERO_WRENCH, saturated)
+
     def _step_fast(self, f: list[float]) -> ControlOutput:
         """The m = 6 fast path on the 30 floats ``[eta, nu, x_d, x_d_dot, x_d_ddot]``."""
+        if self._fm is None:
+            return self._step_fast_vehicle(f)
         fm = self._fm
         (cf, sf, ct, st), j1, x_dot, bdn, zeta = _fast_terms(fm, f[0:6], f[6:12])
         c0, c1, c2, c3, c4, c5 = _command(f, x_dot, self._kp, self._kv)
