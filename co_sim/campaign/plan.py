@@ -115,18 +115,21 @@ when a limit does bind; ``redistributed`` stays so the comparison can be rerun.
 DEFAULT_METHODS = ("paper", "best")
 """Methods a campaign runs unless told otherwise."""
 
-def fault_sets(max_faults: int, min_faults: int = 1) -> list[tuple[int, ...]]:
-    """Every set of ``min_faults..max_faults`` thrusters (1-based), by size then lexically.
+def fault_sets(
+    max_faults: int, min_faults: int = 1, n_thrusters: int = N_THRUSTERS
+) -> list[tuple[int, ...]]:
+    """Every set of ``min_faults..max_faults`` of ``n_thrusters`` (1-based), by size then
+    lexically.
 
-    ``fault_sets(3)`` has ``8 + 28 + 56 = 92`` sets.
+    ``fault_sets(3)`` (ODIN's 8) has ``8 + 28 + 56 = 92`` sets.
     """
-    if not (1 <= min_faults <= max_faults <= N_THRUSTERS):
+    if not (1 <= min_faults <= max_faults <= n_thrusters):
         msg = (
-            f"fault set sizes must satisfy 1 <= min_faults <= max_faults <= {N_THRUSTERS}, "
-            f"got {min_faults}..{max_faults}"
+            f"fault set sizes must satisfy 1 <= min_faults <= max_faults <= {n_thrusters} "
+            f"(the vehicle's thrusters), got {min_faults}..{max_faults}"
         )
         raise UsageError(msg)
-    thrusters = range(1, N_THRUSTERS + 1)
+    thrusters = range(1, n_thrusters + 1)
     return [
         combo
         for k in range(min_faults, max_faults + 1)
@@ -240,7 +243,8 @@ def plan_campaign(
     base : Scenario
         The scenario the faults are injected into; its own faults are replaced.
     max_faults : int
-        Largest fault set (1..8); every set of 1..``max_faults`` thrusters is run.
+        Largest fault set (1..n, the vehicle's thrusters); every set of
+        1..``max_faults`` thrusters is run.
     seeds : int
         Noise seeds per fault set and method: ``base.seed + 0 .. seeds - 1``.
     methods : sequence of str
@@ -284,7 +288,7 @@ def plan_campaign(
     if plant == "fmu" and fmu_path is None:
         msg = "a campaign on the FMU plant needs the FMU's path (build it first)"
         raise UsageError(msg)
-    sets = fault_sets(max_faults)
+    sets = fault_sets(max_faults, n_thrusters=base.n_thrusters)
     seed_list = [base.seed + i for i in range(seeds)]
     identity = {
         "format_version": CAMPAIGN_FORMAT_VERSION,

@@ -19,7 +19,7 @@ import numpy as np
 from co_sim.campaign.plan import SURVIVAL_POSITION_M, SURVIVAL_YAW_DEG
 from co_sim.scenario.spec import DETECTOR_BELIEF, Scenario, scenario_from_dict
 from ftc_component.angles import DEG_PER_RAD, wrap_angle
-from ftc_component.parameters import AXIS_NAMES, N_THRUSTERS
+from ftc_component.parameters import AXIS_NAMES
 
 __all__ = ["run_task", "failed_row"]
 
@@ -52,7 +52,7 @@ def _outcome(result, scenario: Scenario, faults: tuple[int, ...], onset: float) 
     out["steps"] = n
     status = result.status
     if scenario.controller.fault_belief == DETECTOR_BELIEF:
-        detected = result.summary.get("fault_detected_at_s") or [None] * N_THRUSTERS
+        detected = result.summary.get("fault_detected_at_s") or [None] * scenario.n_thrusters
         out["detected_at_s"] = [_rounded_time(detected[i - 1]) for i in faults]
         out["false_alarms"] = [
             i + 1 for i, t in enumerate(detected) if t is not None and i + 1 not in faults

@@ -19,21 +19,14 @@ from co_sim.campaign.plan import (
 from co_sim.campaign.rows import ROWS_FILE
 from co_sim.campaign.runner import FIGURE_FILE, CampaignResult, run_campaign
 from co_sim.cli.run import read_scenario
-from co_sim.cli.types import int_at_least, seconds
-from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
+from co_sim.cli.types import add_vehicle_option, int_at_least, seconds
+from co_sim.errors import UsageError
+from ftc_component.parameters import FAILURE_MODE_NAMES
 
 __all__ = ["configure", "run", "DEFAULT_OUT"]
 
 DEFAULT_OUT = Path("runs") / "campaign"
 """Default output directory (fixed, so that running the command again resumes)."""
-
-
-def _max_faults(text: str) -> int:
-    value = int_at_least(1, "--max-faults")(text)
-    if value > N_THRUSTERS:
-        msg = f"--max-faults must be <= {N_THRUSTERS} (ODIN has {N_THRUSTERS} thrusters)"
-        raise argparse.ArgumentTypeError(msg)
-    return value
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -53,11 +46,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--max-faults",
-        type=_max_faults,
+        type=int_at_least(1, "--max-faults"),
         default=3,
         metavar="N",
-        help="every set of 1..N faulty thrusters (default 3: 92 sets)",
+        help="every set of 1..N faulty thrusters, N at most the vehicle's thrusters "
+        "(default 3: 92 sets of ODIN's 8)",
     )
+    add_vehicle_option(parser, "overrides the base scenario's; fault sets over its thrusters")
     parser.add_argument(
         "--seeds",
         type=int_at_least(1, "--seeds"),
@@ -168,8 +163,17 @@ def run(args: argparse.Namespace) -> int:
     from co_sim.campaign.executors import campaign_executor
 
     base = read_scenario(args.scenario)
+    if args.vehicle is not None:
+        base = base.with_overrides(vehicle=args.vehicle)
+    if args.max_faults > base.n_thrusters:
+        msg = (
+            f"--max-faults must be <= {base.n_thrusters} ({base.vehicle_name} has "
+            f"{base.n_thrusters} thrusters)"
+        )
+        raise UsageError(msg)
     executor = campaign_executor(args.dask, args.workers)
-    fmu = campaign_fmu(args.fmu, args.fmi_version)
+    vehicle = None if base.is_odin else base.vehicle_description()
+    fmu = campaign_fmu(args.fmu, args.fmi_version, vehicle)
     plan = plan_campaign(
         base,
         max_faults=args.max_faults,
