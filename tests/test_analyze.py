@@ -40,8 +40,8 @@ from ftc_component.dynamics import (
     restoring_forces,
     thruster_config_matrix,
 )
-from ftc_component.kinematics import kinematics_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
+from ftc_component.kinematics import kinematics_matrix
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
 
 ROTATION = slice(3, 6)
