@@ -495,7 +495,6 @@ def test_plan_rejects_bad_input(kwargs, match, tmp_path):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--max-faults", "9"], "--max-faults must be <= 8"),
         (["--max-faults", "0"], "--max-faults must be >= 1"),
         (["--seeds", "x"], "is not an integer"),
         (["--methods", "magic"], "invalid choice"),
@@ -507,6 +506,26 @@ def test_cli_rejects_bad_arguments(argv, message, capsys):
         main(["campaign", *argv])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+HEXA = Path(__file__).parent / "data" / "vehicles" / "hexa.toml"
+"""The third vehicle (6 thrusters)."""
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--max-faults", "9"], "--max-faults must be <= 8 (odin has 8 thrusters)"),
+        (
+            ["--max-faults", "7", "--vehicle", str(HEXA)],
+            "--max-faults must be <= 6 (hexa has 6 thrusters)",
+        ),
+    ],
+)
+def test_cli_max_faults_is_checked_against_the_vehicle(argv, message, capsys, tmp_path):
+    assert main(["campaign", *argv, "--out", str(tmp_path / "c")]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
 
 
 def test_cli_workers_with_a_scheduler_address_is_an_error(tmp_path, capsys):

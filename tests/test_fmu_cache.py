@@ -331,7 +331,7 @@ def test_ensure_fmu_rebuilds_a_damaged_cached_fmu(
     damage(copy)
     builds = []
 
-    def build_fmu(fmi_version, output, *, sources):
+    def build_fmu(fmi_version, output, *, sources, vehicle):
         builds.append(fmi_version)
         shutil.copyfile(original, output)
         return output

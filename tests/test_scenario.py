@@ -72,7 +72,7 @@ def test_toml_file_loads_with_name_from_stem(tmp_path):
         ("control_period_s = -0.01\n", r"control_period_s: Input should be greater than 0"),
         (
             "[[faults]]\nthruster = 9\ntime_s = 1.0\n",
-            r"faults\.0\.thruster: .*less than or equal to 8",
+            r"faults\.0\.thruster: 9 is not a thruster of odin \(1\.\.8\)",
         ),
         (
             "[[faults]]\nthruster = 0\ntime_s = 1.0\n",
@@ -95,7 +95,7 @@ def test_bad_file_is_rejected_naming_the_key(tmp_path, body, match):
 
 def test_more_faults_than_thrusters(tmp_path):
     body = "".join(f"[[faults]]\nthruster = {1 + i % 8}\ntime_s = {float(i)}\n" for i in range(9))
-    with pytest.raises(ScenarioError, match=r"9 faults listed but ODIN has only 8 thrusters"):
+    with pytest.raises(ScenarioError, match=r"9 faults listed but odin has only 8 thrusters"):
         load_scenario(_write(tmp_path, body))
 
 

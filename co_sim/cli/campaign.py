@@ -164,7 +164,8 @@ def run(args: argparse.Namespace) -> int:
 
     base = read_scenario(args.scenario)
     if args.vehicle is not None:
-        base = base.with_overrides(vehicle=args.vehicle)
+        # the campaign replaces the base's faults, which may name thrusters the vehicle lacks
+        base = base.with_overrides(vehicle=args.vehicle, faults=[])
     if args.max_faults > base.n_thrusters:
         msg = (
             f"--max-faults must be <= {base.n_thrusters} ({base.vehicle_name} has "

@@ -292,7 +292,7 @@ def simulate_libcosim(
         raise
     run.summary_extra.update(master=LIBCOSIM_MASTER, controller_fmu_sha256=controller_sha)
     schedule, log, rec, detected_at = run.schedule, run.log, run.records, run.detected_at
-    thruster_xyz, hull_radius = run.thruster_xyz, run.params.r
+    thruster_xyz, hull_radius = run.thruster_xyz, run.hull_radius
     status = "completed"
     done = 0
     progress_every = run.progress_every

@@ -16,7 +16,7 @@ import numpy as np
 
 from co_sim.fmu.variables import indexed_names
 from co_sim.hashing import file_sha256
-from co_sim.log import RunLogWriter, new_step_records, thruster_positions
+from co_sim.log import RunLogWriter, hull_radius, new_step_records
 from co_sim.osp.controller_fmu import recent_messages
 from co_sim.osp.errors import MissingExtraError, OspError, require_extra
 from co_sim.osp.ssp import (
@@ -51,7 +51,6 @@ from co_sim.run.names import (
 from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
 from co_sim.scenario.build import FaultSchedule
 from co_sim.scenario.spec import Scenario
-from ftc_component.dynamics import thruster_config_matrix
 from ftc_component.parameters import N_DOF, N_THRUSTERS
 
 __all__ = [
@@ -512,8 +511,8 @@ def _run(
         restore_sys_path(saved_path)
         raise
     rec = new_step_records(n_steps)
-    params = scenario.plant_parameters()
-    thruster_xyz = thruster_positions(thruster_config_matrix(params))
+    vehicle = scenario.vehicle_description()
+    thruster_xyz, hull = np.array(vehicle.positions), hull_radius(vehicle)
     detected_at: list[float | None] = [None] * N_THRUSTERS
     status = "completed"
     done = 0
@@ -527,7 +526,7 @@ def _run(
                 break
             changed = schedule.apply(k)
             if log is not None and (changed or k == 0):
-                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, params.r)
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull)
             failed = stepper.step(k, t)
             if failed is not None:
                 status = failed

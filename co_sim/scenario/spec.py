@@ -243,6 +243,9 @@ class Scenario(BaseModel):
             msg = "control_period_s is longer than duration_s"
             raise ValueError(msg)
         n = self.n_thrusters
+        if len(self.faults) > n:
+            msg = f"{len(self.faults)} faults listed but {self.vehicle_name} has only {n} thrusters"
+            raise ValueError(msg)
         for i, event in enumerate(self.faults):
             if event.thruster > n:
                 msg = (
