@@ -14,6 +14,7 @@ from co_sim.cli import main
 from co_sim.errors import ScenarioError
 from co_sim.fmu.build import scenario_fmu
 from co_sim.log import read_run_log
+from co_sim.log.layout import FOXGLOVE_LAYOUT
 from co_sim.log.schemas import SCENE_TOPIC
 from co_sim.run.master import simulate
 from co_sim.scenario.spec import builtin_scenario, load_scenario, scenario_from_dict
@@ -141,6 +142,22 @@ def test_a_bluerov_log_draws_its_own_thrusters(bluerov_runs):
     assert_allclose(hull["size"]["x"], 2.0 * radius, rtol=1e-12)
     got = [[t["pose"]["position"][a] for a in "xyz"] for t in thrusters]
     assert_allclose(got, vehicle.positions, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("source", "series"),
+    [([], 8), (["--vehicle", "bluerov2_heavy"], 8), (["--vehicle", str(HEXA)], 6)],
+)
+def test_the_foxglove_layout_has_a_series_per_thruster(tmp_path, source, series):
+    out = tmp_path / "layout.json"
+    assert main(["log", "layout", "-o", str(out), *source]) == 0
+    panels = json.loads(out.read_text())["configById"]
+    for panel in ("Plot!thrust", "Plot!current", "Plot!psi"):
+        paths = [p["value"] for p in panels[panel]["paths"]]
+        assert len(paths) == series and paths[-1].endswith(f"[{series - 1}]")
+    assert panels["Plot!thrust"]["paths"][-1]["label"] == f"F{series}"
+    if series == 8:  # ODIN's count: the shipped file as it is
+        assert out.read_bytes() == FOXGLOVE_LAYOUT.read_bytes()
 
 
 # --- a third vehicle, nothing but its file -------------------------------------------------

@@ -7,12 +7,11 @@ import json
 import sys
 from pathlib import Path
 
+from co_sim.cli.types import add_vehicle_option
 from co_sim.errors import UsageError
+from co_sim.log.layout import FOXGLOVE_LAYOUT, foxglove_layout
 from co_sim.log.tools import export_csv, log_info, recover_log
 from co_sim.outputs import write_file
-
-FOXGLOVE_LAYOUT = Path(__file__).parents[1] / "data" / "foxglove_layout.json"
-"""Foxglove layout: 3D view of ODIN, reference vs true path, attitude, thrust, current, psi."""
 
 __all__ = ["configure", "run", "FOXGLOVE_LAYOUT"]
 
@@ -29,8 +28,25 @@ def configure(parser: argparse.ArgumentParser) -> None:
     export = sub.add_parser("export", help="one CSV per topic")
     export.add_argument("log", type=Path, metavar="LOG")
     export.add_argument("--csv", type=Path, required=True, metavar="DIR")
-    layout = sub.add_parser("layout", help="write the Foxglove layout for ODIN run logs")
+    layout = sub.add_parser(
+        "layout", help="write the Foxglove layout for run logs (one series per thruster)"
+    )
     layout.add_argument("-o", "--output", type=Path, required=True, metavar="FILE")
+    source = layout.add_mutually_exclusive_group()
+    add_vehicle_option(source, "its thruster count; default odin")
+    source.add_argument("--log", type=Path, metavar="LOG", help="the thruster count of a run log")
+
+
+def _layout_thrusters(args: argparse.Namespace) -> int:
+    """The thruster count ``log layout`` draws: the vehicle's, the log's, or ODIN's."""
+    if args.log is not None:
+        from co_sim.log.reader import read_run_log
+
+        return read_run_log(args.log).n_thrusters
+    from co_sim.scenario.spec import ODIN_VEHICLE
+    from co_sim.scenario.vehicle_file import load_vehicle
+
+    return load_vehicle(args.vehicle or ODIN_VEHICLE).n_thrusters
 
 
 def run(args: argparse.Namespace) -> int:
@@ -75,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         if args.output.exists():
             msg = f"{str(args.output)!r} exists; choose another file name"
             raise UsageError(msg)
-        write_file(args.output, FOXGLOVE_LAYOUT.read_bytes())
+        write_file(args.output, foxglove_layout(_layout_thrusters(args)))
         print(args.output)
         return 0
     written = export_csv(args.log, args.csv)
