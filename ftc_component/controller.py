@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
@@ -30,6 +30,8 @@ from .vehicle import Vehicle, VehicleModel
 __all__ = [
     "DEFAULT_WN",
     "DEFAULT_ZETA",
+    "INTEGRAL_FRACTION",
+    "default_ki",
     "Gains",
     "ControlOutput",
     "TaskSpaceController",
@@ -42,8 +44,25 @@ DEFAULT_WN = (2.0, 2.0, 2.0, 10.0, 10.0, 10.0)
 DEFAULT_ZETA = 1.0
 """Damping ratio of every axis (SPEC sec. 5)."""
 
+INTEGRAL_FRACTION = 0.25
+"""``Ki = INTEGRAL_FRACTION * wn^3`` per axis for the integral term (:func:`default_ki`).
+
+With ``Kp = wn^2``, ``Kv = 2 wn`` (zeta 1) the error polynomial
+``s^3 + 2 wn s^2 + wn^2 s + Ki`` then has its roots at ``-1.42 wn`` and
+``(-0.29 +- 0.30j) wn``: damping ratio 0.69 at the least damped pair, Routh's
+margin ``Kv Kp / Ki = 8``. A smaller fraction (1/8 puts all three roots on the
+real axis, the slowest at ``-0.19 wn``) removes a steady error more slowly; a
+larger one (1/2) leaves the pair at damping 0.39. ``ftc-cosim analyze`` reports
+the poles and sampled-data bounds of the gains in use."""
+
 _TWO_PI = 2.0 * math.pi
 _COS_PITCH_LIMIT = math.cos(PITCH_LIMIT_RAD)
+
+
+def default_ki(wn=DEFAULT_WN) -> tuple[float, ...]:
+    """The integral gains (1/s^3) chosen for natural frequencies ``wn`` (rad/s, (6,)):
+    ``INTEGRAL_FRACTION * wn^3`` per axis (2 for ODIN's translational 2 rad/s)."""
+    return tuple(INTEGRAL_FRACTION * float(w) ** 3 for w in _axis_vector(wn, "wn"))
 
 
 def _axis_vector(value, name: str) -> np.ndarray:
@@ -56,7 +75,7 @@ def _axis_vector(value, name: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Gains:
-    """Task-space PD gains per axis x, y, z, phi, theta, psi (Eq. 12).
+    """Task-space gains per axis x, y, z, phi, theta, psi (Eq. 12, and an integral term).
 
     Attributes
     ----------
@@ -64,13 +83,23 @@ class Gains:
         Position gains (1/s^2), >= 0.
     kv : ndarray, shape (6,)
         Velocity gains (1/s), >= 0.
+    ki : ndarray, shape (6,)
+        Integral gains (1/s^3), >= 0; zero (the paper's law) by default. With
+        ``Ki > 0`` Eq. 16's bracket gains ``Ki int(e)`` and an axis's error obeys
+        ``e^(3) + Kv e'' + Kp e' + Ki e = 0`` (SPEC sec. 9).
     """
 
     kp: np.ndarray
     kv: np.ndarray
+    ki: np.ndarray = field(default_factory=lambda: np.zeros(N_DOF))
+
+    @property
+    def has_integral(self) -> bool:
+        """True when some axis has ``Ki > 0``."""
+        return bool(np.any(self.ki > 0.0))
 
     def __post_init__(self) -> None:
-        for name in ("kp", "kv"):
+        for name in ("kp", "kv", "ki"):
             vec = _axis_vector(getattr(self, name), name)
             if np.any(vec < 0.0):
                 msg = f"{name} must be >= 0 on every axis, got {vec.tolist()}"
@@ -79,14 +108,15 @@ class Gains:
             object.__setattr__(self, name, vec)
 
     @classmethod
-    def from_natural_frequency(cls, wn, zeta=1.0) -> Gains:
-        """``Kp = wn^2``, ``Kv = 2 zeta wn`` per axis (``wn`` rad/s, scalar or (6,))."""
+    def from_natural_frequency(cls, wn, zeta=1.0, ki=0.0) -> Gains:
+        """``Kp = wn^2``, ``Kv = 2 zeta wn`` per axis (``wn`` rad/s, scalar or (6,)),
+        and the integral gains ``ki`` (1/s^3, scalar or (6,)) as given."""
         w = _axis_vector(wn, "wn")
         z = _axis_vector(zeta, "zeta")
         if np.any(w <= 0.0) or np.any(z <= 0.0):
             msg = f"wn and zeta must be > 0, got wn={w.tolist()}, zeta={z.tolist()}"
             raise ConfigurationError(msg)
-        return cls(kp=w * w, kv=2.0 * z * w)
+        return cls(kp=w * w, kv=2.0 * z * w, ki=_axis_vector(ki, "ki"))
 
     @classmethod
     def default(cls) -> Gains:
@@ -427,6 +457,7 @@ class TaskSpaceController:
         self._minv_e = self._mass_inv @ self._config
         self._kp = tuple(float(k) for k in self.gains.kp)
         self._kv = tuple(float(k) for k in self.gains.kv)
+        self._integral_on = self.gains.has_integral
         self._minv_blocks = _mass_inverse_blocks(self._mass_inv) if vehicle is None else None
         self._pinv = _WeightedPseudoinverse(self._config)
         self.reset()
@@ -446,6 +477,8 @@ class TaskSpaceController:
         self._psi_key: bytes | None = None
         self._psi = np.ones(self.n_thrusters)
         self._held: tuple[int, ...] = FULL_TASK
+        self.integral = np.zeros(N_DOF)  # int(e) dt per task axis (m s, rad s)
+        self._t_integrated: float | None = None
         # set by the first step's belief update (the key above matches no psi), so a
         # vehicle whose healthy thrusters cannot hold all six axes builds too
         self._pinv_matrix: np.ndarray | None = None
@@ -462,6 +495,8 @@ class TaskSpaceController:
             check_feasible(self._config, weights, FULL_TASK)
             held = FULL_TASK
         self._psi = weights.copy()
+        if held != self._held:
+            self.integral[:] = 0.0  # a new task starts its integral afresh
         self._held = held
         if held == FULL_TASK:
             self._pinv_matrix = self._pinv.pinv(self._psi)
@@ -503,6 +538,8 @@ class TaskSpaceController:
         psi = np.asarray(psi, dtype=float)
         if psi.tobytes() != self._psi_key:
             self._update_fault_belief(psi)
+        if self._integral_on:
+            x_d_ddot = self._integrate(t, eta_meas, x_d, x_d_ddot)
         if not self._fast_path or self._held != FULL_TASK:
             out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
         else:
@@ -524,12 +561,35 @@ class TaskSpaceController:
         psi = np.asarray(psi, dtype=float)
         if psi.tobytes() != self._psi_key:
             self._update_fault_belief(psi)
+        if self._integral_on:
+            v = v.copy()
+            v[24:30] = self._integrate(t, v[0:6], v[12:18], v[24:30])
         if not self._fast_path or self._held != FULL_TASK:
             out = self._step_direct(v[0:6], v[6:12], v[12:18], v[18:24], v[24:30])
         else:
             out = self._step_fast(v.tolist())
         self.last_output = out
         return out
+
+    def _integrate(self, t: float, eta_meas, x_d, x_d_ddot) -> np.ndarray:
+        """Advance ``int(e)`` to ``t`` and return ``x_ddot_d + Ki int(e)`` (Eq. 16's bracket).
+
+        ``e = x_d - x`` (angles wrapped) is integrated by the rectangle rule over
+        the time since the last step, on the held axes only, and not at all after
+        a saturated step (anti-windup: the allocation could not deliver the
+        command, so the error is not the integrator's to remove). The integral
+        restarts at 0 when the held axes change (:meth:`_update_fault_belief`).
+        """
+        held = self._held
+        last = self.last_output
+        dt = 0.0 if self._t_integrated is None else float(t) - self._t_integrated
+        self._t_integrated = float(t)
+        if dt > 0.0 and not (last is not None and last.saturated):
+            error = np.asarray(x_d, dtype=float) - np.asarray(eta_meas, dtype=float)
+            error[3:] = wrap_angle(error[3:])
+            rows = list(held)
+            self.integral[rows] += dt * error[rows]
+        return np.asarray(x_d_ddot, dtype=float) + self.gains.ki * self.integral
 
     def _step_fast_vehicle(self, f: list[float]) -> ControlOutput:
         """The m = 6 fast path of a generic vehicle: ``tau = M B^-1 (v - B_dot nu) + zeta``."""

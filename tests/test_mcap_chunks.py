@@ -126,7 +126,7 @@ def _step_records(n, seed=1):
 def _log_in_calls(path, rec, stops, events=()):
     """Log ``rec`` in calls ending at ``stops`` (the rest at close); ``events`` are
     (step, kind) in call order, each added just before its step is logged."""
-    log = RunLogWriter(path, {"log_format_version": 1}, 10_000_000).open()
+    log = RunLogWriter(path, {}, 10_000_000).open()
     pending = list(events)
 
     def add_events(stop):
@@ -194,7 +194,7 @@ def test_chunks_end_on_whole_simulated_seconds(tmp_path):
 
 def test_an_event_for_a_logged_step_is_refused(tmp_path):
     rec = _step_records(120)
-    log = RunLogWriter(tmp_path / "log.mcap", {"log_format_version": 1}, 10_000_000).open()
+    log = RunLogWriter(tmp_path / "log.mcap", {}, 10_000_000).open()
     try:
         log.write_steps(rec, 50)
         with pytest.raises(LogError, match=r"event at step 49 comes after step 49 was logged"):

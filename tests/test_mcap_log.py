@@ -105,7 +105,7 @@ def test_step_records_hold_the_message_bytes_on_aligned_floats():
 
 def _write_log(path, n=250, period_ns=10_000_000):
     records = _records(np.random.default_rng(5), n)
-    log = RunLogWriter(path, {"log_format_version": 1, "scenario": {"name": "t"}}, period_ns)
+    log = RunLogWriter(path, {"scenario": {"name": "t"}}, period_ns)
     log.open()
     try:
         log.write_steps(records, n)
@@ -190,7 +190,7 @@ def test_formatted_tf_reads_back_as_exactly_the_pose(tmp_path, eta):
     json.dumps would write, in its order) whose numbers are exactly the pose (an
     integral value such as 0.0 is written as the JSON number 0)."""
     path = tmp_path / "log.mcap"
-    log = RunLogWriter(path, {"log_format_version": 1}, 10_000_000).open()
+    log = RunLogWriter(path, {}, 10_000_000).open()
     records = _records(np.random.default_rng(0), 6)
     records["eta_true"][5] = eta
     try:

@@ -102,7 +102,7 @@ def bench_logging(steps: int = 3000, repeat: int = 9) -> dict[str, float]:
     per_step = []
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(repeat):
-            log = RunLogWriter(Path(tmp) / f"{r}.mcap", {"log_format_version": 1}, 10_000_000)
+            log = RunLogWriter(Path(tmp) / f"{r}.mcap", {}, 10_000_000)
             start = time.perf_counter()
             log.open()
             try:

@@ -14,7 +14,7 @@ from mcap.records import Message
 from co_sim.errors import LogError, ScenarioError
 from co_sim.log.scan import MCAP_MAGIC, LogScan, scan_log
 from co_sim.log.schemas import COMMAND_DELAY_KEY, RESULT_RECORD, RUN_RECORD, STEP_TOPIC
-from co_sim.log.step_layout import LOG_FORMAT_VERSION, layout_for
+from co_sim.log.step_layout import READABLE_LOG_VERSIONS, layout_for
 from co_sim.scenario.spec import ODIN_VEHICLE, thruster_count
 
 __all__ = [
@@ -176,13 +176,13 @@ def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
         msg = f"{str(path)!r} has no {RUN_RECORD!r} metadata record: not an ODIN run log"
         raise LogError(msg)
     version = run.get("log_format_version")
-    if version != LOG_FORMAT_VERSION:
+    if version not in READABLE_LOG_VERSIONS:
         msg = (
             f"{str(path)!r} is log format version {version!r}; this package reads "
-            f"version {LOG_FORMAT_VERSION}"
+            f"versions {', '.join(map(str, READABLE_LOG_VERSIONS))}"
         )
         raise LogError(msg)
-    layout = layout_for(_logged_thruster_count(path, run))
+    layout = layout_for(_logged_thruster_count(path, run), version)
     topics: dict[str, int] = {}
     payloads = []
     for channel, message in in_time_order(scan.messages()):
@@ -196,6 +196,9 @@ def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
     for name, ros_type, _ in layout.fields:
         column = records[name]
         steps[name] = column.astype(np.int64 if ros_type == "uint8" else column.dtype)
+    for name, _, count in layout_for(layout.n_thrusters).fields:
+        if name not in steps:  # a field of a later version: what it means when absent, 0
+            steps[name] = np.zeros((len(records), count) if count > 1 else len(records))
     return RunLog(run=run, result=result, steps=steps, topics=topics)
 
 

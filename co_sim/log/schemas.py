@@ -17,6 +17,7 @@ __all__ = [
     "STEP_SCHEMA_NAME",
     "STEP_SCHEMA",
     "step_schema",
+    "step_schema_of",
     "FRAME_TRANSFORM_SCHEMA_NAME",
     "FRAME_TRANSFORM_SCHEMA",
     "FDI_SCHEMA_NAME",
@@ -46,7 +47,8 @@ FDI_TOPIC = "/odin/fdi"
 STEP_SCHEMA_NAME = "odin_msgs/msg/Step"
 
 
-def _message_definition(fields) -> bytes:
+def step_schema_of(fields) -> bytes:
+    """ROS 2 message definition of a step message with ``fields`` (name, type, count)."""
     return "\n".join(
         f"{ros_type}{'' if count == 1 else f'[{count}]'} {name}" for name, ros_type, count in fields
     ).encode()
@@ -54,10 +56,10 @@ def _message_definition(fields) -> bytes:
 
 def step_schema(n_thrusters: int) -> bytes:
     """ROS 2 message definition of ``odin_msgs/msg/Step`` for ``n_thrusters``."""
-    return _message_definition(step_fields(n_thrusters))
+    return step_schema_of(step_fields(n_thrusters))
 
 
-STEP_SCHEMA = _message_definition(STEP_FIELDS)
+STEP_SCHEMA = step_schema_of(STEP_FIELDS)
 """ROS 2 message definition of ``odin_msgs/msg/Step`` (ODIN: 8 thrusters)."""
 
 # --- Foxglove schemas (JSON Schema encoding), written from Foxglove's documented

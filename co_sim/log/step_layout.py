@@ -15,6 +15,7 @@ from ftc_component.parameters import N_THRUSTERS
 
 __all__ = [
     "LOG_FORMAT_VERSION",
+    "READABLE_LOG_VERSIONS",
     "step_fields",
     "StepLayout",
     "layout_for",
@@ -43,8 +44,15 @@ __all__ = [
     "decode_step",
 ]
 
-LOG_FORMAT_VERSION = 1
-"""Version of the log layout; replay refuses logs of another version."""
+LOG_FORMAT_VERSION = 2
+"""Version of the log layout. 2 adds ``current_ned`` (the ocean current the plant saw)
+to the step message; logs of :data:`READABLE_LOG_VERSIONS` are read."""
+
+READABLE_LOG_VERSIONS = (1, 2)
+"""Log format versions this package reads (a version-1 log had no current: 0)."""
+
+_ADDED_IN = {"current_ned": 2}
+"""Step fields by the log format version that added them."""
 
 # The step message is a ROS 2 message (schema encoding ``ros2msg``, message
 # encoding ``cdr``): Foxglove decodes and plots it natively, the bytes are a
@@ -52,20 +60,30 @@ LOG_FORMAT_VERSION = 1
 # than the rest of the co-simulation step), and any ROS 2 CDR reader can decode it.
 # (field name, ROS type, count) -- the 8-byte fields (uint64, float64) first and the
 # 1-byte ones after them, so no CDR padding occurs (check_step_layout holds this).
-def step_fields(n_thrusters: int) -> tuple[tuple[str, str, int], ...]:
+def step_fields(
+    n_thrusters: int, version: int = LOG_FORMAT_VERSION
+) -> tuple[tuple[str, str, int], ...]:
     """The step message's fields for a vehicle of ``n_thrusters`` (ODIN: 8, :data:`STEP_FIELDS`).
 
     The per-thruster fields (``thrust_cmd``, ``thrust``, ``current``,
-    ``current_meas``, ``psi``, ``fault``) hold ``n_thrusters`` values each.
+    ``current_meas``, ``psi``, ``fault``) hold ``n_thrusters`` values each;
+    ``version`` (one of :data:`READABLE_LOG_VERSIONS`) leaves out the fields added
+    after it.
     """
+    if version not in READABLE_LOG_VERSIONS:
+        msg = f"log format version {version!r} is not one of {READABLE_LOG_VERSIONS}"
+        raise LogError(msg)
     n = int(n_thrusters)
     if n < 2:
         # a count of 1 would make the per-thruster fields scalars in the dtype; no
         # vehicle of one thruster is over-actuated, nor can it run the task controller
         msg = f"a step record holds 2 or more thrusters, got {n_thrusters!r}"
         raise LogError(msg)
-    return tuple((name, ros_type, n if count == _PER_THRUSTER else count)
-                 for name, ros_type, count in _FIELD_TEMPLATE)
+    return tuple(
+        (name, ros_type, n if count == _PER_THRUSTER else count)
+        for name, ros_type, count in _FIELD_TEMPLATE
+        if _ADDED_IN.get(name, 1) <= version
+    )
 
 
 _PER_THRUSTER = -1
@@ -87,6 +105,7 @@ _FIELD_TEMPLATE: tuple[tuple[str, str, int], ...] = (
     ("current_meas", "float64", _PER_THRUSTER),
     ("psi", "float64", _PER_THRUSTER),
     ("unallocated", "float64", 6),
+    ("current_ned", "float64", 3),
     ("fault", "uint8", _PER_THRUSTER),
     ("held_dofs", "uint8", 6),
     ("saturated", "bool", 1),
@@ -269,8 +288,9 @@ class StepLayout:
         The float-block slices the masters read and write.
     """
 
-    def __init__(self, n_thrusters: int):
-        fields = step_fields(n_thrusters)
+    def __init__(self, n_thrusters: int, version: int = LOG_FORMAT_VERSION):
+        fields = step_fields(n_thrusters, version)
+        self.version = int(version)
         spans = check_step_layout(fields)
         self.n_thrusters = int(n_thrusters)
         self.fields = fields
@@ -289,6 +309,7 @@ class StepLayout:
         self.current = self.float_slices["current"]
         self.current_meas = self.float_slices["current_meas"]
         self.unallocated = self.float_slices["unallocated"]
+        self.current_ned = self.float_slices.get("current_ned")  # None before version 2
 
     def new_records(self, n: int) -> np.ndarray:
         """``n`` zeroed step records (:attr:`record_dtype`), CDR header filled in."""
@@ -335,9 +356,10 @@ class StepLayout:
 
 
 @functools.cache
-def layout_for(n_thrusters: int) -> StepLayout:
-    """The :class:`StepLayout` of a vehicle with ``n_thrusters`` (built once per count)."""
-    return StepLayout(int(n_thrusters))
+def layout_for(n_thrusters: int, version: int = LOG_FORMAT_VERSION) -> StepLayout:
+    """The :class:`StepLayout` of a vehicle with ``n_thrusters`` in log format ``version``
+    (built once per count and version)."""
+    return StepLayout(int(n_thrusters), int(version))
 
 
 ODIN_LAYOUT = layout_for(N_THRUSTERS)

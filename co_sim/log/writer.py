@@ -27,11 +27,10 @@ from co_sim.log.schemas import (
     STEP_TOPIC,
     TF_TOPIC,
     json_schema_bytes,
-    step_schema,
+    step_schema_of,
 )
-from co_sim.log.step_layout import step_messages
+from co_sim.log.step_layout import ODIN_LAYOUT, StepLayout
 from co_sim.outputs import OutputError, os_error_text, output_error
-from ftc_component.parameters import N_THRUSTERS
 
 __all__ = ["RunLogWriter", "LIBRARY_NAME"]
 
@@ -73,8 +72,10 @@ class RunLogWriter:
     tf_period_ns : int, optional
         Period of the ``/tf`` pose messages (ns), 50 ms by default (a rate for the
         3D view; every step's pose is in ``/odin/step``).
-    n_thrusters : int, optional
-        The vehicle's thruster count, which sizes the step message (ODIN's 8).
+    layout : StepLayout, optional
+        The step message's layout (``co_sim.log.step_layout.layout_for``): the
+        vehicle's thruster count and the log format version; ODIN's by default.
+        The ``run`` record's ``log_format_version`` is set to the layout's.
     """
 
     def __init__(
@@ -83,16 +84,16 @@ class RunLogWriter:
         run_record: dict[str, Any],
         period_ns: int,
         tf_period_ns: int = 50_000_000,
-        n_thrusters: int = N_THRUSTERS,
+        layout: StepLayout = ODIN_LAYOUT,
     ):
         self.path = Path(path)
-        self.n_thrusters = int(n_thrusters)
+        self.layout = layout
         self.period_ns = int(period_ns)
         self.flush_every = max(1, round(1_000_000_000 / self.period_ns))
         self.tf_every = max(1, round(tf_period_ns / self.period_ns))
         self._file: IO[bytes] | None = None
         self._writer: BlockChunkWriter | None = None
-        self._run_record = run_record
+        self._run_record = {**run_record, "log_format_version": layout.version}
         self._events: list[tuple[int, int, bytes]] = []  # (step, channel, data)
         self.steps_written = 0
         self.steps_on_disk = 0  # steps of the chunks written out whole
@@ -132,7 +133,7 @@ class RunLogWriter:
         self._writer = w
         w.start(profile="", library=LIBRARY_NAME)
         step_schema_id = w.register_schema(
-            STEP_SCHEMA_NAME, "ros2msg", step_schema(self.n_thrusters)
+            STEP_SCHEMA_NAME, "ros2msg", step_schema_of(self.layout.fields)
         )
         tf_schema = w.register_schema(
             FRAME_TRANSFORM_SCHEMA_NAME, "jsonschema", json_schema_bytes(FRAME_TRANSFORM_SCHEMA)
@@ -219,7 +220,7 @@ class RunLogWriter:
                 inserts = self._with_events(inserts, first, last)
             steps = np.arange(first, last, dtype=np.uint64)
             w.add_message_block(
-                self._step_channel, steps * period_ns, steps, step_messages(rows), inserts
+                self._step_channel, steps * period_ns, steps, self.layout.messages(rows), inserts
             )
             self.steps_written = last
             if last % self.flush_every == 0:

@@ -23,6 +23,7 @@ from co_sim.scenario.build import (
     build_trajectory,
     initial_state,
 )
+from co_sim.scenario.current import current_series
 from co_sim.scenario.sensors import SensorModel
 from co_sim.scenario.spec import Scenario
 
@@ -77,6 +78,9 @@ def open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0)
         msg = f"plant must be one of {PLANT_KINDS}, got {plant!r}"
         raise UsageError(msg)
     if plant == PYTHON_PLANT:
+        if not scenario.current.is_zero:
+            msg = "the Python reference plant has no ocean current; run the FMU (--plant fmu)"
+            raise UsageError(msg)
         if not scenario.is_odin:
             msg = (
                 f"the Python reference plant is ODIN's model; {scenario.vehicle_name} runs "
@@ -159,7 +163,7 @@ class RunContext:
         self.status: str | None = None  # the final status, set by finish()
         self.log = (
             RunLogWriter(
-                log_path, record, scenario.period_ns, n_thrusters=scenario.n_thrusters
+                log_path, record, scenario.period_ns, layout=self.layout
             ).open()
             if log_path
             else None
@@ -301,6 +305,11 @@ class NativeRun(RunContext):
         f64 = flat[:, start : start + 8 * layout.n_floats].view("<f8")
         rec["fault"][:] = self.schedule.fault
         rec["psi"][:] = self.schedule.oracle_psi()
+        spec = self.scenario.current
+        if not spec.is_zero:
+            rec["current_ned"] = current_series(
+                spec, self.scenario.seed, self.scenario.control_period_s, n_steps
+            )
         self.sensors.noise_into(f64[:, layout.eta_nu_meas], f64[:, layout.current_meas])
         return f64
 

@@ -121,6 +121,11 @@ def simulate(
     controller_inputs_at, thrust_cmd_at = layout.controller_inputs, layout.thrust_cmd
     thrust_current_at, current_meas_at = layout.thrust_current, layout.current_meas
     unallocated_at = layout.unallocated
+    # the ocean current (filled ahead into the records): set when it changes, so a run
+    # without one never touches the plant's current inputs
+    current_ned_at = layout.current_ned
+    current_varies = any(scenario.current.std_mps)
+    current_once = not scenario.current.is_zero and not current_varies
     status = "completed"
     done = 0
     last_cmd = np.zeros(n_thrusters)
@@ -163,6 +168,8 @@ def simulate(
                     psi_col[k:] = psi
             if log is not None and (changed or k == 0):
                 log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
+            if current_varies or (current_once and k == 0):
+                the_plant.set_current(row[current_ned_at], t)
             row[eta_nu_true_at] = out_eta_nu
             meas = row[eta_nu_meas_at]
             meas += out_eta_nu

@@ -19,6 +19,7 @@ __all__ = [
     "run_summary",
     "step_arrays",
     "summarize_errors",
+    "STEADY_WINDOW_S",
 ]
 
 
@@ -58,6 +59,11 @@ def step_arrays(rec: np.ndarray) -> dict[str, np.ndarray]:
     return {name: np.array(rec[name]) for name, _, _ in STEP_FIELDS}
 
 
+STEADY_WINDOW_S = 5.0
+"""The window (s) at the end of a run over which ``position_error_steady_m`` averages
+the position error: what a steady disturbance such as a current leaves (SPEC sec. 9)."""
+
+
 def summarize_errors(scenario: Scenario, arrays: dict[str, np.ndarray], n: int) -> dict[str, Any]:
     """Tracking errors and thrust peaks over the first ``n`` steps (empty when none ran)."""
     if n == 0:
@@ -67,8 +73,12 @@ def summarize_errors(scenario: Scenario, arrays: dict[str, np.ndarray], n: int) 
     pos_err = np.linalg.norm(eta[:, :3] - x_d[:, :3], axis=1)
     att_err = np.linalg.norm(wrap_angle(eta[:, 3:] - x_d[:, 3:]), axis=1) * DEG_PER_RAD
     thrust = arrays["thrust"][:n]
+    t = arrays["t"][:n]
+    end = t[-1] + scenario.control_period_s
+    steady = t >= end - STEADY_WINDOW_S  # the last 5 s (all of a shorter run)
     return {
         "position_error_rms_m": float(np.sqrt(np.mean(pos_err**2))),
+        "position_error_steady_m": float(np.mean(pos_err[steady])),
         "position_error_max_m": float(np.max(pos_err)),
         "attitude_error_rms_deg": float(np.sqrt(np.mean(att_err**2))),
         "attitude_error_max_deg": float(np.max(att_err)),

@@ -72,7 +72,7 @@ def build_controller(scenario: Scenario):
     from ftc_component.controller import Gains, TaskSpaceController
 
     spec = scenario.controller
-    gains = Gains.from_natural_frequency(np.array(spec.wn), np.array(spec.zeta))
+    gains = Gains.from_natural_frequency(np.array(spec.wn), np.array(spec.zeta), np.array(spec.ki))
     model = _model_of(scenario)
     return TaskSpaceController(
         **model,

@@ -14,7 +14,7 @@ from co_sim.scenario.fields import STRICT, FiniteFloat, NonNegFloat, PositiveFlo
 from co_sim.scenario.toml_file import read_toml
 from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES, load_vehicle, vehicle_from_dict
 from ftc_component.allocation import ALLOCATOR_NAMES, DEFAULT_ALLOCATOR
-from ftc_component.controller import DEFAULT_WN, DEFAULT_ZETA
+from ftc_component.controller import DEFAULT_WN, DEFAULT_ZETA, default_ki
 from ftc_component.parameters import (
     FAULT_MODE_NAMES,
     N_DOF,
@@ -38,10 +38,12 @@ __all__ = [
     "InitialSpec",
     "ControllerSpec",
     "PlantSpec",
+    "CurrentSpec",
     "Scenario",
     "builtin_scenario",
     "BUILTIN_SCENARIOS",
     "BLUEROV2_WN",
+    "CASE_CURRENT_NED_MPS",
     "BLUEROV2_VEHICLE",
     "load_scenario",
     "scenario_from_dict",
@@ -80,6 +82,10 @@ _STRICT = STRICT
 
 SixFloats = Annotated[list[FiniteFloat], Field(min_length=N_DOF, max_length=N_DOF)]
 SixPositive = Annotated[list[PositiveFloat], Field(min_length=N_DOF, max_length=N_DOF)]
+SixNonNeg = Annotated[list[NonNegFloat], Field(min_length=N_DOF, max_length=N_DOF)]
+ThreeFloats = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
+ThreeNonNeg = Annotated[list[NonNegFloat], Field(min_length=3, max_length=3)]
+ThreePositive = Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
 
 
 class TrajectorySpec(BaseModel):
@@ -148,6 +154,43 @@ class ControllerSpec(BaseModel):
     zeta: SixPositive = [DEFAULT_ZETA] * N_DOF
     thrust_limit_N: PositiveFloat | None = None
     fault_belief: Literal[FAULT_BELIEFS] = ORACLE_BELIEF
+    ki: SixNonNeg = [0.0] * N_DOF
+    """Integral gains (1/s^3) per axis; all 0 is the paper's law (SPEC sec. 9)."""
+
+
+class CurrentSpec(BaseModel):
+    """The ocean current the plant sees (SPEC sec. 9), NED, m/s.
+
+    Constant at ``velocity_ned_mps`` when every ``std_mps`` is 0; otherwise a
+    first-order Gauss-Markov process per axis about that mean (Fossen 2011, sec.
+    8.3): ``v' = -(v - mean) / T + w``, stationary standard deviation ``std_mps``,
+    drawn from a generator seeded by the run's seed (its own stream: the sensor
+    noise stays as without a current), and held within ``+-limit_mps``.
+    """
+
+    model_config = _STRICT
+    velocity_ned_mps: ThreeFloats = [0.0, 0.0, 0.0]
+    std_mps: ThreeNonNeg = [0.0, 0.0, 0.0]
+    time_constant_s: PositiveFloat = 60.0
+    limit_mps: ThreePositive = [2.0, 2.0, 2.0]
+
+    @model_validator(mode="after")
+    def _mean_within_limits(self) -> CurrentSpec:
+        outside = [
+            i for i in range(3) if abs(self.velocity_ned_mps[i]) > self.limit_mps[i]
+        ]
+        if outside:
+            msg = (
+                f"velocity_ned_mps {self.velocity_ned_mps} is outside limit_mps "
+                f"{self.limit_mps} on axis {[i + 1 for i in outside]}"
+            )
+            raise ValueError(msg)
+        return self
+
+    @property
+    def is_zero(self) -> bool:
+        """True when there is no current at all (the plant's inputs stay 0)."""
+        return not any(self.velocity_ned_mps) and not any(self.std_mps)
 
 
 class PlantSpec(BaseModel):
@@ -190,6 +233,7 @@ class Scenario(BaseModel):
     controller: ControllerSpec = ControllerSpec()
     plant: PlantSpec = PlantSpec()
     vehicle: str | dict[str, Any] = ODIN_VEHICLE
+    current: CurrentSpec = CurrentSpec()
 
     @field_validator("vehicle", mode="before")
     @classmethod
@@ -441,11 +485,28 @@ def _bluerov2_case2() -> Scenario:
     )
 
 
+CASE_CURRENT_NED_MPS = tuple(
+    -0.2 * math.cos(math.radians(45.0)) if i < 2 else 0.0 for i in range(3)
+)
+"""The current of the ``*_current`` scenarios: 0.2 m/s from the north-east (so flowing
+south-west), NED m/s (SPEC sec. 9)."""
+
+
+def _with_current(scenario: Scenario, name: str) -> Scenario:
+    """``scenario`` in :data:`CASE_CURRENT_NED_MPS`, with :func:`default_ki` integral action."""
+    controller = scenario.controller.model_dump(mode="json")
+    controller["ki"] = list(default_ki(scenario.controller.wn))
+    current = {"velocity_ned_mps": list(CASE_CURRENT_NED_MPS)}
+    return scenario.with_overrides(name=name, current=current, controller=controller)
+
+
 BUILTIN_SCENARIOS = {
     "case1": _case1,
     "case2": _case2,
+    "case2_current": lambda: _with_current(_case2(), "case2_current"),
     "bluerov2_case1": _bluerov2_case1,
     "bluerov2_case2": _bluerov2_case2,
+    "bluerov2_case2_current": lambda: _with_current(_bluerov2_case2(), "bluerov2_case2_current"),
 }
 """Built-in scenarios by name: SPEC sec. 5 (ODIN) and sec. 8 (the BlueROV2 Heavy)."""
 
