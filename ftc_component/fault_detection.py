@@ -51,6 +51,12 @@ thruster is "not seen faulty", not "seen healthy". The tests still use whatever
 evidence a weak sample carries (its log-likelihood ratio is small, not wrong).
 A partial loss (``efficiency < 1``) leaves the current unchanged and is not
 detectable here.
+
+Any vehicle (SPEC sec. 8): with ``vehicle=`` the detector watches that vehicle's
+``n`` thrusters, each against its own current model (``I_idle_i``, ``k_I_i``,
+``I_stall_i``), its own command rule (deadband, then ``[-max_reverse_i,
+max_forward_i]``, as the plant FMU applies it) and its own lag ``tau_i``; the
+figures above are ODIN's defaults and scale with each thruster's ``k_I_i / sigma``.
 """
 
 from __future__ import annotations
@@ -62,13 +68,17 @@ import numpy as np
 
 from .errors import ConfigurationError
 from .parameters import FAULT_JAMMED, FAULT_LOST_PROPELLER, N_THRUSTERS, OdinParameters
+from .vehicle.description import Vehicle
 
 __all__ = [
     "DEFAULT_THRESHOLD",
     "DEFAULT_WINDOW",
     "DEFAULT_MIN_SNR",
     "FdiOutput",
+    "ThrusterCurrentModel",
+    "thruster_current_models",
     "CurrentFaultDetector",
+    "fault_signature",
     "false_alarm_bound",
     "in_control_run_length",
     "expected_detection_latency",
@@ -91,19 +101,20 @@ class FdiOutput(NamedTuple):
     ----------
     t : float
         Time of the measurement (s).
-    psi : ndarray, shape (8,), read-only
+    psi : ndarray, shape (n,), read-only
         Diagonal of the thruster fault matrix ``Psi`` (Eq. 15): 0.0 for a
         declared (latched) fault, 1.0 otherwise.
-    mode : ndarray, shape (8,), int, read-only
+    mode : ndarray, shape (n,), int, read-only
         Isolated fault mode: 0 none, 1 lost propeller, 2 jammed.
     detected_at : tuple of (float or None)
         Time (s) of the update that declared each fault, None if none.
-    observable : tuple of 8 bool
+    observable : tuple of n bool
         False where, at this sample, a fault would shift the residual by less
         than ``min_snr`` sigmas (a lost propeller at a near-zero command).
-    residual : tuple of 8 float
-        ``(I_meas - I_idle - k_I |u|) / sigma`` (dimensionless, noise sigmas).
-    evidence : tuple of 8 float
+    residual : tuple of n float
+        ``(I_meas - I_idle - k_I |u|) / sigma`` (dimensionless, noise sigmas), with
+        each thruster's own ``I_idle`` and ``k_I``.
+    evidence : tuple of n float
         Larger of the two CUSUM statistics divided by the threshold: a fault is
         declared when it reaches 1 (frozen once a fault is declared).
     changed : bool
@@ -115,7 +126,7 @@ class FdiOutput(NamedTuple):
     ``psi``, ``mode`` and ``detected_at`` change only when a fault is declared:
     successive outputs share the same read-only objects until then. The
     per-sample fields are tuples, which are cheaper to build than arrays;
-    ``numpy.asarray`` turns any of them into an (8,) array.
+    ``numpy.asarray`` turns any of them into an (n,) array (n = 8 for ODIN).
     """
 
     t: float
@@ -161,20 +172,154 @@ def _check_window(window: int) -> int:
     return int(window)
 
 
-def _signature(effort: float, mode: int, params: OdinParameters, sigma: float) -> float:
-    """Shift of the normalised residual (sigmas) that ``mode`` causes at ``|effort|`` (N)."""
-    effort = min(abs(effort), params.thrust_max)
+class ThrusterCurrentModel(NamedTuple):
+    """What the detector knows of one thruster: how a command becomes effort and current.
+
+    Attributes
+    ----------
+    max_forward, max_reverse : float
+        Thrust limits along ``+d_i`` and ``-d_i`` (N, > 0): the effort is the command
+        clipped to ``[-max_reverse, max_forward]``.
+    deadband : float
+        Commands with ``|u| < deadband`` (N) give zero effort.
+    tau : float
+        First-order lag time constant (s); 0 is an ideal thruster.
+    I_idle, k_I, I_stall : float
+        Current model (A, A/N, A): ``I_idle + k_I |u|`` healthy, ``I_idle`` with a
+        lost propeller, ``I_stall`` jammed under a non-zero effort.
+    """
+
+    max_forward: float
+    max_reverse: float
+    deadband: float
+    tau: float
+    I_idle: float
+    k_I: float
+    I_stall: float
+
+    def effort(self, command: float) -> float:
+        """The effort (N) a held command (N) settles to: deadband, then the limits."""
+        if -self.deadband < command < self.deadband:
+            return 0.0
+        if command > self.max_forward:
+            return self.max_forward
+        if command < -self.max_reverse:
+            return -self.max_reverse
+        return command
+
+
+def thruster_current_models(
+    params: OdinParameters | None = None, *, vehicle: Vehicle | None = None
+) -> tuple[ThrusterCurrentModel, ...]:
+    """One :class:`ThrusterCurrentModel` per thruster: ODIN's 8 alike, or a vehicle's own.
+
+    Parameters
+    ----------
+    params : OdinParameters, optional
+        ODIN (the default): ``thrust_max`` both ways, no deadband, ``thrust_tau``,
+        one current model for all 8 thrusters.
+    vehicle : Vehicle, optional
+        Any vehicle instead: each thruster's limits, deadband, lag and current model.
+
+    Raises
+    ------
+    ConfigurationError
+        If both are given, or either is of the wrong type.
+    """
+    if vehicle is not None:
+        if params is not None:
+            msg = "give the thrusters as params (ODIN) or vehicle, not both"
+            raise ConfigurationError(msg)
+        if not isinstance(vehicle, Vehicle):
+            msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
+            raise ConfigurationError(msg)
+        return tuple(
+            ThrusterCurrentModel(
+                t.max_forward, t.max_reverse, t.deadband, t.tau, t.I_idle, t.k_I, t.I_stall
+            )
+            for t in vehicle.thrusters
+        )
+    params = OdinParameters() if params is None else params
+    if not isinstance(params, OdinParameters):
+        msg = f"params must be OdinParameters, got {type(params).__name__}"
+        raise ConfigurationError(msg)
+    one = ThrusterCurrentModel(
+        params.thrust_max,
+        params.thrust_max,
+        0.0,
+        params.thrust_tau,
+        params.I_idle,
+        params.k_I,
+        params.I_stall,
+    )
+    return (one,) * N_THRUSTERS
+
+
+def _thruster_of(models: tuple[ThrusterCurrentModel, ...], thruster: int) -> ThrusterCurrentModel:
+    """The model of ``thruster`` (1-based) among ``models``, or raise."""
+    n = len(models)
+    if (
+        isinstance(thruster, bool)
+        or not isinstance(thruster, (int, np.integer))
+        or not (1 <= thruster <= n)
+    ):
+        msg = f"thruster must be a thruster number in 1..{n}, got {thruster!r}"
+        raise ConfigurationError(msg)
+    return models[int(thruster) - 1]
+
+
+def _signature(effort: float, mode: int, model: ThrusterCurrentModel, sigma: float) -> float:
+    """Shift of the normalised residual (sigmas) that ``mode`` causes at a held ``effort`` (N)."""
+    effort = abs(model.effort(effort))
     if mode == FAULT_LOST_PROPELLER:
-        return -params.k_I * effort / sigma
+        return -model.k_I * effort / sigma
     if mode == FAULT_JAMMED:
         if effort == 0.0:
             return 0.0
-        return (params.I_stall - params.I_idle - params.k_I * effort) / sigma
+        return (model.I_stall - model.I_idle - model.k_I * effort) / sigma
     msg = (
         f"mode must be {FAULT_LOST_PROPELLER} (lost propeller) or {FAULT_JAMMED} (jammed), "
         f"got {mode!r}"
     )
     raise ConfigurationError(msg)
+
+
+def fault_signature(
+    thrust: float,
+    mode: int = FAULT_LOST_PROPELLER,
+    *,
+    params: OdinParameters | None = None,
+    vehicle: Vehicle | None = None,
+    thruster: int = 1,
+    current_noise_sigma: float = 0.05,
+) -> float:
+    """Shift of thruster ``thruster``'s normalised current residual (sigmas) under a fault.
+
+    ``-k_I |u| / sigma`` for a lost propeller (mode 1), ``(I_stall - I_idle -
+    k_I |u|) / sigma`` for a jam (mode 2, 0 at zero effort), where ``u`` is the
+    effort the held command ``thrust`` (N) gives that thruster (its deadband and
+    limits) and the current model is that thruster's own (ODIN's one by default).
+
+    Parameters
+    ----------
+    thrust : float
+        Held command (N).
+    mode : int
+        1 lost propeller or 2 jammed.
+    params, vehicle
+        The thrusters, as for :class:`CurrentFaultDetector`.
+    thruster : int
+        Which thruster (1-based); all of ODIN's are alike.
+    current_noise_sigma : float
+        Standard deviation of the current noise (A).
+    """
+    sigma = _check_positive("current_noise_sigma", current_noise_sigma)
+    model = _thruster_of(thruster_current_models(params, vehicle=vehicle), thruster)
+    thrust = float(thrust)
+    if not math.isfinite(thrust):
+        msg = f"thrust must be a finite force (N), got {thrust!r}"
+        raise ConfigurationError(msg)
+    return _signature(thrust, mode, model, sigma)
 
 
 def false_alarm_bound(n_samples: float, threshold: float = DEFAULT_THRESHOLD) -> float:
@@ -220,6 +365,8 @@ def expected_detection_latency(
     mode: int = FAULT_LOST_PROPELLER,
     *,
     params: OdinParameters | None = None,
+    vehicle: Vehicle | None = None,
+    thruster: int = 1,
     current_noise_sigma: float = 0.05,
     period: float = 0.01,
     threshold: float = DEFAULT_THRESHOLD,
@@ -229,8 +376,8 @@ def expected_detection_latency(
 
     The count starts with the first measurement taken after the onset (one
     ``period`` after it when the fault starts at a sample instant). With the
-    shift ``delta`` of the residual that the fault causes at effort
-    ``min(|thrust|, thrust_max)`` (N), each sample adds
+    shift ``delta`` of the residual that the fault causes at the held effort
+    (:func:`fault_signature`: ``min(|thrust|, thrust_max)`` N for ODIN), each sample adds
     ``min(l, h / window)`` with ``l ~ N(delta**2 / 2, delta**2)`` nats, and by
     Wald's identity the expected number of samples is
     ``max(window, h / E[min(l, h / window)])``. Neglecting the overshoot of
@@ -245,15 +392,17 @@ def expected_detection_latency(
         Commanded force (N) held during the fault.
     mode : int
         1 lost propeller or 2 jammed.
-    params, current_noise_sigma, period, threshold, window
+    params, vehicle, current_noise_sigma, period, threshold, window
         As for :class:`CurrentFaultDetector`.
+    thruster : int
+        Which thruster (1-based), for a ``vehicle`` whose thrusters differ.
 
     Returns
     -------
     float
         Expected latency (s); ``window * period`` at best.
     """
-    params = OdinParameters() if params is None else params
+    model = _thruster_of(thruster_current_models(params, vehicle=vehicle), thruster)
     sigma = _check_positive("current_noise_sigma", current_noise_sigma)
     period = _check_positive("period", period)
     h = _check_positive("threshold", threshold)
@@ -262,7 +411,7 @@ def expected_detection_latency(
     if not math.isfinite(thrust):
         msg = f"thrust must be a finite force (N), got {thrust!r}"
         raise ConfigurationError(msg)
-    delta = abs(_signature(thrust, mode, params, sigma))
+    delta = abs(_signature(thrust, mode, model, sigma))
     if delta == 0.0:
         return math.inf
     cap = h / window
@@ -283,10 +432,14 @@ class CurrentFaultDetector:
     Parameters
     ----------
     params : OdinParameters, optional
-        Thruster and current model: ``thrust_max`` (N), ``thrust_tau`` (s),
-        ``I_idle`` (A), ``k_I`` (A/N), ``I_stall`` (A). When ``thrust_tau > 0``
-        the detector tracks the lagged effort with the exact discretisation of
-        the first-order lag over one ``period`` (from zero effort at reset).
+        ODIN's thruster and current model (the default), alike for its 8
+        thrusters: ``thrust_max`` (N), ``thrust_tau`` (s), ``I_idle`` (A),
+        ``k_I`` (A/N), ``I_stall`` (A).
+    vehicle : Vehicle, optional
+        Any vehicle instead of ``params``: its ``n`` thrusters, each with its own
+        ``max_forward``/``max_reverse`` (N), deadband (N), lag ``tau`` (s) and
+        current model (``I_idle``, ``k_I``, ``I_stall``; see
+        :func:`thruster_current_models`).
     current_noise_sigma : float
         Standard deviation of the current measurement noise (A), 0.05 A.
     period : float
@@ -299,6 +452,17 @@ class CurrentFaultDetector:
     min_snr : float
         Fault signature (sigmas) below which a sample is reported unobservable, 3.
 
+    Attributes
+    ----------
+    params : OdinParameters or None
+        ODIN's parameters, None with a ``vehicle``.
+    vehicle : Vehicle or None
+        The vehicle, None for ODIN.
+    thrusters : tuple of ThrusterCurrentModel
+        What the detector knows of each thruster.
+    n_thrusters : int
+        ``n`` (8 for ODIN).
+
     Notes
     -----
     Timing: ``update(t, thrust_cmd, current)`` takes the current measured at
@@ -309,7 +473,12 @@ class CurrentFaultDetector:
     after setting a new command on a direct-feedthrough plant must pass that new
     command instead.) ``t`` must increase from update to update.
 
-    The update is scalar Python over the 8 thrusters with the state kept in
+    Each command is taken to the effort the thruster settles to (its deadband,
+    then its limits; ODIN: ``+-thrust_max``); a thruster with a lag ``tau > 0``
+    is tracked with the exact discretisation of the first-order lag over one
+    ``period`` (from zero effort at reset).
+
+    The update is scalar Python over the thrusters with the state kept in
     preallocated lists: cheaper than NumPy on 8-element arrays. See the module
     docstring for the decision rule and its false-alarm bound.
     """
@@ -318,16 +487,19 @@ class CurrentFaultDetector:
         self,
         params: OdinParameters | None = None,
         *,
+        vehicle: Vehicle | None = None,
         current_noise_sigma: float = 0.05,
         period: float = 0.01,
         window: int = DEFAULT_WINDOW,
         threshold: float = DEFAULT_THRESHOLD,
         min_snr: float = DEFAULT_MIN_SNR,
     ):
-        self.params = OdinParameters() if params is None else params
-        if not isinstance(self.params, OdinParameters):
-            msg = f"params must be OdinParameters, got {type(self.params).__name__}"
-            raise ConfigurationError(msg)
+        self.thrusters = thruster_current_models(params, vehicle=vehicle)
+        self.vehicle = vehicle
+        if vehicle is None and params is None:
+            params = OdinParameters()
+        self.params = params
+        self.n_thrusters = n = len(self.thrusters)
         self.current_noise_sigma = _check_positive("current_noise_sigma", current_noise_sigma)
         self.period = _check_positive("period", period)
         self.window = _check_window(window)
@@ -336,27 +508,37 @@ class CurrentFaultDetector:
             msg = f"min_snr must be a finite number >= 0 (sigmas), got {min_snr!r}"
             raise ConfigurationError(msg)
         self.min_snr = float(min_snr)
-        p = self.params
         inv_sigma = 1.0 / self.current_noise_sigma
-        # Constants of the per-thruster loop, in residual units (sigmas).
         self._inv_sigma = inv_sigma
-        self._lost_gain = p.k_I * inv_sigma
-        self._jam_offset = (p.I_stall - p.I_idle) * inv_sigma
         self._cap = self.threshold / self.window
-        self._lag = math.exp(-self.period / p.thrust_tau) if p.thrust_tau > 0.0 else None
-        self._effort = [0.0] * N_THRUSTERS
-        self._s_lost = [0.0] * N_THRUSTERS
-        self._s_jam = [0.0] * N_THRUSTERS
-        self._mode = [0] * N_THRUSTERS
-        self._detected: list[float | None] = [None] * N_THRUSTERS
-        self._residual = [0.0] * N_THRUSTERS
-        self._observable = [False] * N_THRUSTERS
-        self._evidence = [0.0] * N_THRUSTERS
+        # Constants of the per-thruster loop, the shifts in residual units (sigmas):
+        # (max_forward, -max_reverse, deadband, I_idle, k_I, lost gain, jam offset, lag).
+        self._constants = [
+            (
+                m.max_forward,
+                -m.max_reverse,
+                m.deadband,
+                m.I_idle,
+                m.k_I,
+                m.k_I * inv_sigma,
+                (m.I_stall - m.I_idle) * inv_sigma,
+                math.exp(-self.period / m.tau) if m.tau > 0.0 else None,
+            )
+            for m in self.thrusters
+        ]
+        self._effort = [0.0] * n
+        self._s_lost = [0.0] * n
+        self._s_jam = [0.0] * n
+        self._mode = [0] * n
+        self._detected: list[float | None] = [None] * n
+        self._residual = [0.0] * n
+        self._observable = [False] * n
+        self._evidence = [0.0] * n
         self.reset()
 
     def reset(self) -> None:
         """Forget every declared fault and all accumulated evidence; zero the lag state."""
-        for i in range(N_THRUSTERS):
+        for i in range(self.n_thrusters):
             self._effort[i] = 0.0
             self._s_lost[i] = 0.0
             self._s_jam[i] = 0.0
@@ -372,12 +554,12 @@ class CurrentFaultDetector:
         self._mode_out = _frozen(self._mode, np.int64)
         self._detected_out = tuple(self._detected)
 
-    @staticmethod
-    def _as_list(name: str, values, unit: str) -> list[float]:
+    def _as_list(self, name: str, values, unit: str) -> list[float]:
+        n = self.n_thrusters
         if isinstance(values, np.ndarray):
-            if values.shape != (N_THRUSTERS,) or values.dtype.kind not in "fiu":
+            if values.shape != (n,) or values.dtype.kind not in "fiu":
                 msg = (
-                    f"{name} must be a real array of shape ({N_THRUSTERS},) ({unit}), "
+                    f"{name} must be a real array of shape ({n},) ({unit}), "
                     f"got shape {values.shape} dtype {values.dtype}"
                 )
                 raise ConfigurationError(msg)
@@ -386,10 +568,10 @@ class CurrentFaultDetector:
             try:
                 out = [float(v) for v in values]
             except (TypeError, ValueError) as exc:
-                msg = f"{name} must be {N_THRUSTERS} numbers ({unit}), got {values!r}"
+                msg = f"{name} must be {n} numbers ({unit}), got {values!r}"
                 raise ConfigurationError(msg) from exc
-            if len(out) != N_THRUSTERS:
-                msg = f"{name} must hold {N_THRUSTERS} values, got {len(out)}"
+            if len(out) != n:
+                msg = f"{name} must hold {n} values, got {len(out)}"
                 raise ConfigurationError(msg)
         if not math.isfinite(sum(out)):
             bad = [i + 1 for i, v in enumerate(out) if not math.isfinite(v)]
@@ -404,10 +586,11 @@ class CurrentFaultDetector:
         ----------
         t : float
             Time of the current measurement (s); strictly increasing.
-        thrust_cmd : array_like, shape (8,)
+        thrust_cmd : array_like, shape (n,)
             Command (N) the plant held while ``current`` was produced (the
-            previous control step's command); saturated at ``thrust_max`` here.
-        current : array_like, shape (8,)
+            previous control step's command); each thruster's deadband and
+            limits are applied here (ODIN: saturated at ``thrust_max``).
+        current : array_like, shape (n,)
             Measured motor currents (A).
 
         Returns
@@ -432,17 +615,11 @@ class CurrentFaultDetector:
         cur = self._as_list("current", current, "A")
         self._t_last = t
 
-        p = self.params
-        u_max = p.thrust_max
-        idle = p.I_idle
-        k_i = p.k_I
+        constants = self._constants
         inv_sigma = self._inv_sigma
-        lost_gain = self._lost_gain
-        jam_offset = self._jam_offset
         cap = self._cap
         h = self.threshold
         min_snr = self.min_snr
-        lag = self._lag
         effort = self._effort
         s_lost = self._s_lost
         s_jam = self._s_jam
@@ -451,12 +628,15 @@ class CurrentFaultDetector:
         observable = self._observable
         evidence = self._evidence
         changed = False
-        for i in range(N_THRUSTERS):
+        for i in range(self.n_thrusters):
+            u_fwd, u_rev, dead, idle, k_i, lost_gain, jam_offset, lag = constants[i]
             u = cmd[i]
-            if u > u_max:
-                u = u_max
-            elif u < -u_max:
-                u = -u_max
+            if -dead < u < dead:
+                u = 0.0
+            elif u > u_fwd:
+                u = u_fwd
+            elif u < u_rev:
+                u = u_rev
             if lag is not None:
                 u = u + (effort[i] - u) * lag
                 effort[i] = u
@@ -493,12 +673,27 @@ class CurrentFaultDetector:
             changed,
         )
 
-    def expected_latency(self, thrust: float, mode: int = FAULT_LOST_PROPELLER) -> float:
+    def fault_signature(
+        self, thrust: float, mode: int = FAULT_LOST_PROPELLER, thruster: int = 1
+    ) -> float:
+        """:func:`fault_signature` (sigmas) of thruster ``thruster`` (1-based) for this detector."""
+        model = _thruster_of(self.thrusters, thruster)
+        thrust = float(thrust)
+        if not math.isfinite(thrust):
+            msg = f"thrust must be a finite force (N), got {thrust!r}"
+            raise ConfigurationError(msg)
+        return _signature(thrust, mode, model, self.current_noise_sigma)
+
+    def expected_latency(
+        self, thrust: float, mode: int = FAULT_LOST_PROPELLER, thruster: int = 1
+    ) -> float:
         """:func:`expected_detection_latency` (s) with this detector's settings."""
         return expected_detection_latency(
             thrust,
             mode,
             params=self.params,
+            vehicle=self.vehicle,
+            thruster=thruster,
             current_noise_sigma=self.current_noise_sigma,
             period=self.period,
             threshold=self.threshold,
