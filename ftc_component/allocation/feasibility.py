@@ -8,7 +8,10 @@ Readings fixed here (SPEC sec. 4):
   drop roll and pitch (ODIN's ``zG`` keeps them passively stable); else drop
   depth (ODIN is only 2 N heavy, it sinks slowly), then yaw, keeping the
   horizontal position longest; when no horizontal position can be held, depth
-  and yaw, then either alone.
+  and yaw, then either alone. For any other vehicle (``vehicle=``) that the
+  freed roll and pitch stay upright is checked, not assumed:
+  :func:`ftc_component.vehicle.degradation_order` keeps an entry only when they
+  are passively upright on it, and otherwise holds again the fewest of them.
 - Which thrusters a fault set leaves able to hold a task is decided on the
   thruster configuration matrix ``E``: the task axes are held when the rows of
   ``E`` that produce them (x, y, z, roll, pitch, yaw -> the body wrench
@@ -26,6 +29,7 @@ Readings fixed here (SPEC sec. 4):
 from __future__ import annotations
 
 import itertools
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -34,6 +38,9 @@ from ..errors import ConfigurationError, InfeasibleTaskError
 from ..parameters import AXIS_NAMES, N_THRUSTERS, OdinParameters
 from .interface import _as_task_axes, validate_psi
 from .linalg import RANK_RTOL, _rank_from_singular_values, _scaled_svd
+
+if TYPE_CHECKING:
+    from ..vehicle.description import Vehicle
 
 __all__ = [
     "FULL_TASK",
@@ -128,30 +135,93 @@ def check_feasible(mu: np.ndarray, psi: np.ndarray, task_axes=None) -> None:
         raise InfeasibleTaskError(msg)
 
 
-def wrench_task_matrix(task_axes, params: OdinParameters | None = None) -> np.ndarray:
-    """Rows of ``E`` that produce the task axes at level attitude (len(task_axes) x 8).
+def _check_vehicle(vehicle, params: OdinParameters | None) -> None:
+    """Raise unless ``vehicle`` is a :class:`~ftc_component.vehicle.Vehicle` and ``params`` None.
+
+    The vehicle package is imported here, not at the top: ``ftc_component.vehicle``
+    imports this module (its fault-set counts use the rank rule), so it is taken
+    on first use, as are the other vehicle modules below.
+    """
+    from ..vehicle.description import Vehicle
+
+    if params is not None:
+        msg = "give the thruster layout as params (ODIN) or vehicle, not both"
+        raise ConfigurationError(msg)
+    if not isinstance(vehicle, Vehicle):
+        msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
+        raise ConfigurationError(msg)
+
+
+def _config_matrix(params: OdinParameters | None, vehicle: Vehicle | None) -> np.ndarray:
+    """ODIN's ``E`` from ``params`` (the default), or ``vehicle``'s; not both."""
+    if vehicle is None:
+        return thruster_config_matrix(params)
+    _check_vehicle(vehicle, params)
+    from ..vehicle.configuration import thruster_config_matrix as vehicle_config_matrix
+
+    return vehicle_config_matrix(vehicle)
+
+
+def wrench_task_matrix(
+    task_axes, params: OdinParameters | None = None, *, vehicle: Vehicle | None = None
+) -> np.ndarray:
+    """Rows of ``E`` that produce the task axes at level attitude (len(task_axes) x n).
 
     At ``phi = theta = 0`` the task axes x, y, z, phi, theta, psi are driven by
     the body wrench components X, Y, Z, K, M, N up to a rotation about z (which
     mixes only x and y), so a fault set holds a task exactly when these rows keep
-    full rank over the working thrusters.
+    full rank over the working thrusters. ``E`` is ODIN's (``params``, n = 8) by
+    default, or that of ``vehicle`` (its n thrusters).
     """
     axes = _as_task_axes(task_axes, len(tuple(task_axes)))
-    return thruster_config_matrix(params)[list(axes)]
+    return _config_matrix(params, vehicle)[list(axes)]
 
 
 def held_task_axes(
     psi: np.ndarray,
     order=DEGRADATION_ORDER,
     params: OdinParameters | None = None,
+    *,
+    vehicle: Vehicle | None = None,
 ) -> tuple[int, ...]:
     """The first task-axis set of ``order`` the working thrusters can hold.
+
+    Parameters
+    ----------
+    psi : ndarray, shape (n,)
+        Diagonal of the thruster fault matrix (0 failed, 1 healthy), n = 8 for
+        ODIN, ``vehicle.n_thrusters`` otherwise.
+    order : sequence of sequence of int, optional
+        Task-axis sets (0..5: x, y, z, roll, pitch, yaw) tried in turn;
+        :data:`DEGRADATION_ORDER` by default.
+    params : OdinParameters, optional
+        ODIN's parameters (the default vehicle): ``order`` is used as given, as
+        ``zG`` keeps ODIN upright in roll and pitch.
+    vehicle : Vehicle, optional
+        Any vehicle instead of ``params``: each entry of ``order`` stands for
+        itself and then for itself with some of the roll and pitch it frees held
+        again, and a candidate is held only where the roll and pitch it leaves
+        free stay passively upright (:func:`ftc_component.vehicle.held_task_axes_on`,
+        on the vehicle's ``E``).
+
+    Returns
+    -------
+    tuple of int
+        The held task axes.
 
     Raises
     ------
     InfeasibleTaskError
-        When no set of ``order`` is feasible.
+        When no set of the order is feasible.
+    ConfigurationError
+        On a ``psi`` of the wrong size or out of [0, 1], or both ``params`` and
+        ``vehicle`` given.
     """
+    if vehicle is not None:
+        _check_vehicle(vehicle, params)
+        from ..vehicle.degradation import held_task_axes_on  # see _check_vehicle
+
+        return held_task_axes_on(vehicle, psi, order)
     weights = validate_psi(psi)
     for axes in order:
         if is_feasible(wrench_task_matrix(axes, params), weights):

@@ -4,7 +4,11 @@
 - :mod:`.description`: :class:`Thruster` and :class:`Vehicle`, validated and frozen;
 - :mod:`.configuration`: ``E`` (column i ``[d_i; r_i x d_i]``), its rank, the
   fault sets a vehicle tolerates;
-- :mod:`.model`: ``M``, ``C(nu)``, ``D(nu)``, ``g(eta)`` and :class:`VehicleModel`.
+- :mod:`.model`: ``M``, ``C(nu)``, ``D(nu)``, ``g(eta)`` and :class:`VehicleModel`;
+- :mod:`.stability`: whether roll and pitch left unheld stay passively upright
+  (stable at rest, and not tipped over by the thrusters' by-product moment);
+- :mod:`.degradation`: the degradation order on a vehicle and the task each
+  fault set leaves held.
 
 Everything takes arrays; reading vehicle files is ``co_sim``'s job.
 """
@@ -16,16 +20,52 @@ from .configuration import (
     thruster_config_matrix,
     tolerable_fault_sets,
 )
+from .degradation import (
+    DegradationStep,
+    HoldableFaultSet,
+    count_holdable_fault_sets,
+    degradation_order,
+    degradation_steps,
+    held_task_axes_on,
+    holdable_fault_sets,
+)
 from .description import Thruster, Vehicle
 from .model import VehicleModel
+from .stability import (
+    MAX_TILT_LOAD,
+    PASSIVE_STABILITY_MARGIN,
+    RESTORED_AXES,
+    PassiveStability,
+    StaticTilt,
+    passive_stability,
+    passively_upright,
+    restoring_stiffness,
+    static_tilt,
+)
 
 __all__ = [
+    "MAX_TILT_LOAD",
+    "PASSIVE_STABILITY_MARGIN",
+    "RESTORED_AXES",
     "TASK_WITHOUT_ROLL_PITCH",
+    "DegradationStep",
+    "HoldableFaultSet",
+    "PassiveStability",
+    "StaticTilt",
     "Thruster",
     "Vehicle",
     "VehicleModel",
     "configuration_rank",
     "count_fault_sets",
+    "count_holdable_fault_sets",
+    "degradation_order",
+    "degradation_steps",
+    "held_task_axes_on",
+    "holdable_fault_sets",
+    "passive_stability",
+    "passively_upright",
+    "restoring_stiffness",
+    "static_tilt",
     "thruster_config_matrix",
     "tolerable_fault_sets",
 ]

@@ -1,0 +1,314 @@
+"""Graceful degradation on any vehicle: its order of tasks, and the task each fault set leaves held.
+
+The order of :data:`~ftc_component.allocation.DEGRADATION_ORDER` was written for
+ODIN: its second and later entries leave roll and pitch unheld because ODIN's
+``z_G`` keeps them upright. On another vehicle that is a question, not a fact.
+The rule (:func:`ftc_component.allocation.held_task_axes` with ``vehicle=``)
+walks the base order; each entry stands for itself and then for itself with
+some of the roll and pitch it frees held again, fewest first (roll before pitch
+at equal count). A candidate is held when
+
+1. the working thrusters can hold it: the rows of ``E`` keep full rank;
+2. the roll and pitch it leaves free are passively stable at rest:
+   :func:`~.stability.passive_stability` (decided once per vehicle, so
+   :func:`degradation_order` lists only the candidates that pass);
+3. the by-product moment of the working thrusters cannot tip them over:
+   :func:`~.stability.static_tilt` (decided per fault set).
+
+For ODIN every candidate that passes 1 passes 2 and 3, so it holds exactly what
+:data:`~ftc_component.allocation.DEGRADATION_ORDER` gives. The BlueROV2 Heavy's
+roll fails 2 (no linear damping) and its pitch fails 3 (a 1 cm arm under
+thrusters 8.5 cm below CO), so it degrades only by dropping translations or yaw.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..allocation.feasibility import (
+    DEGRADATION_ORDER,
+    describe_fault_set,
+    is_feasible,
+)
+from ..allocation.interface import validate_psi
+from ..errors import ConfigurationError, InfeasibleTaskError
+from ..parameters import AXIS_NAMES, N_DOF
+from .configuration import thruster_config_matrix
+from .description import Vehicle
+from .stability import RESTORED_AXES, passive_stability, static_tilt
+
+__all__ = [
+    "DegradationStep",
+    "degradation_steps",
+    "degradation_order",
+    "held_task_axes_on",
+    "HoldableFaultSet",
+    "holdable_fault_sets",
+    "count_holdable_fault_sets",
+]
+
+
+class DegradationStep(NamedTuple):
+    """One entry of the base order, as it applies to a vehicle.
+
+    Attributes
+    ----------
+    requested : tuple of int
+        The entry of the base order (task axes 0..5: x, y, z, roll, pitch, yaw).
+    used : tuple of tuple of int
+        The candidates the vehicle's order tries for it, in turn: ``requested``
+        and ``requested`` with some of the roll and pitch it frees held again,
+        fewest first, each kept when the axes it still frees are passively
+        stable (:func:`~.stability.passive_stability`). Holding them all again
+        always qualifies. ``(requested,)`` when it frees neither.
+    reason : str
+        Empty when ``requested`` itself is kept; else why it was refused (the
+        :attr:`~.stability.PassiveStability.reason` of the axes it frees).
+    """
+
+    requested: tuple[int, ...]
+    used: tuple[tuple[int, ...], ...]
+    reason: str
+
+
+def _as_order(order) -> tuple[tuple[int, ...], ...]:
+    """``order`` as a tuple of sorted task-axis tuples, each naming distinct axes in 0..5."""
+    out = []
+    for entry in order:
+        axes = tuple(int(a) for a in entry)
+        if not axes or len(set(axes)) != len(axes) or min(axes) < 0 or max(axes) >= N_DOF:
+            msg = (
+                f"each entry of the degradation order must name distinct task axes in "
+                f"0..{N_DOF - 1}, got {entry!r}"
+            )
+            raise ConfigurationError(msg)
+        out.append(tuple(sorted(axes)))
+    if not out:
+        msg = "the degradation order must hold at least one task"
+        raise ConfigurationError(msg)
+    return tuple(out)
+
+
+def degradation_steps(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[DegradationStep, ...]:
+    """Each entry of ``order`` as it applies to ``vehicle``: the candidates it stands for, and why.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle whose passive stability decides.
+    order : sequence of sequence of int, optional
+        The base order (:data:`~ftc_component.allocation.DEGRADATION_ORDER`).
+
+    Returns
+    -------
+    tuple of DegradationStep
+        One per entry of ``order``, in its order.
+    """
+    verdicts: dict[tuple[int, ...], tuple[bool, str]] = {}
+
+    def stable(axes: tuple[int, ...]) -> tuple[bool, str]:
+        if not axes:
+            return True, ""
+        if axes not in verdicts:
+            report = passive_stability(vehicle, axes)
+            verdicts[axes] = (report.upright, report.reason)
+        return verdicts[axes]
+
+    steps = []
+    for requested in _as_order(order):
+        freed = tuple(a for a in RESTORED_AXES if a not in requested)
+        used = []
+        for size in range(len(freed) + 1):
+            for rehold in itertools.combinations(freed, size):
+                if stable(tuple(a for a in freed if a not in rehold))[0]:
+                    used.append(tuple(sorted(set(requested) | set(rehold))))
+        ok, reason = stable(freed)
+        steps.append(DegradationStep(requested, tuple(used), "" if ok else reason))
+    return tuple(steps)
+
+
+def degradation_order(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[tuple[int, ...], ...]:
+    """The candidate tasks on ``vehicle`` that pass the passive-stability test, in turn.
+
+    :func:`degradation_steps` flattened, each task once (at its first place).
+    Holding it also needs the rank test and :func:`~.stability.static_tilt`,
+    both per fault set (:func:`held_task_axes_on`).
+    """
+    out: list[tuple[int, ...]] = []
+    for step in degradation_steps(vehicle, order):
+        out.extend(task for task in step.used if task not in out)
+    return tuple(out)
+
+
+def _holds(config: np.ndarray, vehicle: Vehicle, task: tuple[int, ...], psi) -> bool:
+    """Rank test, then the static-tilt test on the roll and pitch ``task`` frees."""
+    return is_feasible(config[list(task)], psi) and static_tilt(vehicle, task, psi).acceptable
+
+
+def held_task_axes_on(
+    vehicle: Vehicle, psi: np.ndarray, order=DEGRADATION_ORDER
+) -> tuple[int, ...]:
+    """The task the degradation rule holds on ``vehicle`` with thruster weights ``psi``.
+
+    The first of :func:`degradation_order` that the working thrusters hold (rank
+    of its rows of ``E``) without tipping the vehicle over
+    (:func:`~.stability.static_tilt`). The implementation of
+    :func:`ftc_component.allocation.held_task_axes` with ``vehicle=``.
+
+    Raises
+    ------
+    InfeasibleTaskError
+        When no candidate can be held.
+    ConfigurationError
+        On a ``psi`` of the wrong size or out of [0, 1].
+    """
+    config = thruster_config_matrix(vehicle)
+    weights = validate_psi(psi, vehicle.n_thrusters)
+    candidates = degradation_order(vehicle, order)
+    for task in candidates:
+        if _holds(config, vehicle, task, weights):
+            return task
+    labels = ["(" + ", ".join(AXIS_NAMES[a] for a in task) + ")" for task in candidates]
+    msg = (
+        f"{describe_fault_set(weights)}: no task in the degradation order of vehicle "
+        f"{vehicle.name!r} {labels} can be held without leaving roll or pitch free "
+        f"where the vehicle is not passively upright"
+    )
+    raise InfeasibleTaskError(msg)
+
+
+class HoldableFaultSet(NamedTuple):
+    """What the degradation rule holds when a set of thrusters is lost.
+
+    Attributes
+    ----------
+    failed : tuple of int
+        The lost thrusters (1-based).
+    held : tuple of int or None
+        The task axes held (0..5: x, y, z, roll, pitch, yaw), None when no task of
+        the vehicle's order can be held.
+    held_without_stability_check : tuple of int or None
+        What the base order would hold on the rank test alone (ODIN's rule).
+    rejected : tuple of (tuple of int, str)
+        Candidates before ``held`` that the remaining thrusters could hold (rank
+        test) but that leave roll or pitch free where the vehicle is not
+        passively upright, each with the reason: an entry of the base order
+        whose freed axes are not stable at rest, or a candidate whose freed axes
+        the thrusters' by-product moment could tip over.
+    """
+
+    failed: tuple[int, ...]
+    held: tuple[int, ...] | None
+    held_without_stability_check: tuple[int, ...] | None
+    rejected: tuple[tuple[tuple[int, ...], str], ...]
+
+
+def _first_feasible(config: np.ndarray, psi: np.ndarray, order) -> tuple[int, ...] | None:
+    for axes in order:
+        if is_feasible(config[list(axes)], psi):
+            return tuple(axes)
+    return None
+
+
+def holdable_fault_sets(
+    vehicle: Vehicle,
+    max_faults: int,
+    order=DEGRADATION_ORDER,
+    *,
+    min_faults: int = 1,
+) -> list[HoldableFaultSet]:
+    """The degradation rule's answer for every set of ``min_faults..max_faults`` lost thrusters.
+
+    Every subset of the vehicle's ``n`` thrusters of each size is tried with
+    ``psi = 0`` on it and 1 elsewhere, through :func:`held_task_axes_on` (what
+    :func:`ftc_component.allocation.held_task_axes` with ``vehicle=`` holds).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    max_faults : int
+        Largest fault set tried.
+    order : sequence of sequence of int, optional
+        The base order (:data:`~ftc_component.allocation.DEGRADATION_ORDER`).
+    min_faults : int, optional
+        Smallest fault set tried (1 by default).
+
+    Returns
+    -------
+    list of HoldableFaultSet
+        By size, then lexicographically (the campaign's order of fault sets).
+
+    Raises
+    ------
+    ConfigurationError
+        Unless ``0 <= min_faults <= max_faults <= n``.
+    """
+    n = vehicle.n_thrusters
+    if not (0 <= min_faults <= max_faults <= n):
+        msg = f"need 0 <= min_faults <= max_faults <= {n}, got {min_faults}, {max_faults}"
+        raise ConfigurationError(msg)
+    steps = degradation_steps(vehicle, order)
+    base = tuple(step.requested for step in steps)
+    config = thruster_config_matrix(vehicle)
+    rows = []
+    for k in range(min_faults, max_faults + 1):
+        for combo in itertools.combinations(range(n), k):
+            psi = np.ones(n)
+            psi[list(combo)] = 0.0
+            try:
+                held = held_task_axes_on(vehicle, psi, order)
+            except InfeasibleTaskError:
+                held = None
+            rows.append(
+                HoldableFaultSet(
+                    failed=tuple(i + 1 for i in combo),
+                    held=held,
+                    held_without_stability_check=_first_feasible(config, psi, base),
+                    rejected=_rejected(vehicle, config, steps, psi, held),
+                )
+            )
+    return rows
+
+
+def _rejected(vehicle, config, steps, psi, held) -> tuple[tuple[tuple[int, ...], str], ...]:
+    """The candidates before ``held`` that pass the rank test but not passive stability."""
+    out: list[tuple[tuple[int, ...], str]] = []
+    seen: set[tuple[int, ...]] = set()
+    for step in steps:
+        if step.reason and is_feasible(config[list(step.requested)], psi):
+            out.append((step.requested, step.reason))
+        for task in step.used:
+            if task == held:
+                return tuple(out)
+            if task in seen or not is_feasible(config[list(task)], psi):
+                continue
+            seen.add(task)
+            tilt = static_tilt(vehicle, task, psi)
+            if not tilt.acceptable:
+                out.append((task, tilt.reason))
+    return tuple(out)
+
+
+def count_holdable_fault_sets(
+    vehicle: Vehicle, max_faults: int, task_axes, order=DEGRADATION_ORDER
+) -> list[tuple[int, int]]:
+    """Per fault-set size ``k = 1..max_faults``: ``(sets holding task_axes, C(n, k))``.
+
+    A set counts when the degradation rule (:func:`holdable_fault_sets`) holds at
+    least the axes ``task_axes``.
+    """
+    wanted = {int(a) for a in task_axes}
+    rows = holdable_fault_sets(vehicle, max_faults, order)
+    n = vehicle.n_thrusters
+    return [
+        (
+            sum(1 for r in rows if len(r.failed) == k and r.held and wanted <= set(r.held)),
+            math.comb(n, k),
+        )
+        for k in range(1, max_faults + 1)
+    ]
