@@ -159,6 +159,32 @@ def test_a_lost_propeller_is_isolated_to_its_thruster(third, lost):
         assert_allclose(outs[k].residual, own, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("thruster", "command"),
+    [(1, 0.5), (3, -0.3), (1, -50.0), (4, -50.0), (6, 40.0)],
+    ids=["in-deadband-1", "in-deadband-3", "reverse-28N", "reverse-31N", "forward-26N"],
+)
+def test_the_detector_applies_each_thrusters_deadband_and_limits(third, thruster, command):
+    """A healthy thruster held in its deadband or past a limit: no alarm, residual unbiased.
+
+    Ignoring thruster 1's 0.6 N deadband would expect 0.15 A more than the idle current it
+    draws at 0.5 N, a lost propeller's signature exactly; clipping at another limit would
+    misread the current by k_I times the difference.
+    """
+    rng = np.random.default_rng(thruster)
+    cmds = np.zeros((400, N))
+    cmds[:, thruster - 1] = command
+    effort = _lagged_effort(third, cmds)
+    clean = motor_current(effort, np.zeros(N, dtype=int), vehicle=third)
+    currents = clean + SIGMA * rng.standard_normal(clean.shape)
+    det = CurrentFaultDetector(vehicle=third, current_noise_sigma=SIGMA, period=PERIOD)
+    outs = _run(det, cmds, currents)
+    assert_array_equal(outs[-1].psi, np.ones(N))
+    bias = np.mean([o.residual[thruster - 1] for o in outs], axis=0)
+    assert abs(bias) < 0.2
+    assert outs[-1].observable[thruster - 1] is bool(effort[-1, thruster - 1] != 0.0)
+
+
 def test_one_model_for_all_thrusters_misreads_this_vehicle(third):
     """Control: the same healthy stream, judged with thruster 1's model for all, is biased."""
     rng = np.random.default_rng(7)
