@@ -74,6 +74,10 @@ Roll and pitch go first (``zG`` keeps them passively stable), then depth (ODIN
 is only about 2 N heavy), then yaw: horizontal position, then yaw, are kept
 longest. When no horizontal position can be held, depth and yaw, then either
 alone, are the last resorts.
+
+Dropping roll and pitch is ODIN's fact, not every vehicle's: with ``vehicle=``,
+:func:`held_task_axes` takes each entry as a preference and holds again the roll
+or pitch a vehicle cannot leave free (:mod:`ftc_component.vehicle.degradation`).
 """
 
 

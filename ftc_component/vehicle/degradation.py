@@ -23,6 +23,7 @@ thrusters 8.5 cm below CO), so it degrades only by dropping translations or yaw.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from typing import NamedTuple
@@ -39,7 +40,12 @@ from ..errors import ConfigurationError, InfeasibleTaskError
 from ..parameters import AXIS_NAMES, N_DOF
 from .configuration import thruster_config_matrix
 from .description import Vehicle
-from .stability import RESTORED_AXES, passive_stability, static_tilt
+from .stability import (
+    RESTORED_AXES,
+    _static_tilt,
+    passive_stability,
+    restoring_stiffness,
+)
 
 __all__ = [
     "DegradationStep",
@@ -108,6 +114,14 @@ def degradation_steps(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[Degrad
     tuple of DegradationStep
         One per entry of ``order``, in its order.
     """
+    return _degradation_steps(vehicle, _as_order(order))
+
+
+@functools.lru_cache(maxsize=16)
+def _degradation_steps(
+    vehicle: Vehicle, order: tuple[tuple[int, ...], ...]
+) -> tuple[DegradationStep, ...]:
+    """:func:`degradation_steps`, kept per vehicle (a frozen object, hashed by identity)."""
     verdicts: dict[tuple[int, ...], tuple[bool, str]] = {}
 
     def stable(axes: tuple[int, ...]) -> tuple[bool, str]:
@@ -119,7 +133,7 @@ def degradation_steps(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[Degrad
         return verdicts[axes]
 
     steps = []
-    for requested in _as_order(order):
+    for requested in order:
         freed = tuple(a for a in RESTORED_AXES if a not in requested)
         used = []
         for size in range(len(freed) + 1):
@@ -129,6 +143,15 @@ def degradation_steps(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[Degrad
         ok, reason = stable(freed)
         steps.append(DegradationStep(requested, tuple(used), "" if ok else reason))
     return tuple(steps)
+
+
+@functools.lru_cache(maxsize=16)
+def _matrices(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """``E`` (6 x n) and the restoring stiffness ``K`` (6x6) of ``vehicle``, read-only, kept."""
+    config, stiffness = thruster_config_matrix(vehicle), restoring_stiffness(vehicle)
+    config.setflags(write=False)
+    stiffness.setflags(write=False)
+    return config, stiffness
 
 
 def degradation_order(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[tuple[int, ...], ...]:
@@ -142,11 +165,6 @@ def degradation_order(vehicle: Vehicle, order=DEGRADATION_ORDER) -> tuple[tuple[
     for step in degradation_steps(vehicle, order):
         out.extend(task for task in step.used if task not in out)
     return tuple(out)
-
-
-def _holds(config: np.ndarray, vehicle: Vehicle, task: tuple[int, ...], psi) -> bool:
-    """Rank test, then the static-tilt test on the roll and pitch ``task`` frees."""
-    return is_feasible(config[list(task)], psi) and static_tilt(vehicle, task, psi).acceptable
 
 
 def held_task_axes_on(
@@ -166,11 +184,13 @@ def held_task_axes_on(
     ConfigurationError
         On a ``psi`` of the wrong size or out of [0, 1].
     """
-    config = thruster_config_matrix(vehicle)
+    config, stiffness = _matrices(vehicle)
     weights = validate_psi(psi, vehicle.n_thrusters)
     candidates = degradation_order(vehicle, order)
     for task in candidates:
-        if _holds(config, vehicle, task, weights):
+        if is_feasible(config[list(task)], weights) and _static_tilt(
+            vehicle, config, stiffness, task, weights
+        ).acceptable:
             return task
     labels = ["(" + ", ".join(AXIS_NAMES[a] for a in task) + ")" for task in candidates]
     msg = (
@@ -254,7 +274,7 @@ def holdable_fault_sets(
         raise ConfigurationError(msg)
     steps = degradation_steps(vehicle, order)
     base = tuple(step.requested for step in steps)
-    config = thruster_config_matrix(vehicle)
+    config, stiffness = _matrices(vehicle)
     rows = []
     for k in range(min_faults, max_faults + 1):
         for combo in itertools.combinations(range(n), k):
@@ -269,14 +289,15 @@ def holdable_fault_sets(
                     failed=tuple(i + 1 for i in combo),
                     held=held,
                     held_without_stability_check=_first_feasible(config, psi, base),
-                    rejected=_rejected(vehicle, config, steps, psi, held),
+                    rejected=_rejected(vehicle, (config, stiffness), steps, psi, held),
                 )
             )
     return rows
 
 
-def _rejected(vehicle, config, steps, psi, held) -> tuple[tuple[tuple[int, ...], str], ...]:
+def _rejected(vehicle, matrices, steps, psi, held) -> tuple[tuple[tuple[int, ...], str], ...]:
     """The candidates before ``held`` that pass the rank test but not passive stability."""
+    config, stiffness = matrices
     out: list[tuple[tuple[int, ...], str]] = []
     seen: set[tuple[int, ...]] = set()
     for step in steps:
@@ -288,7 +309,7 @@ def _rejected(vehicle, config, steps, psi, held) -> tuple[tuple[tuple[int, ...],
             if task in seen or not is_feasible(config[list(task)], psi):
                 continue
             seen.add(task)
-            tilt = static_tilt(vehicle, task, psi)
+            tilt = _static_tilt(vehicle, config, stiffness, task, psi)
             if not tilt.acceptable:
                 out.append((task, tilt.reason))
     return tuple(out)

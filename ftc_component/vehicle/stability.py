@@ -319,19 +319,30 @@ def static_tilt(vehicle: Vehicle, task_axes, psi) -> StaticTilt:
     ConfigurationError
         On a ``psi`` of the wrong size or out of [0, 1].
     """
-    held = tuple(int(a) for a in task_axes)
-    free = tuple(a for a in RESTORED_AXES if a not in held)
     weights = validate_psi(psi, vehicle.n_thrusters)
+    held = tuple(int(a) for a in task_axes)
+    return _static_tilt(
+        vehicle, thruster_config_matrix(vehicle), restoring_stiffness(vehicle), held, weights
+    )
+
+
+def _static_tilt(
+    vehicle: Vehicle,
+    config: np.ndarray,
+    stiffness: np.ndarray,
+    held: tuple[int, ...],
+    weights: np.ndarray,
+) -> StaticTilt:
+    """:func:`static_tilt` with ``E`` and ``K`` (6x6) given, ``weights`` checked."""
+    free = tuple(a for a in RESTORED_AXES if a not in held)
     if not free:
         load = np.zeros(0)
         load.setflags(write=False)
         return StaticTilt(held, free, load, True, "no restored axis is free")
-    config = thruster_config_matrix(vehicle)
     root = np.sqrt(weights)
     rows = config[list(held)]
     projector = (root[:, None] * np.linalg.pinv(rows * root)) @ rows
-    stiffness = restoring_stiffness(vehicle)[np.ix_(free, free)]
-    gain = np.linalg.solve(stiffness, config[list(free)] @ projector)
+    gain = np.linalg.solve(stiffness[np.ix_(free, free)], config[list(free)] @ projector)
     full_thrust = np.where(weights > 0.0, np.maximum(vehicle.max_forward, vehicle.max_reverse), 0.0)
     load = np.abs(gain) @ full_thrust
     load.setflags(write=False)
