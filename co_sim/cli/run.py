@@ -6,7 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from co_sim.cli.types import add_vehicle_option, int_at_least, seconds
+from co_sim.cli.types import (
+    add_ki_option,
+    add_vehicle_option,
+    axis_values,
+    int_at_least,
+    seconds,
+)
 from co_sim.errors import ScenarioError, UsageError
 from co_sim.osp.formats import SSP_SUFFIX
 from co_sim.outputs import fresh_dir, os_error_text
@@ -51,6 +57,7 @@ def add_scenario_options(parser: argparse.ArgumentParser) -> None:
         help="where Psi comes from: the true faults (the paper) or the current-based detector",
     )
     add_vehicle_option(parser, "overrides the scenario's; its plant FMU is built on first use")
+    add_ki_option(parser, "overrides the scenario's")
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -138,6 +145,8 @@ def resolve_scenario(spec: str, args: argparse.Namespace) -> Scenario:
         controller["allocator"] = args.allocator
     if getattr(args, "fault_belief", None) is not None:
         controller["fault_belief"] = args.fault_belief
+    if getattr(args, "ki", None) is not None:
+        controller["ki"] = axis_values(args.ki, "--ki")
     if controller != scenario.controller.model_dump(mode="json"):
         changes["controller"] = controller
     return scenario.with_overrides(**changes) if changes else scenario
@@ -151,7 +160,12 @@ def _report(result, out_dir: Path) -> None:
         line += (
             f", position error RMS {s['position_error_rms_m'] * 1e3:.2f} mm"
             f" (max {s['position_error_max_m'] * 1e3:.2f} mm),"
-            f" attitude RMS {s['attitude_error_rms_deg']:.3f} deg,"
+            + (
+                f" steady {s['position_error_steady_m'] * 1e3:.2f} mm in the current,"
+                if any(s.get("current_ned_mean_mps") or ())
+                else ""
+            )
+            + f" attitude RMS {s['attitude_error_rms_deg']:.3f} deg,"
             f" real-time factor {s['real_time_factor']:.0f}"
         )
     print(line)

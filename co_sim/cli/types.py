@@ -6,7 +6,16 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["int_at_least", "positive_float", "seconds", "add_vehicle_option"]
+from co_sim.errors import UsageError
+
+__all__ = [
+    "int_at_least",
+    "positive_float",
+    "seconds",
+    "add_vehicle_option",
+    "add_ki_option",
+    "axis_values",
+]
 
 
 def int_at_least(low: int, what: str) -> Callable[[str], int]:
@@ -72,3 +81,43 @@ def add_vehicle_option(parser: argparse.ArgumentParser, effect: str) -> None:
         help=f"the vehicle: a built-in ({', '.join(BUILTIN_VEHICLES)}) or a vehicle TOML file"
         f" ({effect})",
     )
+
+
+def add_ki_option(parser: argparse.ArgumentParser, effect: str) -> None:
+    """``--ki K [K ...]``: integral gains (1/s^3), one for every axis or six (SPEC sec. 9)."""
+    parser.add_argument(
+        "--ki",
+        nargs="+",
+        type=_nonnegative_gain,
+        metavar="KI",
+        help="integral gains (1/s^3): one for all axes or six (x, y, z, roll, pitch, yaw); "
+        f"0 is the paper's law ({effect})",
+    )
+
+
+def _nonnegative_gain(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        msg = f"{text!r} is not a number"
+        raise argparse.ArgumentTypeError(msg) from None
+    if not (math.isfinite(value) and value >= 0.0):
+        msg = f"--ki must be finite and >= 0, got {text}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def axis_values(values: list[float], option: str) -> list[float]:
+    """One value for every axis, or six: the six axis values (x, y, z, roll, pitch, yaw).
+
+    Raises
+    ------
+    UsageError
+        For another count.
+    """
+    if len(values) == 1:
+        return values * 6
+    if len(values) != 6:
+        msg = f"{option} takes one value or six (x, y, z, roll, pitch, yaw), got {len(values)}"
+        raise UsageError(msg)
+    return list(values)

@@ -115,6 +115,7 @@ def run_summary(
         "fmu_sha256": fmu_sha256,
         **stats,
         "fault_onsets_s": {str(k): v for k, v in sorted(schedule.onsets.items())},
+        "current_ned_mean_mps": list(scenario.current.velocity_ned_mps),
         "fault_detected_at_s": detected_at,
         "wall_time_s": wall,
         "real_time_factor": (done * h / wall) if wall > 0 else None,
