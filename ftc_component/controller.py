@@ -375,6 +375,10 @@ class TaskSpaceController:
         False: a fault set leaving the six-axis task infeasible raises
         ``InfeasibleTaskError`` (the paper has no answer). True: the first
         feasible task of :data:`allocation.DEGRADATION_ORDER` is held.
+    anti_windup : bool, optional
+        Stop the integral term's integration after a saturated step (True, the
+        default); False integrates regardless (for comparison only: the
+        integrator then winds up while the thrusters cannot deliver).
     thrust_limit : float or array_like, shape (n,), optional
         Per-thruster limit (N) of the saturation-aware allocators;
         ``params.thrust_max`` by default, and for a ``vehicle`` each thruster's
@@ -415,6 +419,7 @@ class TaskSpaceController:
         allocator: str | Allocator = DEFAULT_ALLOCATOR,
         degrade: bool = False,
         thrust_limit: float | None = None,
+        anti_windup: bool = True,
     ):
         if not isinstance(allocator, Allocator):
             allocator = allocator_by_name(allocator)
@@ -458,6 +463,7 @@ class TaskSpaceController:
         self._kp = tuple(float(k) for k in self.gains.kp)
         self._kv = tuple(float(k) for k in self.gains.kv)
         self._integral_on = self.gains.has_integral
+        self.anti_windup = bool(anti_windup)
         self._minv_blocks = _mass_inverse_blocks(self._mass_inv) if vehicle is None else None
         self._pinv = _WeightedPseudoinverse(self._config)
         self.reset()
@@ -584,7 +590,8 @@ class TaskSpaceController:
         last = self.last_output
         dt = 0.0 if self._t_integrated is None else float(t) - self._t_integrated
         self._t_integrated = float(t)
-        if dt > 0.0 and not (last is not None and last.saturated):
+        wound = self.anti_windup and last is not None and last.saturated
+        if dt > 0.0 and not wound:
             error = np.asarray(x_d, dtype=float) - np.asarray(eta_meas, dtype=float)
             error[3:] = wrap_angle(error[3:])
             rows = list(held)

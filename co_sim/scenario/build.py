@@ -81,6 +81,7 @@ def build_controller(scenario: Scenario):
         allocator=spec.allocator,
         degrade=spec.degrade,
         thrust_limit=spec.thrust_limit_N,
+        anti_windup=spec.anti_windup,
     )
 
 

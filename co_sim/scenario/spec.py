@@ -156,6 +156,8 @@ class ControllerSpec(BaseModel):
     fault_belief: Literal[FAULT_BELIEFS] = ORACLE_BELIEF
     ki: SixNonNeg = [0.0] * N_DOF
     """Integral gains (1/s^3) per axis; all 0 is the paper's law (SPEC sec. 9)."""
+    anti_windup: bool = True
+    """Hold the integral while the allocation saturates (False only to compare)."""
 
 
 class CurrentSpec(BaseModel):
