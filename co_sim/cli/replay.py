@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from co_sim.cli.types import add_ki_option, axis_values
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
 from co_sim.outputs import output_error, write_file
@@ -51,6 +52,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="what-if: natural frequencies (rad/s), 1 or 6 comma-separated values",
     )
     parser.add_argument("--zeta", type=_floats, help="what-if: damping ratios, 1 or 6 values")
+    add_ki_option(parser, "what-if, open loop, or with --closed-loop re-simulated")
     parser.add_argument(
         "--closed-loop",
         action="store_true",
@@ -93,6 +95,8 @@ def _what_if(log, args: argparse.Namespace) -> int:
         controller["wn"] = args.gains
     if args.zeta:
         controller["zeta"] = args.zeta
+    if args.ki is not None:
+        controller["ki"] = axis_values(args.ki, "--ki")
     what_if = original.with_overrides(controller=controller)
     result = replay_commands(log, what_if)
     n = result.steps
@@ -166,9 +170,17 @@ def _closed_loop(log, args: argparse.Namespace) -> int:
     out = _out_dir(args, "closed_loop")
     for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
         print(f"note: {note}", file=sys.stderr)
-    report = rerun_closed_loop(args.log, log, out, fmu_path)
+    what_if = None
+    if args.ki is not None:
+        original = log_scenario(log)
+        controller = original.controller.model_dump(mode="json")
+        controller["ki"] = axis_values(args.ki, "--ki")
+        what_if = original.with_overrides(controller=controller)
+    report = rerun_closed_loop(args.log, log, out, fmu_path, what_if)
     write_file(out / _CLOSED_LOOP_FILE, json.dumps(report, indent=2) + "\n")
     print(json.dumps(report, indent=2))
+    if what_if is not None:  # a what-if differs by design; it only has to run
+        return 0 if report["steps_new"] == log.n_steps else 1
     return 0 if report["identical"] else 1
 
 
@@ -179,6 +191,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"note: {note}", file=sys.stderr)
     if args.closed_loop:
         return _closed_loop(log, args)
-    if args.allocator or args.gains or args.zeta:
+    if args.allocator or args.gains or args.zeta or args.ki is not None:
         return _what_if(log, args)
     return _verify(log)

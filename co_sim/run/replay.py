@@ -15,10 +15,11 @@ from co_sim.log import RunLog, read_run_log
 from co_sim.log.tools import first_message_difference
 from co_sim.run.directory import LOG_FILE, OSP_DIR
 from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
+from co_sim.run.result import summarize_errors
 from co_sim.scenario.build import build_controller, build_detector
 from co_sim.scenario.spec import Scenario, scenario_from_dict
 from ftc_component.errors import FtcError
-from ftc_component.parameters import N_DOF, N_THRUSTERS
+from ftc_component.parameters import N_DOF
 
 __all__ = [
     "Mismatch",
@@ -127,16 +128,17 @@ def replay_commands(
     n = log.n_steps
     controller = build_controller(scenario)
     detector = None if use_logged_psi else build_detector(scenario)
-    thrust_cmd = np.zeros((n, N_THRUSTERS))
+    n_thrusters = scenario.n_thrusters
+    thrust_cmd = np.zeros((n, n_thrusters))
     unallocated = np.zeros((n, N_DOF))
     saturated = np.zeros(n, dtype=bool)
     held = np.zeros((n, N_DOF), dtype=np.int64)
-    psi_used = np.zeros((n, N_THRUSTERS))
+    psi_used = np.zeros((n, n_thrusters))
     result = ReplayResult(scenario, thrust_cmd, unallocated, saturated, held, psi_used)
     # the detector pairs the current drawn over [t_{k-1}, t_k) with the command that
     # drove the plant then: the one computed command_delay_steps + 1 steps before
     delay = log.command_delay_steps
-    applied = deque([np.zeros(N_THRUSTERS)] * (delay + 1), maxlen=delay + 1)
+    applied = deque([np.zeros(n_thrusters)] * (delay + 1), maxlen=delay + 1)
     for k in range(n):
         t = float(steps["t"][k])
         if detector is not None:
@@ -181,7 +183,11 @@ def log_scenario(log: RunLog) -> Scenario:
 
 
 def rerun_closed_loop(
-    log_path: Path, log: RunLog, out_dir: Path, fmu_path: Path | None
+    log_path: Path,
+    log: RunLog,
+    out_dir: Path,
+    fmu_path: Path | None,
+    scenario: Scenario | None = None,
 ) -> dict[str, Any]:
     """Re-simulate a logged run from its ``run`` record and compare the two logs.
 
@@ -201,6 +207,10 @@ def rerun_closed_loop(
         Where the re-run's ``log.mcap`` (and OSP system) go.
     fmu_path : Path, optional
         The plant FMU when the log's plant is ``"fmu"``.
+    scenario : Scenario, optional
+        A what-if (the log's scenario with other gains, say); the log's own by
+        default. The report then compares the two runs instead of expecting
+        the same bytes.
 
     Returns
     -------
@@ -209,14 +219,17 @@ def rerun_closed_loop(
         ``max_abs_difference`` per field, ``first_message_difference`` (None
         when every message is equal), ``messages_identical``,
         ``bytes_identical`` (the whole files, whose ``run`` records hold the
-        FMUs' hashes) and ``identical`` (equal step counts, fields and messages).
+        FMUs' hashes), ``identical`` (equal step counts, fields and messages),
+        ``what_if`` and ``position_error`` (RMS, max and steady, old and new).
 
     Raises
     ------
     MissingExtraError
         For a libcosim log when libcosimpy is not available.
     """
-    scenario = log_scenario(log)
+    what_if = scenario is not None
+    original = log_scenario(log)
+    scenario = original if scenario is None else scenario
     new_path = Path(out_dir) / LOG_FILE
     master = log.run.get("master", NATIVE_MASTER)
     if master == LIBCOSIM_MASTER:
@@ -258,7 +271,19 @@ def rerun_closed_loop(
         "messages_identical": message_difference is None,
         "bytes_identical": Path(log_path).read_bytes() == new_path.read_bytes(),
         "identical": identical,
+        "what_if": what_if,
+        "position_error": {
+            "old": _position_errors(original, log.steps, log.n_steps),
+            "new": _position_errors(scenario, new.steps, new.n_steps),
+        },
     }
+
+
+def _position_errors(scenario: Scenario, steps: dict[str, np.ndarray], n: int) -> dict:
+    """RMS, max and steady (last 5 s) position error (m) of ``n`` logged steps."""
+    stats = summarize_errors(scenario, steps, n)
+    keys = ("position_error_rms_m", "position_error_max_m", "position_error_steady_m")
+    return {key: stats.get(key) for key in keys}
 
 
 def thrust_statistics(
