@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from co_sim.cli.types import add_ki_option, axis_values
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
@@ -101,7 +103,11 @@ def _what_if(log, args: argparse.Namespace) -> int:
     result = replay_commands(log, what_if)
     n = result.steps
     t = log.steps["t"][:n]
-    limit = original.plant_parameters().thrust_max
+    if original.is_odin:
+        limit = original.plant_parameters().thrust_max
+    else:  # the controller's box: the smaller side of each thruster bounds both
+        vehicle = original.vehicle_description()
+        limit = np.minimum(vehicle.max_forward, vehicle.max_reverse)
     comparison = {
         "log": str(args.log),
         "steps": n,
@@ -135,9 +141,13 @@ def _plot_what_if(path, t, original, what_if, new_name, old_name) -> None:
     from co_sim.plotting import pyplot
 
     plt = pyplot()
-    fig, axes = plt.subplots(4, 2, figsize=(10, 8.5), sharex=True, sharey=True)
-    for i in range(8):
-        ax = axes[i % 4, i // 4]
+    n = original.shape[1]
+    rows = -(-n // 2)  # two columns, top to bottom, as Fig. 6
+    fig, axes = plt.subplots(
+        rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
+    )
+    for i in range(n):
+        ax = axes[i % rows, i // rows]
         ax.plot(t, original[:, i], "C0", lw=0.8, label=f"logged ({old_name})")
         ax.plot(t, what_if[:, i], "C1", lw=0.8, label=f"what-if ({new_name})")
         ax.set_ylabel(f"F{i + 1} cmd (N)")
