@@ -8,6 +8,8 @@ One module per topic, as python-control splits ``statesp``, ``margins`` and
   with and without one step of delay;
 - :mod:`.margins`: gain, phase and delay margins, and the loop's frequency response
   as numbers (drawing it is ``co_sim.analysis.figures``' job);
+- :mod:`.plant`: the plant analysed, ODIN's parameters or any vehicle, behind one
+  interface (its model, thrusters, vector field);
 - :mod:`.linearization`: central-difference Jacobians of the plant model and of the
   control block;
 - :mod:`.model_error`: the loop with the controller's ``M_A``, ``C_A``, ``D`` scaled
@@ -31,6 +33,7 @@ from .linearization import (
     DEFAULT_LINEARIZATION_STEP,
     DEFAULT_OPERATING_POINT,
     checked_operating_point,
+    checked_velocity,
     linearization_step_rule,
     linearize,
     linearize_python_plant,
@@ -42,12 +45,25 @@ from .model_error import (
     critical_model_factor,
     critical_model_factor_closed_form,
     critical_model_factor_coupled,
+    decoupled_axis_terms,
     first_unstable_factor,
     model_error_axis_coefficients,
     model_error_axis_poles,
     model_error_closed_loop,
     model_error_eigenvalues,
     validate_model_factor_cap,
+)
+from .plant import (
+    PlantDescription,
+    ideal_thrusters,
+    lag_thrusters,
+    plant_description,
+    plant_model,
+    plant_state0,
+    plant_vector_field,
+    thrust_bounds,
+    thruster_count,
+    vehicle_thrust,
 )
 from .report import analyze
 from .sampled import max_stable_period, sampled_closed_loop, sampled_spectral_radius
@@ -68,6 +84,7 @@ __all__ = [
     "loop_margins",
     "loop_frequency_responses",
     "checked_operating_point",
+    "checked_velocity",
     "linearization_step_rule",
     "linearize",
     "linearize_python_plant",
@@ -79,7 +96,18 @@ __all__ = [
     "critical_model_factor",
     "critical_model_factor_coupled",
     "critical_model_factor_closed_form",
+    "decoupled_axis_terms",
     "first_unstable_factor",
     "validate_model_factor_cap",
+    "PlantDescription",
+    "plant_description",
+    "plant_model",
+    "thruster_count",
+    "thrust_bounds",
+    "lag_thrusters",
+    "ideal_thrusters",
+    "vehicle_thrust",
+    "plant_vector_field",
+    "plant_state0",
     "analyze",
 ]

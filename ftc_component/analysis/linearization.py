@@ -13,15 +13,23 @@ from ..angles import wrap_angle
 from ..dynamics import OdinModel
 from ..errors import ConfigurationError
 from ..kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
-from ..parameters import N_DOF, N_THRUSTERS, OdinParameters
-from ..reference_plant import plant_derivative
+from ..parameters import N_DOF, OdinParameters
+from ..vehicle import VehicleModel
 from ._validation import validate_gains, validate_positive
+from .plant import (
+    PlantDescription,
+    plant_description,
+    plant_state0,
+    plant_vector_field,
+    thruster_count,
+)
 
 __all__ = [
     "DEFAULT_OPERATING_POINT",
     "DEFAULT_LINEARIZATION_STEP",
     "linearization_step_rule",
     "checked_operating_point",
+    "checked_velocity",
     "linearize",
     "linearize_python_plant",
     "linearize_task_space_law",
@@ -87,6 +95,30 @@ def checked_operating_point(eta0: Any = None) -> np.ndarray:
         raise ConfigurationError(msg)
     check_pitch(float(eta[4]))
     return eta
+
+
+def checked_velocity(nu0: Any = None) -> np.ndarray:
+    """The body velocity of a linearisation: ``nu0`` checked, or at rest.
+
+    Parameters
+    ----------
+    nu0 : array_like, shape (6,), optional
+        Body velocity ``[u, v, w, p, q, r]`` (m/s, rad/s); zeros when None.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+
+    Raises
+    ------
+    ConfigurationError
+        If ``nu0`` is not 6 finite values.
+    """
+    nu = np.zeros(N_DOF) if nu0 is None else np.asarray(nu0, dtype=float)
+    if nu.shape != (N_DOF,) or not np.all(np.isfinite(nu)):
+        msg = f"nu0 must be 6 finite values (m/s, rad/s), got {nu0!r}"
+        raise ConfigurationError(msg)
+    return nu
 
 
 def linearize(
@@ -162,20 +194,28 @@ def linearize(
     return a, b
 
 
+def _plant_system_name(plant: PlantDescription) -> str:
+    """``odin_plant``, or ``<vehicle name>_plant``."""
+    return "odin_plant" if isinstance(plant, OdinParameters) else f"{plant.name}_plant"
+
+
 def linearize_python_plant(
     eta0: Any,
     nu0: Any,
     thrust0: Any,
-    params: OdinParameters | None = None,
+    params: PlantDescription | None = None,
     step: float = DEFAULT_LINEARIZATION_STEP,
 ) -> control.StateSpace:
-    """Linearise the Python ODIN plant (true model, healthy thrusters).
+    """Linearise the Python plant (true model, healthy thrusters): ODIN or any vehicle.
 
-    The vector field is :func:`ftc_component.reference_plant.plant_derivative`
-    (the one the :class:`~ftc_component.reference_plant.ReferencePlant`
-    integrates, saturation included), differentiated by :func:`linearize`.
-    Keep ``thrust0`` inside ``+-thrust_max``: the clip is not differentiable
-    at the limit.
+    The vector field is :func:`~.plant.plant_vector_field`: for ODIN
+    :func:`ftc_component.reference_plant.plant_derivative` (the one the
+    :class:`~ftc_component.reference_plant.ReferencePlant` integrates,
+    saturation included), for a :class:`~ftc_component.vehicle.Vehicle`
+    Fossen's model behind the plant FMU's thruster model (deadband,
+    forward/reverse limits, lag); it is differentiated by :func:`linearize`.
+    Keep each ``thrust0`` inside its limits and off a deadband's edge: the clip
+    and the deadband are not differentiable there.
 
     Parameters
     ----------
@@ -183,10 +223,12 @@ def linearize_python_plant(
         Pose (NED m, rad).
     nu0 : array_like, shape (6,)
         Body velocity (m/s, rad/s).
-    thrust0 : array_like, shape (8,)
-        Commanded thruster forces (N).
-    params : OdinParameters, optional
-        Plant parameters. With ``thrust_tau > 0`` the 8 thruster efforts are
+    thrust0 : array_like, shape (n,)
+        Commanded thruster forces (N), one per thruster (8 for ODIN).
+    params : OdinParameters or Vehicle, optional
+        The plant: ODIN's parameters (the paper's by default) or a vehicle. The
+        efforts of thrusters with a lag (ODIN: all 8 when ``thrust_tau > 0``; a
+        vehicle: those with ``tau > 0``, :func:`~.plant.lag_thrusters`) are
         states too, at equilibrium with ``thrust0``.
     step : float, optional
         Relative central-difference step.
@@ -194,8 +236,8 @@ def linearize_python_plant(
     Returns
     -------
     control.StateSpace
-        States ``[eta, nu]`` (12, plus 8 efforts with a lag), inputs the 8
-        commanded forces (N), outputs ``[eta, nu]`` (12), ``D = 0``.
+        States ``[eta, nu]`` (12, plus one effort per lagged thruster), inputs
+        the n commanded forces (N), outputs ``[eta, nu]`` (12), ``D = 0``.
 
     Raises
     ------
@@ -204,7 +246,8 @@ def linearize_python_plant(
     ConfigurationError
         On wrong shapes or non-finite values.
     """
-    params = params or OdinParameters()
+    plant = plant_description(params)
+    n = thruster_count(plant)
     eta0 = np.asarray(eta0, dtype=float)
     nu0 = np.asarray(nu0, dtype=float)
     thrust0 = np.asarray(thrust0, dtype=float)
@@ -212,36 +255,32 @@ def linearize_python_plant(
         if value.shape != (size,) or not np.all(np.isfinite(value)):
             msg = f"{name} must be {size} finite values, got {value.tolist()}"
             raise ConfigurationError(msg)
-    if thrust0.shape != (N_THRUSTERS,) or not np.all(np.isfinite(thrust0)):
-        msg = f"thrust0 must be {N_THRUSTERS} finite forces (N), got {thrust0.tolist()}"
+    if thrust0.shape != (n,) or not np.all(np.isfinite(thrust0)):
+        msg = f"thrust0 must be {n} finite forces (N), got {thrust0.tolist()}"
         raise ConfigurationError(msg)
     check_pitch(float(eta0[4]))
-    model = OdinModel(params)
-    fault = np.zeros(N_THRUSTERS, dtype=np.int64)
-    efficiency = np.ones(N_THRUSTERS)
-    parts = [eta0, nu0]
-    if params.thrust_tau > 0.0:
-        parts.append(np.clip(thrust0, -params.thrust_max, params.thrust_max))
-    x0 = np.concatenate(parts)
-
-    def field(x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return plant_derivative(x, u, fault, efficiency, model)
-
-    a, b = linearize(field, x0, thrust0, step)
+    x0 = plant_state0(plant, eta0, nu0, thrust0)
+    a, b = linearize(plant_vector_field(plant), x0, thrust0, step)
     c = np.zeros((2 * N_DOF, x0.size))
     c[:, : 2 * N_DOF] = np.eye(2 * N_DOF)
-    d = np.zeros((2 * N_DOF, N_THRUSTERS))
-    return control.ss(a, b, c, d, name="odin_plant")
+    d = np.zeros((2 * N_DOF, n))
+    return control.ss(a, b, c, d, name=_plant_system_name(plant))
 
 
 def _task_space_thrust(
-    y: np.ndarray, x_d: np.ndarray, kp: np.ndarray, kv: np.ndarray, model: OdinModel
+    y: np.ndarray,
+    x_d: np.ndarray,
+    kp: np.ndarray,
+    kv: np.ndarray,
+    model: OdinModel | VehicleModel,
+    x_d_dot: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Eq. 12 (``Psi = I``, S = I) for a constant set-point ``x_d``, with ``model``.
+    """Eq. 12 (``Psi = I``, S = I) for a set-point ``x_d`` moving at ``x_d_dot``, with ``model``.
 
-    ``F = mu^T (mu mu^T)^-1 [-beta + Kv (0 - x_dot) + Kp (x_d - x)]`` with
+    ``F = mu^T (mu mu^T)^-1 [-beta + Kv (x_d_dot - x_dot) + Kp (x_d - x)]`` with
     ``mu = B M^-1 E`` and ``beta = B_dot nu - B M^-1 zeta`` of the controller's
-    model; angle errors wrapped to (-pi, pi].
+    model, ``x_d_ddot = 0`` and ``x_d_dot = 0`` when None; angle errors wrapped
+    to (-pi, pi].
     """
     eta, nu = y[:N_DOF], y[N_DOF : 2 * N_DOF]
     b = kinematics_matrix(eta)
@@ -251,49 +290,60 @@ def _task_space_thrust(
     beta = b_dot @ nu - b_minv @ model.nonlinear_forces(eta, nu)
     error = x_d - eta
     error[3:] = wrap_angle(error[3:])
-    accel = kp * error - kv * (b @ nu)
+    # kv * -(b nu) is exactly -(kv * b nu): at rest the result is unchanged bit for bit.
+    rate_error = -(b @ nu) if x_d_dot is None else x_d_dot - b @ nu
+    accel = kp * error + kv * rate_error
     return mu.T @ np.linalg.solve(mu @ mu.T, accel - beta)
 
 
 def linearize_task_space_law(
     kp: Any,
     kv: Any,
-    model: OdinModel,
+    model: OdinModel | VehicleModel,
     eta0: Any = None,
     step: float = DEFAULT_LINEARIZATION_STEP,
+    nu0: Any = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Eq. 12 (``Psi = I``, S = I) with the controller's ``model``, linearised at rest at ``eta0``.
+    """Eq. 12 (``Psi = I``, S = I) with the controller's ``model``, linearised at ``eta0``.
 
     The law ``F(y, x_d)`` of the measurement ``y = [eta, nu]`` and a constant
     set-point ``x_d`` is differentiated by :func:`linearize` about
     ``y0 = [eta0, 0]``, ``x_d = eta0``, where its thrust balances the net weight.
+    With a velocity ``nu0`` the vehicle is on a straight line instead: ``y0 =
+    [eta0, nu0]``, and the set-point moves with it, ``x_d_dot = B(eta0) nu0``
+    (``x_d_ddot = 0``); its thrust then also balances the damping at ``nu0``.
 
     Parameters
     ----------
     kp, kv : array_like
         Gains (1/s^2, 1/s), 6 values or one scalar.
-    model : OdinModel
-        The controller's model of the vehicle (e.g. with ``hydro_scale`` != 1).
+    model : OdinModel or VehicleModel
+        The controller's model of the vehicle (e.g. with ``hydro_scale`` != 1),
+        with any number n of thrusters.
     eta0 : array_like, shape (6,), optional
         Operating point (NED m, rad); :data:`DEFAULT_OPERATING_POINT` by default.
     step : float, optional
         Relative central-difference step.
+    nu0 : array_like, shape (6,), optional
+        Body velocity (m/s, rad/s) of the operating point; at rest by default.
 
     Returns
     -------
-    thrust0 : ndarray, shape (8,)
+    thrust0 : ndarray, shape (n,)
         The command at the operating point (N).
-    gain_y : ndarray, shape (8, 12)
+    gain_y : ndarray, shape (n, 12)
         ``dF / dy`` (N per m, rad, m/s, rad/s).
-    gain_r : ndarray, shape (8, 6)
+    gain_r : ndarray, shape (n, 6)
         ``dF / dx_d`` (N per m, rad).
     """
     kp, kv = validate_gains(kp, kv)
     eta0 = checked_operating_point(eta0)
-    y0 = np.concatenate([eta0, np.zeros(N_DOF)])
+    velocity = checked_velocity(nu0)
+    y0 = np.concatenate([eta0, velocity])
+    x_d_dot = None if nu0 is None else kinematics_matrix(eta0) @ velocity
 
     def law(y: np.ndarray, x_d: np.ndarray) -> np.ndarray:
-        return _task_space_thrust(y, x_d, kp, kv, model)
+        return _task_space_thrust(y, x_d, kp, kv, model, x_d_dot)
 
     thrust0 = law(y0, eta0)
     # linearize() treats its first argument as a state: here it is the

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..parameters import AXIS_NAMES, OdinParameters
+from ..parameters import AXIS_NAMES
 from ._validation import validate_gains, validate_positive
 from .error_dynamics import error_poles, natural_frequency_damping, step_response_info
 from .linearization import checked_operating_point
@@ -22,6 +22,7 @@ from .model_error import (
     model_error_closed_loop,
     validate_model_factor_cap,
 )
+from .plant import PlantDescription, plant_description
 from .sampled import max_stable_period, sampled_spectral_radius
 
 __all__ = ["analyze"]
@@ -84,14 +85,14 @@ def _margins_section(kp: np.ndarray, kv: np.ndarray, period: float) -> dict[str,
 
 
 def _model_factor_section(
-    kp: np.ndarray, kv: np.ndarray, params: OdinParameters, eta0: np.ndarray, cap: float
+    kp: np.ndarray, kv: np.ndarray, params: PlantDescription, eta0: np.ndarray, cap: float
 ) -> dict[str, Any]:
     """Critical model-error factors: per axis (numeric and closed form) and coupled."""
     return {
         "model_factor_cap": cap,
         "critical_model_factor": _per_axis(critical_model_factor(kp, kv, params, eta0, cap)),
         "critical_model_factor_closed_form": _per_axis(
-            critical_model_factor_closed_form(kp, kv, params)
+            critical_model_factor_closed_form(kp, kv, params, eta0)
         ),
         "critical_model_factor_coupled": _json_number(
             critical_model_factor_coupled(kp, kv, params, eta0, cap)
@@ -100,7 +101,7 @@ def _model_factor_section(
 
 
 def _model_error_section(
-    kp: np.ndarray, kv: np.ndarray, k: float, params: OdinParameters, eta0: np.ndarray
+    kp: np.ndarray, kv: np.ndarray, k: float, params: PlantDescription, eta0: np.ndarray
 ) -> dict[str, Any]:
     """The linearised loop at the factor ``k``: per-axis coefficients and poles, coupled poles."""
     closed = model_error_closed_loop(kp, kv, k, params, eta0)
@@ -123,7 +124,7 @@ def analyze(
     kp: Any,
     kv: Any,
     period: float,
-    params: OdinParameters | None = None,
+    params: PlantDescription | None = None,
     hydro_scale: float = 1.0,
     eta0: Any = None,
     model_factor_cap: float = DEFAULT_MODEL_FACTOR_CAP,
@@ -136,8 +137,10 @@ def analyze(
         Gains (1/s^2, 1/s), 6 values (x, y, z, roll, pitch, yaw) or one scalar.
     period : float
         Control period h (s).
-    params : OdinParameters, optional
-        The plant's parameters (paper values by default).
+    params : OdinParameters or Vehicle, optional
+        The plant: ODIN's parameters (paper values by default) or any vehicle
+        (its model-error factors come from its ``VehicleModel``, the closed form
+        from the diagonal of its matrices, :func:`~.model_error.decoupled_axis_terms`).
     hydro_scale : float, optional
         Model-error factor k to assess; 1 (the exact model) by default, as
         everywhere else. Case 2 is 1.25: pass it.
@@ -176,7 +179,7 @@ def analyze(
     k = validate_positive(hydro_scale, "hydro_scale", "")
     eta0 = checked_operating_point(eta0)
     cap = validate_model_factor_cap(model_factor_cap)
-    params = params or OdinParameters()
+    params = plant_description(params)
     return {
         "axes": list(AXIS_NAMES),
         "gains": {"Kp": kp.tolist(), "Kv": kv.tolist()},
