@@ -14,11 +14,14 @@ from co_sim import __version__
 from co_sim.analysis.bounds import GroupBounds, find_bounds
 from co_sim.analysis.confirmations import BOUND_KINDS, METHOD, confirm
 from co_sim.analysis.figures import ANALYSIS_FIGURES, write_analysis_figures
+from co_sim.analysis.motion import motion_model_error, tracking_prediction
 from co_sim.analysis.plant_loop import (
     ScenarioLoop,
     controller_gain,
     linearize_scenario_plant,
     operating_point,
+    scenario_gains,
+    scenario_plant,
 )
 from co_sim.analysis.records import jsonable, plant_loop_record, plant_record
 from co_sim.analysis.report import REPORT_FILE, write_report
@@ -31,6 +34,7 @@ from ftc_component.kinematics import check_pitch
 __all__ = [
     "ANALYSIS_FILE",
     "OUTPUT_FILES",
+    "CONFIRMATION_PENDING_NOTE",
     "analysis_scenario",
     "scenario_gains",
     "analyze_scenario",
@@ -43,6 +47,12 @@ ANALYSIS_FILE = "analysis.json"
 
 OUTPUT_FILES = (ANALYSIS_FILE, REPORT_FILE, *ANALYSIS_FIGURES.values())
 """Files ``ftc-cosim analyze`` writes; an existing one is never overwritten silently."""
+
+CONFIRMATION_PENDING_NOTE = (
+    "confirmation by co-simulation skipped for the vehicle {vehicle}: the run path "
+    "(co_sim.run) co-simulates ODIN only so far; the linear analysis above is complete"
+)
+"""Why a vehicle other than ODIN has no confirmation runs (until the run path takes it)."""
 
 
 def _finite(values: Sequence[float] | None, name: str) -> np.ndarray | None:
@@ -67,12 +77,6 @@ def _check_positive(value: float, message: str) -> float:
     if not (math.isfinite(value) and value > 0.0):
         raise UsageError(message)
     return value
-
-
-def scenario_gains(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """The scenario's task-space gains: ``Kp = wn^2`` (1/s^2), ``Kv = 2 zeta wn`` (1/s)."""
-    wn = np.array(scenario.controller.wn)
-    return wn**2, 2.0 * np.array(scenario.controller.zeta) * wn
 
 
 def analysis_scenario(
@@ -154,13 +158,40 @@ def analysis_scenario(
 
 
 def _hold_thrust_and_gain(scenario: Scenario, eta0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`controller_gain`, refused when the hold thrust reaches the limit (no derivative)."""
+    """:func:`controller_gain`, refused where the plant has no derivative.
+
+    That is a hold thrust at a thruster's limit or, for a vehicle with a
+    deadband, within one linearisation step of the deadband's edge.
+    """
     thrust0, gain = controller_gain(scenario, eta0)
-    thrust_max = scenario.plant_parameters().thrust_max
-    if np.any(np.abs(thrust0) >= thrust_max):
+    if scenario.is_odin:
+        thrust_max = scenario.plant_parameters().thrust_max
+        if np.any(np.abs(thrust0) >= thrust_max):
+            msg = (
+                f"the hold thrust {np.round(thrust0, 3).tolist()} N reaches thrust_max "
+                f"{thrust_max} N: the plant cannot be linearised there"
+            )
+            raise UsageError(msg)
+        return thrust0, gain
+    vehicle = scenario.vehicle_description()
+    lower, upper = vehicle.thrust_bounds
+    at_limit = np.flatnonzero((thrust0 <= lower) | (thrust0 >= upper))
+    if at_limit.size:
         msg = (
-            f"the hold thrust {np.round(thrust0, 3).tolist()} N reaches thrust_max "
-            f"{thrust_max} N: the plant cannot be linearised there"
+            f"the hold thrust {np.round(thrust0, 3).tolist()} N reaches the limits of "
+            f"{vehicle.name}'s thrusters {(at_limit + 1).tolist()}: the plant cannot be "
+            "linearised there"
+        )
+        raise UsageError(msg)
+    step = la.DEFAULT_LINEARIZATION_STEP * np.maximum(1.0, np.abs(thrust0))
+    edge = np.flatnonzero(
+        (vehicle.deadband > 0.0) & (np.abs(np.abs(thrust0) - vehicle.deadband) <= step)
+    )
+    if edge.size:
+        msg = (
+            f"the hold thrust {np.round(thrust0, 6).tolist()} N of {vehicle.name}'s thrusters "
+            f"{(edge + 1).tolist()} is at their deadband's edge: the plant cannot be "
+            "linearised there"
         )
         raise UsageError(msg)
     return thrust0, gain
@@ -202,7 +233,15 @@ def analyze_scenario(
        critical factor per group at the scenario's period
        (:func:`co_sim.analysis.bounds.find_bounds`).
     3. For every finite bound, a co-simulation just inside and just outside
-       (:func:`co_sim.analysis.confirmations.confirm`).
+       (:func:`co_sim.analysis.confirmations.confirm`). A vehicle other than
+       ODIN is confirmed only with a ``simulate_run`` given: the run path does
+       not co-simulate it yet (:data:`CONFIRMATION_PENDING_NOTE`, recorded in
+       ``confirmation_skipped`` and ``notes``).
+    4. What the model error does along the scenario's reference
+       (:mod:`co_sim.analysis.motion`): the quasi-static tracking error it
+       leaves (``tracking_prediction``) and, on a circle, the critical factor
+       with the quadratic damping and ``C_A`` of the motion
+       (``model_error_in_motion``).
 
     Parameters
     ----------
@@ -225,7 +264,8 @@ def analyze_scenario(
     Raises
     ------
     UsageError
-        If the hold thrust reaches ``thrust_max`` (the plant is not differentiable there).
+        If the hold thrust reaches a thrust limit or a deadband's edge (the plant
+        is not differentiable there).
     """
     from co_sim.run.master import simulate
 
@@ -235,7 +275,7 @@ def analyze_scenario(
         kp,
         kv,
         scenario.control_period_s,
-        params=scenario.plant_parameters(),
+        params=scenario_plant(scenario),
         hydro_scale=scenario.controller.hydro_scale,
         eta0=eta0,
     )
@@ -243,8 +283,14 @@ def analyze_scenario(
     if plant == "fmu" and fmu_path is None:
         from co_sim.fmu.build import ensure_fmu
 
-        fmu_path = ensure_fmu(fmi_version)
+        if scenario.is_odin:
+            fmu_path = ensure_fmu(fmi_version)
+        else:
+            fmu_path = ensure_fmu(fmi_version, vehicle=scenario.vehicle_description())
+    skipped = None
     if simulate_run is None:
+        if confirm_bounds and not scenario.is_odin:
+            skipped = CONFIRMATION_PENDING_NOTE.format(vehicle=scenario.vehicle_name)
 
         def simulate_run(run_scenario: Scenario):
             return simulate(run_scenario, plant=plant, fmu_path=fmu_path)
@@ -260,8 +306,9 @@ def analyze_scenario(
     bounds = find_bounds(loop, ideal)
     loop_record = plant_loop_record(loop, bounds)
     confirmations = []
-    if confirm_bounds:
+    if confirm_bounds and skipped is None:
         confirmations = [confirm(b, loop, simulate_run) for b in bounds.to_confirm]
+    notes = bounds.notes if skipped is None else [*bounds.notes, skipped]
 
     analysis = {
         "scenario": scenario.name,
@@ -275,8 +322,11 @@ def analyze_scenario(
         "bounds": bounds.entries,
         "confirmation_method": {**METHOD, "plant": plant, "fmi_version": version},
         "confirmations": confirmations,
-        "notes": bounds.notes,
+        "confirmation_skipped": skipped,
+        "notes": notes,
         "sweeps": _sweeps(kp, kv, eta0, loop, bounds),
+        "tracking_prediction": tracking_prediction(scenario),
+        "model_error_in_motion": motion_model_error(scenario),
     }
     return jsonable(analysis)
 

@@ -52,8 +52,9 @@ DECAY_LIMIT = 0.5
 """A run is stable when its error norm over the last fifth stays below this fraction."""
 
 CONFIRMATION_THRUST_MAX_N = 1.0e4
-"""Thrust limit (N per thruster) of the confirmation runs, far above ODIN's 40 N,
-so that saturation does not mask the linear behaviour under test."""
+"""Thrust limit (N per thruster, both ways) of the confirmation runs, far above ODIN's
+40 N (and any vehicle's own), so that saturation does not mask the linear behaviour
+under test."""
 
 GROUP_OFFSETS = {"translation": 0.002, "rotation": 0.2}
 """Initial offset per axis of the group under test (m for translation, deg for
@@ -265,7 +266,8 @@ def confirmation_scenario(
     """The co-simulation that probes ``group`` at one (period, k) point.
 
     Hold at the scenario's depth and attitude, no noise, no faults, the oracle
-    fault belief, ``thrust_max`` = :data:`CONFIRMATION_THRUST_MAX_N` (and the
+    fault belief, every thrust limit at :data:`CONFIRMATION_THRUST_MAX_N` (ODIN's
+    ``thrust_max``, a vehicle's ``max_forward`` and ``max_reverse``; the
     controller's limit following it), and an initial offset of
     :data:`GROUP_OFFSETS` on each axis of ``group``; ``steps`` control periods.
     """
@@ -275,8 +277,6 @@ def confirmation_scenario(
     data = scenario.to_dict()
     controller = dict(data["controller"])
     controller.update(hydro_scale=hydro_scale, thrust_limit_N=None, fault_belief=ORACLE_BELIEF)
-    plant = dict(data["plant"])
-    plant["parameters"] = {**plant["parameters"], "thrust_max": CONFIRMATION_THRUST_MAX_N}
     trajectory = dict(data["trajectory"], kind="hold")
     zero_noise = {key: 0.0 for key in data["noise"]}
     return scenario.with_overrides(
@@ -288,8 +288,27 @@ def confirmation_scenario(
         faults=[],
         initial={"eta_offset": offset, "nu_offset": [0.0] * N_DOF},
         controller=controller,
-        plant=plant,
+        **_raised_thrust_limits(scenario, data),
     )
+
+
+def _raised_thrust_limits(scenario: Scenario, data: dict[str, Any]) -> dict[str, Any]:
+    """The scenario fields that set every thrust limit to :data:`CONFIRMATION_THRUST_MAX_N`.
+
+    ODIN's ``[plant] parameters`` get ``thrust_max``; any other vehicle's table
+    gets ``max_forward`` and ``max_reverse`` on each thruster (its deadband and
+    lag stay: they are part of the plant the linearisation describes).
+    """
+    if scenario.is_odin:
+        plant = dict(data["plant"])
+        plant["parameters"] = {**plant["parameters"], "thrust_max": CONFIRMATION_THRUST_MAX_N}
+        return {"plant": plant}
+    vehicle = dict(data["vehicle"])
+    limit = CONFIRMATION_THRUST_MAX_N
+    vehicle["thrusters"] = [
+        {**t, "max_forward": limit, "max_reverse": limit} for t in vehicle["thrusters"]
+    ]
+    return {"vehicle": vehicle}
 
 
 def error_norm(arrays: dict[str, np.ndarray], steps: int, axes: tuple[int, ...], wn) -> np.ndarray:

@@ -15,6 +15,7 @@ from co_sim.scenario.spec import Scenario
 from ftc_component.analysis import (
     DEFAULT_LINEARIZATION_STEP,
     DEFAULT_MODEL_FACTOR_CAP,
+    PlantDescription,
     bisect_stability_boundary,
     first_unstable_factor,
     linearize,
@@ -22,11 +23,13 @@ from ftc_component.analysis import (
     validate_model_factor_cap,
 )
 from ftc_component.errors import ConfigurationError
-from ftc_component.parameters import N_DOF, N_THRUSTERS
+from ftc_component.parameters import N_DOF
 
 __all__ = [
     "AXIS_GROUPS",
     "PERIOD_SEARCH_MAX_S",
+    "scenario_plant",
+    "scenario_gains",
     "operating_point",
     "controller_gain",
     "linearize_scenario_plant",
@@ -50,6 +53,22 @@ _PERIOD_START_S = 1e-3
 _PERIOD_GROWTH = 1.25
 _BISECTION_RTOL = 1e-6
 _ZOH_CACHE_SIZE = 256
+
+
+def scenario_plant(scenario: Scenario) -> PlantDescription:
+    """The plant the analysis of ``scenario`` linearises: ODIN's parameters or its vehicle.
+
+    ODIN (:attr:`Scenario.is_odin`) keeps its ``OdinParameters`` (with the
+    scenario's ``[plant] parameters``), so its analysis is the one of SPEC sec. 5-6;
+    any other vehicle is its validated :class:`~ftc_component.vehicle.Vehicle`.
+    """
+    return scenario.plant_parameters() if scenario.is_odin else scenario.vehicle_description()
+
+
+def scenario_gains(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The scenario's task-space gains: ``Kp = wn^2`` (1/s^2), ``Kv = 2 zeta wn`` (1/s)."""
+    wn = np.array(scenario.controller.wn)
+    return wn**2, 2.0 * np.array(scenario.controller.zeta) * wn
 
 
 def operating_point(scenario: Scenario) -> np.ndarray:
@@ -86,9 +105,10 @@ def controller_gain(
 
     Returns
     -------
-    thrust0 : ndarray, shape (8,)
-        The command at rest (N): it balances the net weight.
-    gain : ndarray, shape (8, 12)
+    thrust0 : ndarray, shape (n,)
+        The command at rest (N), one per thruster of the scenario's vehicle:
+        it balances the net weight.
+    gain : ndarray, shape (n, 12)
         ``dF / dy`` (N per m, rad, m/s, rad/s); the loop is ``F = thrust0 + gain (y - y0)``.
     """
     from co_sim.scenario.build import build_controller
@@ -96,7 +116,7 @@ def controller_gain(
     controller = build_controller(scenario)
     eta0 = np.array(eta0, dtype=float)
     zero = np.zeros(N_DOF)
-    psi = np.ones(N_THRUSTERS)
+    psi = np.ones(scenario.n_thrusters)
 
     def law(y: np.ndarray, _unused: np.ndarray) -> np.ndarray:
         return controller.step(0.0, y[:N_DOF], y[N_DOF:], eta0, zero, zero, psi).thrust_cmd
@@ -121,20 +141,20 @@ def linearize_scenario_plant(
     Parameters
     ----------
     scenario : Scenario
-        Supplies the plant parameters.
+        Supplies the plant (:func:`scenario_plant`).
     eta0 : array_like, shape (6,)
         Pose (NED m, rad).
-    thrust0 : array_like, shape (8,)
+    thrust0 : array_like, shape (n,)
         Commanded forces (N), e.g. from :func:`controller_gain`.
     plant : {"fmu", "python"}
         The FMU's Model Exchange interface (:func:`co_sim.fmu.linearize.linearize_fmu`)
         or the Python model (:func:`ftc_component.analysis.linearize_python_plant`).
     fmu_path : Path, optional
-        The plant FMU; required with ``plant="fmu"``.
+        The plant FMU of the scenario's vehicle; required with ``plant="fmu"``.
     step : float, optional
         Relative central-difference step.
     """
-    params = scenario.plant_parameters()
+    params = scenario_plant(scenario)
     nu0 = np.zeros(N_DOF)
     if plant == "python":
         return linearize_python_plant(eta0, nu0, thrust0, params, step)
@@ -192,9 +212,9 @@ def sampled_loop(plant: control.StateSpace, gain: Any, period: float) -> control
     Parameters
     ----------
     plant : control.StateSpace
-        Continuous linearised plant, inputs the 8 thrust commands (N), outputs
+        Continuous linearised plant, inputs the n thrust commands (N), outputs
         ``[eta, nu]`` (:func:`linearize_scenario_plant`).
-    gain : array_like, shape (8, 12)
+    gain : array_like, shape (n, 12)
         The control block's ``dF / dy`` (:func:`controller_gain`).
     period : float
         Control period h (s).
@@ -323,7 +343,7 @@ def critical_model_factor(
     plant : control.StateSpace
         The (true) linearised plant.
     gain_of : callable
-        ``gain_of(k) -> (8, 12)`` gain of the controller whose model has ``M_A``,
+        ``gain_of(k) -> (n, 12)`` gain of the controller whose model has ``M_A``,
         ``C_A``, ``D`` scaled by k.
     period : float
         Control period (s).
@@ -393,7 +413,7 @@ class ScenarioLoop:
         return ad + bd @ self.gain(variant) @ self._c
 
     def gain(self, variant: Scenario | None = None) -> np.ndarray:
-        """The (8, 12) controller gain of ``variant`` (the scenario by default)."""
+        """The (n, 12) controller gain of ``variant`` (the scenario by default)."""
         variant = variant or self.scenario
         key = variant.controller.model_dump_json()
         if key not in self._gains:

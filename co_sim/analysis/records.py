@@ -10,17 +10,25 @@ import control
 import numpy as np
 
 from co_sim.analysis.bounds import GroupBounds
-from co_sim.analysis.plant_loop import AXIS_GROUPS, ScenarioLoop, mode_groups, with_controller
+from co_sim.analysis.plant_loop import (
+    AXIS_GROUPS,
+    ScenarioLoop,
+    mode_groups,
+    scenario_plant,
+    with_controller,
+)
 from co_sim.fmu import variables as fv
 from co_sim.scenario.spec import Scenario
 from ftc_component.analysis import (
     DEFAULT_LINEARIZATION_STEP,
+    PlantDescription,
+    lag_thrusters,
     linearization_step_rule,
     linearize_python_plant,
 )
 from ftc_component.parameters import N_DOF
 
-__all__ = ["jsonable", "complex_pairs", "plant_record", "plant_loop_record"]
+__all__ = ["jsonable", "complex_pairs", "state_names", "plant_record", "plant_loop_record"]
 
 PLANT_LOOP_MODEL = (
     "plant linearised at rest at the operating point, discretised exactly under "
@@ -60,11 +68,17 @@ def _relative_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b))) / scale if scale > 0.0 else float(np.max(np.abs(a)))
 
 
+def state_names(plant: PlantDescription) -> list[str]:
+    """The FMU names of a linearisation's states: ``eta``, ``nu``, each lagged thruster's effort."""
+    lags = [f"thrust_lag[{i + 1}]" for i in lag_thrusters(plant)]
+    return [*fv.ETA_NAMES, *fv.NU_NAMES, *lags]
+
+
 def _python_agreement(
     scenario: Scenario, eta0: np.ndarray, thrust0: np.ndarray, plant_ss: control.StateSpace
 ) -> dict[str, float]:
     """How far the plant's linearisation lies from the Python model's (max |d| / max |.|)."""
-    python_ss = linearize_python_plant(eta0, np.zeros(N_DOF), thrust0, scenario.plant_parameters())
+    python_ss = linearize_python_plant(eta0, np.zeros(N_DOF), thrust0, scenario_plant(scenario))
     return {
         "A_max_abs_diff_over_max_abs": _relative_difference(
             np.asarray(plant_ss.A), np.asarray(python_ss.A)
@@ -90,12 +104,12 @@ def plant_record(
     Parameters
     ----------
     scenario : Scenario
-        The analysed scenario (its plant parameters).
+        The analysed scenario (its plant, :func:`~co_sim.analysis.plant_loop.scenario_plant`).
     eta0 : ndarray, shape (6,)
         Operating point (NED m, rad).
-    thrust0 : ndarray, shape (8,)
-        Hold thrust (N).
-    gain : ndarray, shape (8, 12)
+    thrust0 : ndarray, shape (n,)
+        Hold thrust (N), one per thruster.
+    gain : ndarray, shape (n, 12)
         The control block's ``dF / dy`` (N per m, rad, m/s, rad/s).
     plant_ss : control.StateSpace
         The linearised plant (linearised with
@@ -108,7 +122,6 @@ def plant_record(
     fmi_version : int or None
         The FMU's FMI major version (None for the Python plant).
     """
-    n = plant_ss.nstates
     record = {
         "source": plant,
         "fmi_version": fmi_version if plant == "fmu" else None,
@@ -118,8 +131,9 @@ def plant_record(
         "thrust0_N": thrust0.tolist(),
         "step_relative": DEFAULT_LINEARIZATION_STEP,
         "step_rule": linearization_step_rule(DEFAULT_LINEARIZATION_STEP),
-        "states": list(fv.STATE_NAMES[:n]),
-        "inputs": list(fv.THRUST_CMD_NAMES),
+        "vehicle": scenario.vehicle_name,
+        "states": state_names(scenario_plant(scenario)),
+        "inputs": list(fv.indexed_names("thrust_cmd", scenario.n_thrusters)),
         "A": np.asarray(plant_ss.A).tolist(),
         "B": np.asarray(plant_ss.B).tolist(),
         "open_loop_poles": complex_pairs(plant_ss.poles()),

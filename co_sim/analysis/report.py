@@ -6,7 +6,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from co_sim.analysis.plant_loop import scenario_plant
+from co_sim.scenario.spec import ODIN_VEHICLE, scenario_from_dict
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
+from ftc_component.vehicle import Vehicle
+from ftc_component.vehicle.model import mass_matrix
 
 __all__ = ["REPORT_FILE", "render_report", "write_report"]
 
@@ -133,7 +139,27 @@ def _gain_section(analysis: Mapping[str, Any]) -> list[str]:
     ]
 
 
-def _sampled_section(analysis: Mapping[str, Any], params: OdinParameters) -> list[str]:
+def _damping_time_constants(plant: OdinParameters | Vehicle) -> str:
+    """The plant's linear damping time constants, as the report states them."""
+    if isinstance(plant, OdinParameters):
+        tau_t = (plant.m + plant.added_mass) / plant.dt2
+        tau_r = plant.inertia / plant.d2
+        return (
+            f"time constants (m + m_a)/dt2 = {tau_t:.3g} s in translation, I/d2 = {tau_r:.3g} s "
+            "in rotation"
+        )
+    mass = np.diag(mass_matrix(plant))
+    with np.errstate(divide="ignore"):
+        taus = np.where(plant.D_lin > 0.0, mass / plant.D_lin, np.inf)
+    body_axes = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+    listed = ", ".join(
+        f"{axis} {'inf' if not np.isfinite(t) else f'{t:.3g}'}"
+        for axis, t in zip(body_axes, taus, strict=True)
+    )
+    return f"time constants M_jj / D_lin_j = {listed} s (inf: no linear damping)"
+
+
+def _sampled_section(analysis: Mapping[str, Any], plant: OdinParameters | Vehicle) -> list[str]:
     h = analysis["period_s"]
     rows = [
         [
@@ -186,8 +212,6 @@ def _sampled_section(analysis: Mapping[str, Any], params: OdinParameters) -> lis
         real = _bound(analysis, "max_period_no_delay", group, "linearised_plant")["value"]
         ratios[group] = None if ideal is None or real is None else real / ideal
     coupled = analysis["linearised_plant_loop"]["max_period_s"]["scenario_gains"]
-    tau_t = (params.m + params.added_mass) / params.dt2
-    tau_r = params.inertia / params.d2
     lines += [
         "",
         f"With the scenario's own gains the whole loop is stable up to h = {_num(coupled)} s. "
@@ -197,8 +221,8 @@ def _sampled_section(analysis: Mapping[str, Any], params: OdinParameters) -> lis
         "Why the two models differ: the control law cancels the damping and restoring "
         "forces with the velocity and pose sampled at t_k, but the command is held over "
         "[t_k, t_k + h) while the plant's damping acts on the changing velocity "
-        f"(time constants (m + m_a)/dt2 = {tau_t:.3g} s in translation, I/d2 = {tau_r:.3g} s "
-        "in rotation). The double integrator leaves that dissipation out; the ratio of the "
+        f"({_damping_time_constants(plant)}). The double integrator leaves that dissipation "
+        "out; the ratio of the "
         "linearised-plant bound to the double-integrator bound is "
         + ", ".join(f"{_num(ratios[g], 3)} for {g}" for g in ratios)
         + ".",
@@ -246,6 +270,23 @@ def _model_error_section(analysis: Mapping[str, Any]) -> list[str]:
         + ".",
         "",
     ]
+    motion = analysis.get("model_error_in_motion")
+    if motion:
+        per_axis = ", ".join(
+            f"{axis} {_num(motion['critical_model_factor_closed_form'][axis])}"
+            for axis in AXIS_NAMES
+        )
+        lines += [
+            f"Moving on the circle at {_num(motion['speed_m_s'], 3)} m/s (the quadratic damping "
+            f"and C_A of the motion, {motion['phases']} points of the lap): critical k per axis "
+            f"(closed form, least over the lap) {per_axis}; coupled loop at the least point "
+            f"(t = {_num(motion['worst_phase_time_s'], 3)} s) "
+            f"{_num(motion['critical_model_factor_coupled'])}. With k = {_num(k)} it is "
+            f"{'stable' if motion['stable'] else 'UNSTABLE'}"
+            + ("" if motion["worst_phase_within_limits"] else " (the thrust there is at a limit)")
+            + ".",
+            "",
+        ]
     return lines
 
 
@@ -283,10 +324,14 @@ def _margins_section(analysis: Mapping[str, Any]) -> list[str]:
 
 def _plant_section(analysis: Mapping[str, Any]) -> list[str]:
     plant = analysis["plant_linearization"]
+    vehicle = plant.get("vehicle", ODIN_VEHICLE)
+    python_model = (
+        "the Python ODIN model" if vehicle == ODIN_VEHICLE else f"the Python model of {vehicle}"
+    )
     source = (
         f"the plant FMU's Model Exchange interface (FMI {plant['fmi_version']}.0)"
         if plant["source"] == "fmu"
-        else "the Python ODIN model"
+        else python_model
     )
     lines = [
         "## Plant linearisation",
@@ -309,6 +354,9 @@ def _plant_section(analysis: Mapping[str, Any]) -> list[str]:
 def _confirmation_section(analysis: Mapping[str, Any]) -> list[str]:
     items = analysis["confirmations"]
     lines = ["## Confirmation by co-simulation", ""]
+    skipped = analysis.get("confirmation_skipped")
+    if skipped:
+        return lines + [f"Not run: {skipped}.", ""]
     if not items:
         return lines + ["Not run (`--no-confirm`).", ""]
     method = analysis["confirmation_method"]
@@ -370,9 +418,25 @@ def _confirmation_section(analysis: Mapping[str, Any]) -> list[str]:
     return lines + [""]
 
 
+def _tracking_section(analysis: Mapping[str, Any]) -> list[str]:
+    tracking = analysis.get("tracking_prediction")
+    if not tracking:
+        return []
+    return [
+        "## Tracking error left by the model error",
+        "",
+        f"At k = {_num(tracking['hydro_scale'])} over the run's {tracking['steps']} steps: "
+        f"position error RMS {_num(1e3 * tracking['position_error_rms_m'], 3)} mm, max "
+        f"{_num(1e3 * tracking['position_error_max_m'], 3)} mm; attitude error RMS "
+        f"{_num(tracking['attitude_error_rms_deg'], 3)} deg, max "
+        f"{_num(tracking['attitude_error_max_deg'], 3)} deg ({tracking['model']}).",
+        "",
+    ]
+
+
 def render_report(analysis: Mapping[str, Any]) -> str:
     """The Markdown report of an analysis (the dict ``analysis.json`` holds)."""
-    params = OdinParameters(**analysis["scenario_config"]["plant"]["parameters"])
+    params = scenario_plant(scenario_from_dict(dict(analysis["scenario_config"])))
     lines = [
         f"# Linear stability analysis: {analysis['scenario']}",
         "",
@@ -386,6 +450,7 @@ def render_report(analysis: Mapping[str, Any]) -> str:
         *_sampled_section(analysis, params),
         *_model_error_section(analysis),
         *_margins_section(analysis),
+        *_tracking_section(analysis),
         *_plant_section(analysis),
         *_confirmation_section(analysis),
         "## Figures",

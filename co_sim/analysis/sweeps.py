@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from co_sim.analysis.plant_loop import AXIS_GROUPS, ScenarioLoop, with_controller
+from co_sim.analysis.plant_loop import AXIS_GROUPS, ScenarioLoop, scenario_plant, with_controller
 from co_sim.analysis.records import complex_pairs
 from co_sim.scenario.spec import Scenario
 from ftc_component.analysis import model_error_eigenvalues, sampled_spectral_radius
@@ -105,7 +105,7 @@ def factor_sweep(
     """
     scenario = loop.scenario
     ks = _factor_grid(bounds_k)
-    eig = model_error_eigenvalues(kp, kv, ks, scenario.plant_parameters(), eta0)
+    eig = model_error_eigenvalues(kp, kv, ks, scenario_plant(scenario), eta0)
     sampled = {}
     for group in AXIS_GROUPS:
         variant = variants.get(group) or scenario

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from co_sim.cli.types import positive_float, seconds
 from co_sim.run.names import PLANT_KINDS
+from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES
 from ftc_component.parameters import N_DOF
 
 if TYPE_CHECKING:
@@ -47,6 +48,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default="fmu",
         help="plant to linearise and co-simulate: the FMU (default) or the Python model",
     )
+    parser.add_argument(
+        "--vehicle",
+        metavar="NAME|FILE",
+        help=(
+            f"the vehicle to analyse: a built-in ({', '.join(BUILTIN_VEHICLES)}) or a vehicle "
+            "TOML file (overrides the scenario's vehicle)"
+        ),
+    )
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2)
     parser.add_argument(
         "--period",
@@ -83,13 +92,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.ndarray]:
     """The scenario and operating point (NED m, rad) that ``args`` asks to analyse.
 
-    See :func:`co_sim.analysis.analyze.analysis_scenario`.
+    ``--vehicle`` replaces the scenario's vehicle first (``Scenario.with_overrides``:
+    a bad name or file raises ``ScenarioError`` naming the key, exit 2); then
+    :func:`co_sim.analysis.analyze.analysis_scenario` applies the other overrides.
     """
     from co_sim.analysis.analyze import analysis_scenario
     from co_sim.scenario.spec import load_scenario
 
+    scenario = load_scenario(args.scenario)
+    vehicle = getattr(args, "vehicle", None)
+    if vehicle is not None:
+        scenario = scenario.with_overrides(vehicle=vehicle)
     return analysis_scenario(
-        load_scenario(args.scenario),
+        scenario,
         kp=getattr(args, "kp", None),
         kv=getattr(args, "kv", None),
         period=args.period,
@@ -117,6 +132,21 @@ def _print_summary(analysis: dict[str, Any], out_dir: Path) -> None:
             f"  co-sim {c['bound']} {c['group']} ({c['model']}): inside "
             f"{_fmt(c['inside_value'])} {c['inside_run']['verdict']}, outside "
             f"{_fmt(c['outside_value'])} {c['outside_run']['verdict']}: {verdict}"
+        )
+    if analysis.get("confirmation_skipped"):
+        lines.append(f"  {analysis['confirmation_skipped']}")
+    tracking = analysis.get("tracking_prediction")
+    if tracking:
+        lines.append(
+            f"  tracking error left by k = {_fmt(tracking['hydro_scale'])}: position RMS "
+            f"{_fmt(1e3 * tracking['position_error_rms_m'], 3)} mm, max "
+            f"{_fmt(1e3 * tracking['position_error_max_m'], 3)} mm"
+        )
+    motion = analysis.get("model_error_in_motion")
+    if motion:
+        lines.append(
+            f"  critical k moving at {_fmt(motion['speed_m_s'], 3)} m/s: "
+            f"{_fmt(motion['critical_model_factor_coupled'])} (coupled)"
         )
     lines.append(f"  results in {out_dir}")
     print("\n".join(lines))

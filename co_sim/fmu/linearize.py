@@ -1,4 +1,4 @@
-"""Numerical linearisation of the ODIN plant FMU through its Model Exchange interface."""
+"""Numerical linearisation of the plant FMU (ODIN or any vehicle) through its Model Exchange."""
 
 from __future__ import annotations
 
@@ -17,10 +17,19 @@ from fmpy.fmi1 import FMICallException
 from co_sim.errors import PlantError
 from co_sim.fmu import variables as fv
 from co_sim.fmu.plant_parameters import fmu_parameter_values
-from ftc_component.analysis import DEFAULT_LINEARIZATION_STEP, linearize
+from ftc_component.analysis import (
+    DEFAULT_LINEARIZATION_STEP,
+    PlantDescription,
+    lag_thrusters,
+    linearize,
+    plant_description,
+    plant_state0,
+    thruster_count,
+)
 from ftc_component.errors import ConfigurationError
 from ftc_component.kinematics import check_pitch
-from ftc_component.parameters import N_DOF, N_THRUSTERS, OdinParameters
+from ftc_component.parameters import N_DOF, OdinParameters
+from ftc_component.vehicle import Vehicle
 
 __all__ = ["FmuModelExchange", "linearize_fmu"]
 
@@ -31,6 +40,26 @@ def _vector(value: Any, size: int, name: str, unit: str) -> np.ndarray:
         msg = f"{name} must be {size} finite values ({unit}), got {np.asarray(value).tolist()}"
         raise ConfigurationError(msg)
     return arr
+
+
+def _parameter_values(plant: PlantDescription) -> dict[str, float]:
+    """The FMU's physical parameter values (name -> SI value) for ``plant``.
+
+    ODIN's from :func:`~co_sim.fmu.plant_parameters.fmu_parameter_values`; a
+    vehicle's are the start values of its own variable table.
+    """
+    if isinstance(plant, OdinParameters):
+        return fmu_parameter_values(plant)
+    names = [name for block in fv.parameter_blocks(plant.n_thrusters) for name in block.names]
+    starts = {v.name: v.start for v in fv.variable_table(plant)}
+    return {name: float(starts[name]) for name in names}
+
+
+def _fmu_thruster_count(md) -> int:
+    """How many ``thrust_cmd[i]`` inputs the model description declares."""
+    return sum(
+        1 for v in md.modelVariables if v.causality == "input" and v.name.startswith("thrust_cmd[")
+    )
 
 
 class FmuModelExchange:
@@ -45,19 +74,33 @@ class FmuModelExchange:
     Parameters
     ----------
     fmu_path : Path
-        The ``.fmu`` file (it must offer Model Exchange, as the ODIN FMU does).
-    params : OdinParameters, optional
-        Plant parameters, set before initialisation.
+        The ``.fmu`` file (it must offer Model Exchange, as the plant FMU does).
+    params : OdinParameters or Vehicle, optional
+        The plant whose generic parameters are set before initialisation:
+        ODIN's parameters (the paper's by default) or a vehicle, whose FMU
+        (``co_sim.fmu.build.ensure_fmu(vehicle=...)``) has its number of thrusters.
+
+    Attributes
+    ----------
+    n_thrusters : int
+        Thrusters of the FMU (its ``thrust_cmd`` inputs).
+    n_states : int
+        Its continuous states, ``12 + n_thrusters``.
 
     Raises
     ------
     PlantError
-        If the FMU cannot be read, instantiated or initialised.
+        If the FMU cannot be read, instantiated or initialised, or has another
+        number of thrusters than ``params``.
     """
 
-    def __init__(self, fmu_path: Path, params: OdinParameters | None = None):
+    def __init__(self, fmu_path: Path, params: PlantDescription | None = None):
         self.fmu_path = Path(fmu_path)
-        self.params = params or OdinParameters()
+        self.params = plant_description(params)
+        self.n_thrusters = thruster_count(self.params)
+        lay = fv.layout(self.n_thrusters)
+        self.n_states = lay.n_states
+        self._thrust_cmd_vrs = list(lay.block("thrust_cmd"))
         self._fmu = None
         self._unzipdir = tempfile.mkdtemp(prefix="odin-fmu-me-")
         try:
@@ -67,6 +110,13 @@ class FmuModelExchange:
                 msg = f"FMU {str(self.fmu_path)!r} has no Model Exchange interface"
                 raise PlantError(msg)
             self.fmi_version = int(md.fmiVersion[0])
+            found = _fmu_thruster_count(md)
+            if found != self.n_thrusters:
+                msg = (
+                    f"FMU {str(self.fmu_path)!r} has {found} thrusters, the plant "
+                    f"{self._plant_name()} has {self.n_thrusters}"
+                )
+                raise PlantError(msg)
             self._open(md)
         except FMICallException as exc:
             self.close()
@@ -75,14 +125,18 @@ class FmuModelExchange:
         except BaseException:
             self.close()
             raise
-        self._x = np.zeros(fv.N_STATES)
-        self._dx = np.zeros(fv.N_STATES)
+        self._x = np.zeros(self.n_states)
+        self._dx = np.zeros(self.n_states)
         self._x_ptr = self._x.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._dx_ptr = self._dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
+    def _plant_name(self) -> str:
+        return self.params.name if isinstance(self.params, Vehicle) else "odin"
+
     def _open(self, md) -> None:
-        physical = fmu_parameter_values(self.params)
-        vrs = [fv.PARAMETERS[name] for name in physical]
+        physical = _parameter_values(self.params)
+        by_name = {v.name: v.valueReference for v in md.modelVariables}
+        vrs = [by_name[name] for name in physical]
         values = list(physical.values())
         kwargs = {
             "guid": md.guid,
@@ -124,10 +178,10 @@ class FmuModelExchange:
 
         Parameters
         ----------
-        state : ndarray, shape (12,) or (20,)
+        state : ndarray, shape (12,) or (12 + n,)
             ``[eta, nu]`` (NED m, rad; body m/s, rad/s), optionally followed by
-            the 8 thruster efforts (N); missing lag states are set to 0.
-        thrust_cmd : ndarray, shape (8,)
+            the n thruster efforts (N); missing lag states are set to 0.
+        thrust_cmd : ndarray, shape (n,)
             Commanded thruster forces (N).
 
         Returns
@@ -144,9 +198,9 @@ class FmuModelExchange:
         self._x[:] = 0.0
         self._x[:n] = state
         try:
-            self._set_states(self._x_ptr, fv.N_STATES)
-            self._set_real(list(fv.THRUST_CMD), [float(f) for f in thrust_cmd])
-            self._get_derivatives(self._dx_ptr, fv.N_STATES)
+            self._set_states(self._x_ptr, self.n_states)
+            self._set_real(self._thrust_cmd_vrs, [float(f) for f in thrust_cmd])
+            self._get_derivatives(self._dx_ptr, self.n_states)
         except FMICallException as exc:
             msg = f"FMU {str(self.fmu_path)!r} refused a derivative evaluation: {exc}"
             raise PlantError(msg) from None
@@ -173,7 +227,7 @@ def linearize_fmu(
     eta0: Any,
     nu0: Any,
     thrust0: Any,
-    params: OdinParameters | None = None,
+    params: PlantDescription | None = None,
     step: float = DEFAULT_LINEARIZATION_STEP,
 ) -> control.StateSpace:
     """Linearise the plant FMU (healthy thrusters) at an operating point.
@@ -186,30 +240,33 @@ def linearize_fmu(
     truncation error ``O(h^2) ~ 1e-12`` and the round-off ``eps / h ~ 1e-10``
     relative to the entries, for O(1) states in SI units. The result has the
     layout of :func:`ftc_component.analysis.linearize_python_plant`,
-    with which it agrees to round-off (the same equations in C).
+    with which it agrees to round-off (the same equations in C): the lag
+    states are the efforts of the thrusters with a lag only (the FMU's other
+    lag states are constant and left out).
 
     Parameters
     ----------
     fmu_path : Path
-        The ODIN plant FMU (FMI 2.0 or 3.0).
+        The plant FMU (FMI 2.0 or 3.0) of ``params``: ODIN's, or the FMU built
+        for the vehicle (n thrusters).
     eta0 : array_like, shape (6,)
         Pose (NED m, rad).
     nu0 : array_like, shape (6,)
         Body velocity (m/s, rad/s).
-    thrust0 : array_like, shape (8,)
-        Commanded thruster forces (N); keep them inside ``+-thrust_max`` (the
-        clip is not differentiable at the limit). With a thruster lag the
-        efforts start in equilibrium with them.
-    params : OdinParameters, optional
-        Plant parameters (the paper's by default).
+    thrust0 : array_like, shape (n,)
+        Commanded thruster forces (N); keep them inside their limits and off a
+        deadband's edge (the clip and the deadband are not differentiable
+        there). With a thruster lag the efforts start in equilibrium with them.
+    params : OdinParameters or Vehicle, optional
+        The plant (the paper's ODIN by default), whose parameters are set in the FMU.
     step : float, optional
         Relative central-difference step.
 
     Returns
     -------
     control.StateSpace
-        States ``[eta, nu]`` (12, plus the 8 efforts when ``thrust_tau > 0``),
-        inputs the 8 commanded forces (N), outputs ``[eta, nu]``, ``D = 0``.
+        States ``[eta, nu]`` (12, plus one effort per lagged thruster), inputs
+        the n commanded forces (N), outputs ``[eta, nu]``, ``D = 0``.
 
     Raises
     ------
@@ -218,21 +275,29 @@ def linearize_fmu(
     ConfigurationError
         On wrong shapes or non-finite values.
     PlantError
-        If the FMU fails.
+        If the FMU fails, or has another number of thrusters than ``params``.
     """
-    params = params or OdinParameters()
+    plant = plant_description(params)
+    n = thruster_count(plant)
     eta0 = _vector(eta0, N_DOF, "eta0", "m, rad")
     nu0 = _vector(nu0, N_DOF, "nu0", "m/s, rad/s")
-    thrust0 = _vector(thrust0, N_THRUSTERS, "thrust0", "N")
+    thrust0 = _vector(thrust0, n, "thrust0", "N")
     check_pitch(float(eta0[4]))
-    parts = [eta0, nu0]
-    if params.thrust_tau > 0.0:
-        parts.append(np.clip(thrust0, -params.thrust_max, params.thrust_max))
-    x0 = np.concatenate(parts)
-    with FmuModelExchange(fmu_path, params) as fmu:
-        a, b = linearize(fmu.derivative, x0, thrust0, step)
+    x0 = plant_state0(plant, eta0, nu0, thrust0)
+    # The FMU's state is [eta, nu, effort of every thruster]; only the lagged
+    # thrusters' efforts are states of the linearisation.
+    columns = np.r_[np.arange(2 * N_DOF), 2 * N_DOF + np.array(lag_thrusters(plant), dtype=int)]
+    with FmuModelExchange(fmu_path, plant) as fmu:
+        full = np.zeros(fmu.n_states)
+
+        def field(x: np.ndarray, thrust_cmd: np.ndarray) -> np.ndarray:
+            full[columns] = x
+            return fmu.derivative(full, thrust_cmd)[columns]
+
+        a, b = linearize(field, x0, thrust0, step)
     n_out = 2 * N_DOF
     c = np.zeros((n_out, x0.size))
     c[:, :n_out] = np.eye(n_out)
-    d = np.zeros((n_out, N_THRUSTERS))
-    return control.ss(a, b, c, d, name="odin_fmu")
+    d = np.zeros((n_out, n))
+    name = "odin_fmu" if isinstance(plant, OdinParameters) else f"{plant.name}_fmu"
+    return control.ss(a, b, c, d, name=name)

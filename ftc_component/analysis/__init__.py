@@ -14,6 +14,8 @@ One module per topic, as python-control splits ``statesp``, ``margins`` and
   control block;
 - :mod:`.model_error`: the loop with the controller's ``M_A``, ``C_A``, ``D`` scaled
   by k, and the critical k;
+- :mod:`.tracking`: the quasi-static tracking error a model error leaves along a
+  trajectory;
 - :mod:`.boundary`: the bisection every stability bound ends with;
 - :mod:`.report`: all of it for one gain set as a JSON-ready dict.
 
@@ -67,6 +69,7 @@ from .plant import (
 )
 from .report import analyze
 from .sampled import max_stable_period, sampled_closed_loop, sampled_spectral_radius
+from .tracking import steady_tracking_error, trajectory_tracking_error
 
 __all__ = [
     "bisect_stability_boundary",
@@ -109,5 +112,7 @@ __all__ = [
     "vehicle_thrust",
     "plant_vector_field",
     "plant_state0",
+    "steady_tracking_error",
+    "trajectory_tracking_error",
     "analyze",
 ]
