@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -28,10 +29,12 @@ from co_sim.analysis.analyze import (
 from co_sim.analysis.figures import ANALYSIS_FIGURES, plot_bode, plot_nyquist
 from co_sim.analysis.report import REPORT_FILE
 from co_sim.cli import main
-from co_sim.errors import UsageError
+from co_sim.errors import PlantError, UsageError
+from co_sim.fmu.build import ensure_fmu
 from co_sim.fmu.linearize import FmuModelExchange, linearize_fmu
 from co_sim.run.result import RunResult
 from co_sim.scenario.spec import builtin_scenario
+from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component import analysis as la
 from ftc_component.dynamics import (
     coriolis_matrix,
@@ -40,9 +43,12 @@ from ftc_component.dynamics import (
     restoring_forces,
     thruster_config_matrix,
 )
-from ftc_component.kinematics import kinematics_matrix
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
+from ftc_component.kinematics import kinematics_matrix
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
+from ftc_component.vehicle import Vehicle
+from ftc_component.vehicle import model as vehicle_model
+from ftc_component.vehicle import thruster_config_matrix as vehicle_config_matrix
 
 ROTATION = slice(3, 6)
 DEFAULT_KP = np.array([4.0, 4.0, 4.0, 100.0, 100.0, 100.0])
@@ -81,18 +87,29 @@ def test_fmu_linearisation_equals_python_to_1e6_relative(plant_fmu, point):
     python = la.linearize_python_plant(eta0, nu0, thrust0, params)
     n = 20 if params.thrust_tau > 0.0 else 12
     assert (fmu.nstates, fmu.ninputs, fmu.noutputs) == (n, 8, 12)
-    allowance = _round_off_allowance(params, eta0, nu0, thrust0, n)
-    for name in ("A", "B"):
-        got, want = np.asarray(getattr(fmu, name)), np.asarray(getattr(python, name))
-        # Per entry to 1e-6 relative, plus what rounding alone can make two
-        # implementations' central differences differ by.
-        excess = np.abs(got - want) - (1e-6 * np.abs(want) + allowance[name])
-        assert np.max(excess) <= 0.0, f"{name}: {np.unravel_index(np.argmax(excess), excess.shape)}"
-        assert np.max(np.abs(got - want)) <= 1e-6 * np.max(np.abs(want))
-    assert_allclose(fmu.C, python.C, rtol=0, atol=0)
+    _assert_fmu_equals_python(fmu, python, _round_off_allowance(params, eta0, nu0, thrust0))
 
 
-def _round_off_allowance(params, eta0, nu0, thrust0, nstates):
+def _model_terms(params, eta0, nu0):
+    """``M``, ``E``, ``C(nu0)``, ``D(nu0)``, ``g(eta0)`` of ODIN's model or a vehicle's."""
+    if isinstance(params, Vehicle):
+        return (
+            vehicle_model.mass_matrix(params),
+            vehicle_config_matrix(params),
+            vehicle_model.coriolis_matrix(nu0, params),
+            vehicle_model.damping_matrix(nu0, params),
+            vehicle_model.restoring_forces(eta0, params),
+        )
+    return (
+        mass_matrix(params),
+        thruster_config_matrix(params),
+        coriolis_matrix(nu0, params),
+        damping_matrix(nu0, params),
+        restoring_forces(eta0, params),
+    )
+
+
+def _round_off_allowance(params, eta0, nu0, thrust0):
     """Bound on how far two roundings of one central-difference Jacobian differ.
 
     Row ``i`` of the vector field is a sum of terms whose magnitudes add up to
@@ -102,20 +119,25 @@ def _round_off_allowance(params, eta0, nu0, thrust0, nstates):
     central difference with step ``h_j`` by ``eps * S_i / h_j``. Two
     implementations that round differently (the C model and this oracle) can
     differ by twice that; a factor 4 covers the few operations per term.
+    ``params`` is ODIN's parameters or a vehicle; the lag states are those of
+    :func:`ftc_component.analysis.lag_thrusters`.
     """
     eta0, nu0, thrust0 = (np.asarray(v, dtype=float) for v in (eta0, nu0, thrust0))
-    m_inv = np.abs(np.linalg.inv(mass_matrix(params)))
+    mass, config, coriolis, damping, restoring = _model_terms(params, eta0, nu0)
+    m_inv = np.abs(np.linalg.inv(mass))
     terms = (
-        np.abs(thruster_config_matrix(params)) @ np.abs(thrust0)
-        + (np.abs(coriolis_matrix(nu0, params)) + np.abs(damping_matrix(nu0, params))) @ np.abs(nu0)
-        + np.abs(restoring_forces(eta0, params))
+        np.abs(config) @ np.abs(thrust0)
+        + (np.abs(coriolis) + np.abs(damping)) @ np.abs(nu0)
+        + np.abs(restoring)
     )
     rows = [np.abs(kinematics_matrix(eta0)) @ np.abs(nu0), m_inv @ terms]
-    if nstates > 12:
-        rows.append(2.0 * np.abs(thrust0) / params.thrust_tau)
+    lagged = list(la.lag_thrusters(params))
+    if lagged:
+        taus = params.thrust_tau if isinstance(params, OdinParameters) else params.tau[lagged]
+        rows.append(2.0 * np.abs(thrust0[lagged]) / taus)
     scale = np.concatenate(rows)
     step = la.DEFAULT_LINEARIZATION_STEP
-    x0 = np.concatenate([eta0, nu0, thrust0][: 3 if nstates > 12 else 2])
+    x0 = np.concatenate([eta0, nu0, thrust0[lagged]])
     h_state = step * np.maximum(1.0, np.abs(x0))
     h_input = step * np.maximum(1.0, np.abs(thrust0))
     eps = np.finfo(float).eps
@@ -123,6 +145,81 @@ def _round_off_allowance(params, eta0, nu0, thrust0, nstates):
         "A": 8.0 * eps * scale[:, None] / h_state[None, :],
         "B": 8.0 * eps * scale[:, None] / h_input[None, :],
     }
+
+
+def _assert_fmu_equals_python(fmu, python, allowance) -> None:
+    """Per entry to 1e-6 relative, plus what rounding alone can make two
+    implementations' central differences differ by."""
+    for name in ("A", "B"):
+        got, want = np.asarray(getattr(fmu, name)), np.asarray(getattr(python, name))
+        excess = np.abs(got - want) - (1e-6 * np.abs(want) + allowance[name])
+        assert np.max(excess) <= 0.0, f"{name}: {np.unravel_index(np.argmax(excess), excess.shape)}"
+        assert np.max(np.abs(got - want)) <= 1e-6 * np.max(np.abs(want))
+    assert_allclose(fmu.C, python.C, rtol=0, atol=0)
+
+
+# The BlueROV2 Heavy, and six of its thrusters with asymmetric limits, deadbands and
+# two lags (a test-only vehicle of SPEC sec. 8's kind): (vehicle, eta0, nu0, thrust0).
+_HEXA_CHANGES = (
+    {"max_forward": 30.0, "max_reverse": 20.0, "deadband": 0.5},
+    {"max_forward": 25.0, "max_reverse": 25.0, "tau": 0.05},
+    {},
+    {"deadband": 1.0},
+    {"max_reverse": 10.0, "tau": 0.1},
+    {},
+)
+
+
+def _hexa_vehicle() -> Vehicle:
+    rov = load_vehicle("bluerov2_heavy")
+    thrusters = tuple(
+        dataclasses.replace(t, **c) for t, c in zip(rov.thrusters, _HEXA_CHANGES, strict=False)
+    )
+    return dataclasses.replace(rov, name="hexa", thrusters=thrusters)
+
+
+VEHICLE_POINTS = {
+    "rest": ("bluerov2_heavy", la.DEFAULT_OPERATING_POINT, np.zeros(6), np.zeros(8)),
+    "moving": (
+        "bluerov2_heavy",
+        [1.0, -2.0, 3.0, 0.2, -0.3, 1.0],
+        [0.3, -0.2, 0.1, 0.2, 0.1, -0.3],
+        np.linspace(-20.0, 20.0, 8),
+    ),
+    "hexa": (
+        "hexa",
+        [0.0, 0.0, 1.0, -0.1, 0.4, -2.0],
+        [-0.2, 0.1, 0.05, -0.1, 0.2, 0.3],
+        np.array([5.0, -3.0, 2.0, 0.3, 4.0, -1.0]),
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def vehicle_fmus(request, fmu_cache):
+    """The plant FMUs of the BlueROV2 and of the six-thruster vehicle, one FMI version."""
+    vehicles = {"bluerov2_heavy": load_vehicle("bluerov2_heavy"), "hexa": _hexa_vehicle()}
+    return {
+        name: (vehicle, ensure_fmu(request.param, cache=fmu_cache, vehicle=vehicle))
+        for name, vehicle in vehicles.items()
+    }
+
+
+@pytest.mark.parametrize("point", sorted(VEHICLE_POINTS))
+def test_vehicle_fmu_linearisation_equals_python_to_1e6_relative(vehicle_fmus, point):
+    name, eta0, nu0, thrust0 = VEHICLE_POINTS[point]
+    vehicle, path = vehicle_fmus[name]
+    fmu = linearize_fmu(path, eta0, nu0, thrust0, vehicle)
+    python = la.linearize_python_plant(eta0, nu0, thrust0, vehicle)
+    n = vehicle.n_thrusters
+    nstates = 12 + len(la.lag_thrusters(vehicle))
+    assert (fmu.nstates, fmu.ninputs, fmu.noutputs) == (nstates, n, 12)
+    _assert_fmu_equals_python(fmu, python, _round_off_allowance(vehicle, eta0, nu0, thrust0))
+
+
+def test_model_exchange_refuses_an_fmu_of_another_thruster_count(plant_fmu2):
+    with pytest.raises(PlantError, match="has 8 thrusters, the plant hexa has 6"):
+        FmuModelExchange(plant_fmu2, _hexa_vehicle())
 
 
 def test_fmu_linearisation_recovers_the_model_at_rest(plant_fmu2):

@@ -270,6 +270,7 @@ def analyze_scenario(
     from co_sim.run.master import simulate
 
     eta0 = operating_point(scenario) if eta0 is None else np.asarray(eta0, dtype=float)
+    thrust0, gain = _hold_thrust_and_gain(scenario, eta0)
     kp, kv = scenario_gains(scenario)
     ideal = la.analyze(
         kp,
@@ -295,7 +296,6 @@ def analyze_scenario(
         def simulate_run(run_scenario: Scenario):
             return simulate(run_scenario, plant=plant, fmu_path=fmu_path)
 
-    thrust0, gain = _hold_thrust_and_gain(scenario, eta0)
     plant_ss = linearize_scenario_plant(scenario, eta0, thrust0, plant=plant, fmu_path=fmu_path)
     version = None
     if plant == "fmu":

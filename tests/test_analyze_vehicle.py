@@ -1,0 +1,221 @@
+"""``ftc-cosim analyze`` on a vehicle other than ODIN: the BlueROV2 Heavy's Case 2."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from co_sim.analysis import confirmations as cf
+from co_sim.analysis import plant_loop as pl
+from co_sim.analysis.analyze import (
+    CONFIRMATION_PENDING_NOTE,
+    analysis_scenario,
+    analyze_scenario,
+)
+from co_sim.analysis.report import render_report
+from co_sim.cli import main
+from co_sim.cli.analyze import resolve_analysis_scenario
+from co_sim.errors import UsageError
+from co_sim.scenario.spec import builtin_scenario
+from co_sim.scenario.vehicle_file import load_vehicle
+from ftc_component import analysis as la
+from ftc_component.parameters import AXIS_NAMES
+
+VEHICLE = "bluerov2_heavy"
+SPEED = math.pi * 2.0 / 30.0  # the Case 1 circle: 2 m in 30 s (m/s)
+
+
+def bluerov_case2(**controller):
+    """Case 2 on the BlueROV2: thrusters 1 and 5 lost at 12 s, model +25 %, the circle."""
+    base = builtin_scenario("case2")
+    faults = [
+        {"thruster": 1, "time_s": 12.0, "mode": "lost_propeller"},
+        {"thruster": 5, "time_s": 12.0, "mode": "lost_propeller"},
+    ]
+    spec = {**base.controller.model_dump(mode="json"), **controller}
+    return base.with_overrides(
+        name="bluerov2_case2", vehicle=VEHICLE, faults=faults, controller=spec
+    )
+
+
+def _with_vehicle(scenario, **thruster_changes):
+    """``scenario`` with the BlueROV2's vertical thrusters (5-8) changed."""
+    table = load_vehicle(VEHICLE).as_dict()
+    for t in table["thrusters"][4:]:
+        t.update(thruster_changes)
+    return scenario.with_overrides(vehicle=table)
+
+
+@pytest.fixture(scope="module")
+def analysis():
+    """The BlueROV2 Case 2 analysed on the Python plant, confirmations asked for."""
+    scenario, eta0 = analysis_scenario(bluerov_case2())
+    return analyze_scenario(scenario, eta0, plant="python")
+
+
+def test_the_analysis_runs_on_the_vehicles_plant(analysis):
+    plant = analysis["plant_linearization"]
+    assert plant["vehicle"] == VEHICLE
+    assert plant["inputs"] == [f"thrust_cmd[{i}]" for i in range(1, 9)]
+    assert len(plant["states"]) == 12 and np.asarray(plant["B"]).shape == (12, 8)
+    assert np.asarray(plant["controller_gain"]).shape == (8, 12)
+    # The hold thrust: four vertical thrusters carry W - B = 0.98 N.
+    vehicle = load_vehicle(VEHICLE)
+    assert_allclose(np.sum(plant["thrust0_N"][4:]), vehicle.weight - vehicle.buoyancy, rtol=1e-9)
+    assert_allclose(plant["thrust0_N"][:4], 0.0, rtol=0, atol=1e-12)
+
+
+def test_its_closed_forms_are_the_vehicles(analysis):
+    kp, kv = np.array(analysis["gains"]["Kp"]), np.array(analysis["gains"]["Kv"])
+    eta0 = analysis["model_error"]["operating_point"]
+    expected = la.critical_model_factor_closed_form(kp, kv, load_vehicle(VEHICLE), eta0)
+    got = [analysis["critical_model_factor_closed_form"][a] for a in AXIS_NAMES]
+    # D_lin < M_A Kv on every axis (or no D_lin at all): no finite bound at rest.
+    assert np.isinf(expected).all() and got == [None] * 6
+    assert all(analysis["critical_model_factor"][a] is None for a in AXIS_NAMES)
+
+
+def test_the_bounds_hold_at_the_scenarios_period(analysis):
+    bounds = {(b["kind"], b["group"], b["model"]): b["value"] for b in analysis["bounds"]}
+    h = analysis["period_s"]
+    assert h == 0.01
+    for group in ("translation", "rotation"):
+        for model in ("double_integrator", "linearised_plant"):
+            assert bounds["max_period_no_delay", group, model] > 5.0 * h
+    assert analysis["linearised_plant_loop"]["stable"] is True
+    assert analysis["model_error"]["stable"] is True
+
+
+def test_moving_the_quadratic_damping_bounds_the_model_error(analysis):
+    motion = analysis["model_error_in_motion"]
+    assert_allclose(motion["speed_m_s"], SPEED, rtol=1e-12)
+    vehicle = load_vehicle(VEHICLE)
+    # Sway (task x at yaw 90 deg) at full speed: (m Kv + d) / (d - m_a Kv), d = 2 D_quad v.
+    kv = analysis["gains"]["Kv"][0]
+    d = vehicle.D_lin[1] + 2.0 * vehicle.D_quad[1] * SPEED
+    sway = (vehicle.m * kv + d) / (d - vehicle.M_A[1, 1] * kv)
+    assert_allclose(motion["critical_model_factor_closed_form"]["x"], sway, rtol=1e-9)
+    assert_allclose(motion["critical_model_factor_coupled"], sway, rtol=1e-4)
+    assert motion["worst_phase_within_limits"] is True and motion["stable"] is True
+
+
+def test_the_tracking_prediction_is_the_damping_error_over_m_kp(analysis):
+    tracking = analysis["tracking_prediction"]
+    vehicle = load_vehicle(VEHICLE)
+    k, kp = tracking["hydro_scale"], analysis["gains"]["Kp"][0]
+    # Largest in pure sway: 25 % of D_quad v^2 (about 2.4 N) over (m + k m_a) Kp; the
+    # over-estimated added mass's centripetal force adds < 0.1 % across it.
+    force = (k - 1.0) * vehicle.D_quad[1] * SPEED**2
+    expected = force / ((vehicle.m + k * vehicle.M_A[1, 1]) * kp)
+    assert_allclose(tracking["position_error_max_m"], expected, rtol=1e-3)
+    assert 0.8 * expected < tracking["position_error_rms_m"] < expected
+
+
+def test_confirmations_wait_for_the_run_path(analysis):
+    note = CONFIRMATION_PENDING_NOTE.format(vehicle=VEHICLE)
+    assert analysis["confirmations"] == [] and analysis["confirmation_skipped"] == note
+    assert note in analysis["notes"]
+    report = render_report(analysis)
+    assert f"Not run: {note}." in report
+    assert "the Python model of bluerov2_heavy" in report
+    assert "surge 1.45, sway inf" in report  # M_jj / D_lin_j
+
+
+def test_a_stiffer_translation_cuts_the_tracking_error_as_one_over_kp():
+    from co_sim.analysis.motion import tracking_prediction
+
+    soft = tracking_prediction(bluerov_case2())
+    stiff = tracking_prediction(bluerov_case2(wn=[4.0, 4.0, 4.0, 10.0, 10.0, 10.0]))
+    for key in ("position_error_rms_m", "position_error_max_m"):
+        assert_allclose(stiff[key], soft[key] / 4.0, rtol=1e-12)
+
+
+def test_confirmation_runs_raise_the_vehicles_limits():
+    run = cf.confirmation_scenario(
+        _with_vehicle(bluerov_case2(), deadband=0.1), "translation", 0.2, 1.5, 30
+    )
+    vehicle = run.vehicle_description()
+    assert_allclose(vehicle.max_forward, cf.CONFIRMATION_THRUST_MAX_N, rtol=0)
+    assert_allclose(vehicle.max_reverse, cf.CONFIRMATION_THRUST_MAX_N, rtol=0)
+    assert_allclose(vehicle.deadband, [0.0] * 4 + [0.1] * 4, rtol=0)
+    assert run.plant.parameters == {} and run.faults == []
+    assert run.controller.hydro_scale == 1.5 and run.trajectory.kind == "hold"
+
+
+def test_a_hold_thrust_at_a_limit_is_refused():
+    scenario = _with_vehicle(bluerov_case2(), max_forward=0.2)
+    with pytest.raises(UsageError, match=re.escape("thrusters [5, 6, 7, 8]: the plant cannot")):
+        analyze_scenario(scenario, plant="python", confirm_bounds=False)
+
+
+def test_a_hold_thrust_at_a_deadband_edge_is_refused():
+    scenario = bluerov_case2()
+    thrust0, _ = pl.controller_gain(scenario, pl.operating_point(scenario))
+    scenario = _with_vehicle(scenario, deadband=float(thrust0[4]))
+    with pytest.raises(UsageError, match="thrusters \\[5\\] is at their deadband's edge"):
+        analyze_scenario(scenario, plant="python", confirm_bounds=False)
+
+
+# --------------------------------------------------------------------------- the CLI
+
+
+def _args(**changes) -> argparse.Namespace:
+    base = {"scenario": "case1", "period": None, "hydro_scale": None, "vehicle": None}
+    return argparse.Namespace(**{**base, **changes})
+
+
+@pytest.mark.parametrize(("vehicle", "name", "n"), [(None, "odin", 8), (VEHICLE, VEHICLE, 8)])
+def test_vehicle_option_sets_the_scenarios_vehicle(vehicle, name, n):
+    scenario, _ = resolve_analysis_scenario(_args(vehicle=vehicle))
+    assert scenario.vehicle_name == name and scenario.n_thrusters == n
+    assert scenario.is_odin is (vehicle is None)
+
+
+_BAD_MASS = """\
+name = "bad"
+[rigid_body]
+m = -1.0
+r_G = [0.0, 0.0, 0.0]
+I_O = [1.0, 1.0, 1.0]
+V = 0.01
+r_B = [0.0, 0.0, 0.0]
+rho = 1000.0
+g = 9.81
+[hydrodynamics]
+M_A = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1]
+D_lin = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1]
+D_quad = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1]
+[[thrusters]]
+position = [0.1, 0.0, 0.0]
+direction = [1.0, 0.0, 0.0]
+max_forward = 10.0
+max_reverse = 10.0
+I_idle = 0.1
+k_I = 0.1
+I_stall = 1.0
+"""
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "match"),
+    [
+        ("no-such-vehicle", "vehicle: vehicle 'no-such-vehicle' is neither a built-in"),
+        ("FILE", "rigid_body.m"),
+    ],
+)
+def test_cli_rejects_a_bad_vehicle_with_exit_code_2(tmp_path: Path, capsys, vehicle, match):
+    if vehicle == "FILE":
+        vehicle = str(tmp_path / "bad.toml")
+        Path(vehicle).write_text(_BAD_MASS, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["analyze", "case1", "--vehicle", vehicle, "--out", str(out), "--no-confirm"]) == 2
+    err = capsys.readouterr().err
+    assert "ftc-cosim analyze: error:" in err and match in err
+    assert "Traceback" not in err
+    assert not out.exists()
