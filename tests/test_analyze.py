@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import os
@@ -15,6 +14,7 @@ import control
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from vehicle_fixtures import hexa_vehicle
 
 from co_sim.analysis import confirmations as cf
 from co_sim.analysis import plant_loop as pl
@@ -159,25 +159,7 @@ def _assert_fmu_equals_python(fmu, python, allowance) -> None:
 
 
 # The BlueROV2 Heavy, and six of its thrusters with asymmetric limits, deadbands and
-# two lags (a test-only vehicle of SPEC sec. 8's kind): (vehicle, eta0, nu0, thrust0).
-_HEXA_CHANGES = (
-    {"max_forward": 30.0, "max_reverse": 20.0, "deadband": 0.5},
-    {"max_forward": 25.0, "max_reverse": 25.0, "tau": 0.05},
-    {},
-    {"deadband": 1.0},
-    {"max_reverse": 10.0, "tau": 0.1},
-    {},
-)
-
-
-def _hexa_vehicle() -> Vehicle:
-    rov = load_vehicle("bluerov2_heavy")
-    thrusters = tuple(
-        dataclasses.replace(t, **c) for t, c in zip(rov.thrusters, _HEXA_CHANGES, strict=False)
-    )
-    return dataclasses.replace(rov, name="hexa", thrusters=thrusters)
-
-
+# two lags (tests/vehicle_fixtures.py): (vehicle, eta0, nu0, thrust0).
 VEHICLE_POINTS = {
     "rest": ("bluerov2_heavy", la.DEFAULT_OPERATING_POINT, np.zeros(6), np.zeros(8)),
     "moving": (
@@ -198,7 +180,7 @@ VEHICLE_POINTS = {
 @pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
 def vehicle_fmus(request, fmu_cache):
     """The plant FMUs of the BlueROV2 and of the six-thruster vehicle, one FMI version."""
-    vehicles = {"bluerov2_heavy": load_vehicle("bluerov2_heavy"), "hexa": _hexa_vehicle()}
+    vehicles = {"bluerov2_heavy": load_vehicle("bluerov2_heavy"), "hexa": hexa_vehicle()}
     return {
         name: (vehicle, ensure_fmu(request.param, cache=fmu_cache, vehicle=vehicle))
         for name, vehicle in vehicles.items()
@@ -219,7 +201,7 @@ def test_vehicle_fmu_linearisation_equals_python_to_1e6_relative(vehicle_fmus, p
 
 def test_model_exchange_refuses_an_fmu_of_another_thruster_count(plant_fmu2):
     with pytest.raises(PlantError, match="has 8 thrusters, the plant hexa has 6"):
-        FmuModelExchange(plant_fmu2, _hexa_vehicle())
+        FmuModelExchange(plant_fmu2, hexa_vehicle())
 
 
 def test_fmu_linearisation_recovers_the_model_at_rest(plant_fmu2):

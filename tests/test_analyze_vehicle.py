@@ -219,3 +219,31 @@ def test_cli_rejects_a_bad_vehicle_with_exit_code_2(tmp_path: Path, capsys, vehi
     assert "ftc-cosim analyze: error:" in err and match in err
     assert "Traceback" not in err
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- the BlueROV2's gains
+
+PROPOSED_WN = [4.0, 4.0, 4.0, 10.0, 10.0, 10.0]
+"""The natural frequencies (rad/s) proposed for the BlueROV2 scenarios, zeta = 1: ODIN's
+rotation, twice ODIN's translation (see the test below for why)."""
+
+
+def test_the_proposed_bluerov_gains_meet_the_issues_criteria():
+    from co_sim.analysis.motion import motion_model_error, tracking_prediction
+
+    scenario = bluerov_case2(wn=PROPOSED_WN)
+    kp, kv = pl.scenario_gains(scenario)
+    h = scenario.control_period_s
+    # The sampled-data bound holds with margin at h = 0.01 s: 10x (25x in translation)
+    # without delay, 4x with one step of delay (a Jacobi master).
+    assert np.min(la.max_stable_period(kp, kv, 0)) >= 10.0 * h * (1.0 - 1e-6)
+    assert np.min(la.max_stable_period(kp, kv, 1)) > 4.0 * h
+    # The model error leaves a quasi-static tracking error of half Case 2's 12 mm RMS bound
+    # (ODIN's wn = 2 would leave 23 mm: 25 % of ~2.4 N of damping over M Kp).
+    tracking = tracking_prediction(scenario)
+    assert tracking["position_error_rms_m"] < 0.5 * 0.012
+    assert tracking["position_error_max_m"] < 0.5 * 0.020
+    # Moving at 0.21 m/s, the loop stays stable up to k = 5.9 (k = 1.25 is 1/19 of the way).
+    motion = motion_model_error(scenario)
+    assert motion["stable"] is True
+    assert motion["critical_model_factor_coupled"] > 1.0 + 4.0 * (1.25 - 1.0)

@@ -3,13 +3,13 @@ the BlueROV2's decoupled closed forms agree with its numerical linearisation."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from vehicle_fixtures import hexa_vehicle
 
 from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component import analysis as la
@@ -45,27 +45,11 @@ def bluerov():
     return load_vehicle("bluerov2_heavy")
 
 
-def _hexa(vehicle):
-    """Six of the BlueROV2's thrusters: asymmetric limits, deadbands, two lags."""
-    changes = [
-        {"max_forward": 30.0, "max_reverse": 20.0, "deadband": 0.5},
-        {"max_forward": 25.0, "max_reverse": 25.0, "tau": 0.05},
-        {},
-        {"deadband": 1.0},
-        {"max_reverse": 10.0, "tau": 0.1},
-        {},
-    ]
-    thrusters = tuple(
-        dataclasses.replace(t, **c) for t, c in zip(vehicle.thrusters, changes, strict=False)
-    )
-    return dataclasses.replace(vehicle, name="hexa", thrusters=thrusters)
-
-
 # --------------------------------------------------------------------------- the plant interface
 
 
 def test_the_plant_interface_describes_odin_and_a_vehicle(bluerov):
-    hexa = _hexa(bluerov)
+    hexa = hexa_vehicle()
     assert la.thruster_count(None) == 8 and la.thruster_count(hexa) == 6
     assert la.lag_thrusters(ODIN) == () and la.lag_thrusters(OdinParameters(thrust_tau=0.1)) == (
         tuple(range(8))
@@ -88,11 +72,11 @@ def test_the_plant_interface_describes_odin_and_a_vehicle(bluerov):
     ],
 )
 def test_vehicle_thrust_applies_deadband_then_limits(bluerov, command, effort):
-    assert_allclose(la.vehicle_thrust(_hexa(bluerov), command), effort, rtol=0, atol=0)
+    assert_allclose(la.vehicle_thrust(hexa_vehicle(), command), effort, rtol=0, atol=0)
 
 
 def test_vehicle_vector_field_is_fossens_model_behind_the_thrusters(bluerov):
-    hexa = _hexa(bluerov)
+    hexa = hexa_vehicle()
     model = VehicleModel(hexa)
     field = la.plant_vector_field(hexa)
     eta = np.array([0.5, -0.2, 1.0, 0.05, -0.04, 0.3])
@@ -107,7 +91,7 @@ def test_vehicle_vector_field_is_fossens_model_behind_the_thrusters(bluerov):
 
 
 def test_vehicle_linearisation_has_one_state_per_lagged_thruster(bluerov):
-    hexa = _hexa(bluerov)
+    hexa = hexa_vehicle()
     thrust0 = np.array([5.0, -3.0, 2.0, 0.0, 4.0, -1.0])
     sys = la.linearize_python_plant(la.DEFAULT_OPERATING_POINT, np.zeros(6), thrust0, hexa)
     assert (sys.nstates, sys.ninputs, sys.noutputs) == (14, 6, 12)
@@ -292,4 +276,4 @@ def test_tracking_error_follows_the_reference_frame(bluerov):
 )
 def test_vehicle_analysis_rejects_bad_input(bluerov, call, error, match):
     with pytest.raises(error, match=match):
-        call(_hexa(bluerov))
+        call(hexa_vehicle())
