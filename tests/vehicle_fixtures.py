@@ -1,4 +1,6 @@
-"""A third vehicle, only a test fixture: nothing in it is ODIN's (SPEC sec. 8, issue 14).
+"""Test-only vehicles (SPEC sec. 8, issue 14): nothing in them is ODIN's.
+
+``hexa``: a third vehicle.
 
 Six thrusters: four horizontal ones in the plane of CO (x, y and yaw; no moment about x
 or y) and two vertical ones on the y axis (depth and roll), so nothing pitches it:
@@ -10,11 +12,20 @@ degradation rule must find that dropping pitch is safe and dropping roll is not.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
+from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component.vehicle import Thruster, Vehicle
 
-__all__ = ["HEXA_ZG", "HEXA_D_LIN", "hexa_thrusters", "hexa"]
+__all__ = [
+    "HEXA_ZG",
+    "HEXA_D_LIN",
+    "hexa_thrusters",
+    "hexa",
+    "SIX_OF_BLUEROV_CHANGES",
+    "six_of_bluerov",
+]
 
 HEXA_ZG = 0.03
 """Centre of gravity below CO (m); the centre of buoyancy is at CO."""
@@ -36,21 +47,38 @@ def hexa_thrusters() -> tuple[Thruster, ...]:
     ]
     thrusters = [
         Thruster(
-            position=p, direction=d, max_forward=f, max_reverse=r, deadband=db,
-            I_idle=i0, k_I=k, I_stall=st,
+            position=p,
+            direction=d,
+            max_forward=f,
+            max_reverse=r,
+            deadband=db,
+            I_idle=i0,
+            k_I=k,
+            I_stall=st,
         )
         for p, d, f, r, db, i0, k, st in horizontal
     ]
     thrusters.append(
         Thruster(
-            position=(0.0, 0.3, 0.0), direction=(0.0, 0.0, -1.0), max_forward=25.0,
-            max_reverse=18.0, tau=0.05, I_idle=0.1, k_I=0.40, I_stall=9.0,
+            position=(0.0, 0.3, 0.0),
+            direction=(0.0, 0.0, -1.0),
+            max_forward=25.0,
+            max_reverse=18.0,
+            tau=0.05,
+            I_idle=0.1,
+            k_I=0.40,
+            I_stall=9.0,
         )
     )
     thrusters.append(
         Thruster(
-            position=(0.0, -0.3, 0.0), direction=(0.0, 0.0, -1.0), max_forward=26.0,
-            max_reverse=19.0, I_idle=0.35, k_I=0.45, I_stall=10.0,
+            position=(0.0, -0.3, 0.0),
+            direction=(0.0, 0.0, -1.0),
+            max_forward=26.0,
+            max_reverse=19.0,
+            I_idle=0.35,
+            k_I=0.45,
+            I_stall=10.0,
         )
     )
     return tuple(thrusters)
@@ -74,3 +102,25 @@ def hexa() -> Vehicle:
         thrusters=hexa_thrusters(),
         description="test fixture: six thrusters, no pitch authority, no linear roll damping",
     )
+
+
+SIX_OF_BLUEROV_CHANGES = (
+    {"max_forward": 30.0, "max_reverse": 20.0, "deadband": 0.5},
+    {"max_forward": 25.0, "max_reverse": 25.0, "tau": 0.05},
+    {},
+    {"deadband": 1.0},
+    {"max_reverse": 10.0, "tau": 0.1},
+    {},
+)
+"""Changes to the BlueROV2's thrusters 1-6 (N, s): asymmetric limits, deadbands, two lags."""
+
+
+def six_of_bluerov() -> Vehicle:
+    """Six of the BlueROV2 Heavy's thrusters (four horizontal, two vertical: rank 5) with
+    :data:`SIX_OF_BLUEROV_CHANGES`; lagged thrusters 2 and 5, deadbands on 1 and 4."""
+    rov = load_vehicle("bluerov2_heavy")
+    thrusters = tuple(
+        dataclasses.replace(t, **c)
+        for t, c in zip(rov.thrusters, SIX_OF_BLUEROV_CHANGES, strict=False)
+    )
+    return dataclasses.replace(rov, name="six_of_bluerov", thrusters=thrusters)
