@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 import struct
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -441,6 +441,8 @@ class StepRecord:
     fault: np.ndarray
     held_dofs: np.ndarray
     saturated: bool
+    current_ned: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """The ocean current the plant saw (NED, m/s); 0 in a version-1 log, which has none."""
 
 
 def encode_step(*values: Any) -> bytes:
