@@ -21,12 +21,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from co_sim.campaign.rows import CAMPAIGN_FORMAT_VERSION
 from co_sim.errors import UsageError
 from co_sim.hashing import file_sha256
 from co_sim.run.names import PLANT_KINDS
 from co_sim.scenario.spec import DETECTOR_BELIEF, ORACLE_BELIEF, Scenario
-from ftc_component.parameters import FAILURE_MODE_NAMES, N_THRUSTERS
+from ftc_component.parameters import AXIS_NAMES, FAILURE_MODE_NAMES, N_THRUSTERS
 
 __all__ = [
     "SURVIVAL_POSITION_M",
@@ -135,6 +137,45 @@ def fault_sets(
         for k in range(min_faults, max_faults + 1)
         for combo in itertools.combinations(thrusters, k)
     ]
+
+
+SURVIVAL_AXES = ("x", "y", "z", "yaw")
+"""The task axes survival measures (position and yaw error): a fault set is declared
+holdable when the degradation rule keeps all of them."""
+
+
+def declared_held(base: Scenario, sets: Sequence[tuple[int, ...]]) -> dict:
+    """The axes the degradation rule declares it holds for each fault set (names), or None.
+
+    Decided on the base scenario's vehicle before any run: ODIN's rule on its
+    parameters, any other vehicle's with its passive-stability check
+    (``ftc_component.allocation.held_task_axes``). A campaign's rows set it
+    beside what the run then held, so that the declaration is confirmed or
+    refuted by the runs.
+    """
+    from ftc_component.allocation import held_task_axes
+    from ftc_component.errors import InfeasibleTaskError
+
+    model = (
+        {"params": base.plant_parameters()}
+        if base.is_odin
+        else {"vehicle": base.vehicle_description()}
+    )
+    declared: dict = {}
+    for faults in sets:
+        psi = np.ones(base.n_thrusters)
+        psi[[i - 1 for i in faults]] = 0.0
+        try:
+            axes = held_task_axes(psi, **model)
+        except InfeasibleTaskError:
+            declared[faults] = None
+            continue
+        declared[faults] = [AXIS_NAMES[i] for i in axes]
+    return declared
+
+
+def _holds_survival_axes(held: list[str] | None) -> bool:
+    return held is not None and all(axis in held for axis in SURVIVAL_AXES)
 
 
 def row_key(faults: Sequence[int], method: str, seed: int) -> str:
@@ -289,6 +330,7 @@ def plan_campaign(
         msg = "a campaign on the FMU plant needs the FMU's path (build it first)"
         raise UsageError(msg)
     sets = fault_sets(max_faults, n_thrusters=base.n_thrusters)
+    declared = declared_held(base, sets)
     seed_list = [base.seed + i for i in range(seeds)]
     identity = {
         "format_version": CAMPAIGN_FORMAT_VERSION,
@@ -323,6 +365,8 @@ def plan_campaign(
                     {
                         "key": row_key(faults, method, seed),
                         "faults": list(faults),
+                        "declared_held": declared[faults],
+                        "declared_holdable": _holds_survival_axes(declared[faults]),
                         "method": method,
                         "seed": seed,
                         "fault_time_s": float(fault_time_s),

@@ -33,7 +33,7 @@ __all__ = [
     "write_csv",
 ]
 
-CAMPAIGN_FORMAT_VERSION = 1
+CAMPAIGN_FORMAT_VERSION = 2
 """Version of the row and file layout (stored in the rows file and ``campaign.json``)."""
 
 ROWS_FILE = "campaign.jsonl"
@@ -52,6 +52,8 @@ CSV_COLUMNS = (
     "thrust_cmd_peak_N",
     "saturated_steps",
     "held_dofs",
+    "declared_held",
+    "declared_holdable",
     "detected_at_s",
     "false_alarms",
 )
@@ -195,6 +197,8 @@ def _csv_value(column: str, row: Mapping[str, Any]) -> str:
         return " ".join(str(i) for i in value)
     if column in ("held_dofs", "false_alarms"):
         return " ".join(str(x) for x in value)
+    if column == "declared_held":
+        return "none" if value is None else " ".join(str(x) for x in value)
     if column == "detected_at_s":
         if value is None:
             return ""

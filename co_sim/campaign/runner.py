@@ -202,7 +202,9 @@ def _run_into(
 
 
 def campaign_totals(rows: Sequence[Mapping[str, Any]], methods: Sequence[str]) -> dict[str, Any]:
-    """Runs, survivors and completed runs per method, overall and per fault count.
+    """Runs, survivors and completed runs per method, overall and per fault count, and
+    the runs of sets the degradation rule declared holdable (``declared_holdable``)
+    that did not survive (``declared_holdable_failed``, their row keys).
 
     The result is keyed by method in the order of ``methods``.
     """
@@ -216,11 +218,14 @@ def campaign_totals(rows: Sequence[Mapping[str, Any]], methods: Sequence[str]) -
                 "runs": len(group),
                 "survived": sum(bool(r["survived"]) for r in group),
             }
+        declared = [r for r in mine if r.get("declared_holdable")]
         totals[method] = {
             "runs": len(mine),
             "survived": sum(bool(r["survived"]) for r in mine),
             "completed": sum(r["status"] == "completed" for r in mine),
             "by_fault_count": by_count,
+            "declared_holdable": len(declared),
+            "declared_holdable_failed": [r["key"] for r in declared if not r["survived"]],
         }
     return totals
 

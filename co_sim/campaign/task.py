@@ -142,6 +142,8 @@ def _task_fields(task: Mapping[str, Any]) -> dict[str, Any]:
         "n_faults": len(faults),
         "method": task["method"],
         "seed": int(task["seed"]),
+        "declared_held": task.get("declared_held"),
+        "declared_holdable": bool(task.get("declared_holdable")),
     }
 
 

@@ -149,6 +149,11 @@ def _report(result: CampaignResult, out_dir: Path) -> None:
             for n, v in total["by_fault_count"].items()
         )
         print(f"  {method}: survived {total['survived']}/{total['runs']} ({counts})")
+        failed = total.get("declared_holdable_failed", [])
+        print(
+            f"    declared holdable by the degradation rule: {total['declared_holdable']} runs, "
+            f"{len(failed)} failed" + (f" ({', '.join(failed)})" if failed else "")
+        )
     if result.lost:
         print(
             f"  {len(result.lost)} run(s) lost by the executor; run the same command again "
