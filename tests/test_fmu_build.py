@@ -128,6 +128,7 @@ def test_config_h_agrees_with_fmu_variables() -> None:
         "VR_DER_NU": fv.DER_NU,
         "VR_THRUST_LAG": fv.THRUST_LAG,
         "VR_DER_THRUST_LAG": fv.DER_THRUST_LAG,
+        "VR_CURRENT_NED": fv.CURRENT_NED,
     }
     for macro, vrs in blocks.items():
         assert int(d[macro]) == vrs[0], macro
@@ -192,7 +193,10 @@ def test_model_description_agrees_with_fmu_variables(version: int) -> None:
         if name not in fv.FAULT_NAMES:
             assert attrs["type"] == real, name
     causality = {
-        **dict.fromkeys(fv.THRUST_CMD_NAMES + fv.EFFICIENCY_NAMES + fv.FAULT_NAMES, "input"),
+        **dict.fromkeys(
+            fv.THRUST_CMD_NAMES + fv.EFFICIENCY_NAMES + fv.FAULT_NAMES + fv.CURRENT_NED_NAMES,
+            "input",
+        ),
         **dict.fromkeys(fv.ETA_NAMES + fv.NU_NAMES + fv.THRUST_NAMES + fv.CURRENT_NAMES, "output"),
         **dict.fromkeys((*fv.ETA0_NAMES, *fv.NU0_NAMES, *fv.PARAMETERS), "parameter"),
     }

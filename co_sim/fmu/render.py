@@ -86,7 +86,7 @@ def _type_attrs(var: Variable, version: int) -> list[tuple[str, object]]:
 def _head(version: int, vehicle_name: str, n: int) -> list[str]:
     description = (
         f"{vehicle_name} plant: Fossen's 6-DOF model with {n} thrusters: saturation, lag, "
-        "deadband, partial loss, fault modes and motor currents"
+        "deadband, partial loss, fault modes, motor currents and an ocean current"
     )
     token = "guid" if version == 2 else "instantiationToken"
     extra = ' numberOfEventIndicators="0"' if version == 2 else ""
@@ -236,6 +236,7 @@ _VR_COMMENTS = {
     "der_nu": "local",
     "thrust_lag": "local (state) N",
     "der_thrust_lag": "local",
+    "current_ned": "input     Real    m/s, NED: ocean current",
 }
 
 
@@ -267,6 +268,8 @@ def render_config_header(vehicle) -> str:
         f"#define ODIN_N_PARAMS {lay.n_param_values}  /* entries of the physical parameters */",
         f"#define ODIN_NX {lay.n_states}  /* ME states: eta (6), nu (6), thrust_lag ({n}) */",
         "#define ODIN_NX_NO_LAG 12  /* states integrated when every tau[i] == 0 */",
+        f"#define ODIN_N_CURRENT_AXES {lay.count['current_ned']}  /* current_ned: north, east, "
+        "down */",
         "#define ODIN_NZ 0  /* event indicators */",
         "",
         "/* Pitch margin of the Euler kinematics: states with",
@@ -319,6 +322,7 @@ def render_config_header(vehicle) -> str:
         "#define DEFAULT_EFFICIENCY 1.0",
         "#define DEFAULT_THRUST_CMD 0.0",
         "#define DEFAULT_FAULT 0",
+        f"#define DEFAULT_CURRENT_NED {_number(table['current_ned[1]'].start)}",
         "",
         "#endif /* ODIN_CONFIG_H */",
     ]

@@ -6,8 +6,10 @@ and 3.0) and the C header ``config.h`` (value references, sizes, start values);
 ``tests/test_fmu_build.py`` checks the checked-in copies equal the rendering.
 
 Value references are unique across types and identical in FMI 2.0 and FMI 3.0
-(FMI 3.0 adds the independent variable ``time`` at 0). Names are structured and
-1-based: ``thrust_cmd[1]`` .. ``thrust_cmd[n]``, ``M_A[1,1]`` .. ``M_A[6,6]``.
+(FMI 3.0 adds the independent variable ``time`` at 0). A block added later (the
+ocean current ``current_ned``, SPEC sec. 9) comes after the older ones, whose
+value references do not move. Names are structured and 1-based:
+``thrust_cmd[1]`` .. ``thrust_cmd[n]``, ``M_A[1,1]`` .. ``M_A[6,6]``.
 The module-level constants describe ODIN's eight thrusters; the table of any
 ``n`` comes from :func:`layout` and :func:`variable_table`.
 """
@@ -42,6 +44,7 @@ __all__ = [
     "DER_NU",
     "THRUST_LAG",
     "DER_THRUST_LAG",
+    "CURRENT_NED",
     "PHYSICAL_PARAMETERS",
     "PARAMETERS",
     "INTERNAL_STEP",
@@ -54,6 +57,7 @@ __all__ = [
     "CURRENT_NAMES",
     "ETA0_NAMES",
     "NU0_NAMES",
+    "CURRENT_NED_NAMES",
     "STATE_NAMES",
     "VARIABLES",
     "variable_name",
@@ -70,6 +74,9 @@ VR_TIME = 0
 """The independent variable ``time`` (FMI 3.0 only)."""
 
 _FIRST_VR = 1
+
+_AXES_CURRENT = ("north", "east", "down")
+"""The axes of the ocean current inputs ``current_ned[1..3]`` (SPEC sec. 9)."""
 
 
 def indexed_names(base: str, count: int) -> tuple[str, ...]:
@@ -177,8 +184,7 @@ class Layout:
     @property
     def vr_count(self) -> int:
         """Value references 0 .. vr_count - 1 are used."""
-        last = "der_thrust_lag"
-        return self.first[last] + self.count[last]
+        return max(self.first[key] + self.count[key] for key in self.first)
 
 
 def layout(n_thrusters: int = N_THRUSTERS) -> Layout:
@@ -201,6 +207,8 @@ def layout(n_thrusters: int = N_THRUSTERS) -> Layout:
         "der_nu": N_DOF,
         "thrust_lag": n,
         "der_thrust_lag": n,
+        # after every older block, so that no earlier value reference moved (SPEC sec. 9)
+        "current_ned": len(_AXES_CURRENT),
     }
     first, vr = {}, _FIRST_VR
     for key, count in counts.items():
@@ -339,6 +347,10 @@ def variable_table(vehicle, internal_step: float = 1e-3) -> tuple[Variable, ...]
                             f"time derivative of thrust_lag[{i + 1}] (0 when its tau = 0)",
                             "N/s", "calculated",
                             derivative=lay.first["thrust_lag"] + i))  # fmt: skip
+    for i, (axis, vr) in enumerate(zip(_AXES_CURRENT, lay.block("current_ned"), strict=True)):
+        out.append(Variable(f"current_ned[{i + 1}]", vr, "Real", "input", cont,
+                            f"ocean current velocity, NED frame: {axis} (enters C_A and D "
+                            "through the relative velocity)", "m/s", start=0.0))  # fmt: skip
     return tuple(out)
 
 
@@ -390,6 +402,8 @@ THRUST_LAG = _ODIN.block("thrust_lag")
 """Locals ``thrust_lag[1..8]``: the thruster efforts behind the lag (N)."""
 DER_THRUST_LAG = _ODIN.block("der_thrust_lag")
 """Locals ``der(thrust_lag[1..8])`` (N/s)."""
+CURRENT_NED = _ODIN.block("current_ned")
+"""Inputs ``current_ned[1..3]``: ocean current velocity, NED frame (m/s); the last VRs."""
 
 THRUST_CMD_NAMES = indexed_names("thrust_cmd", N_THRUSTERS)
 EFFICIENCY_NAMES = indexed_names("efficiency", N_THRUSTERS)
@@ -400,6 +414,7 @@ THRUST_NAMES = indexed_names("thrust", N_THRUSTERS)
 CURRENT_NAMES = indexed_names("current", N_THRUSTERS)
 ETA0_NAMES = indexed_names("eta0", N_DOF)
 NU0_NAMES = indexed_names("nu0", N_DOF)
+CURRENT_NED_NAMES = indexed_names("current_ned", len(_AXES_CURRENT))
 _THRUST_LAG_NAMES = indexed_names("thrust_lag", N_THRUSTERS)
 
 STATE_NAMES = ETA_NAMES + NU_NAMES + _THRUST_LAG_NAMES
@@ -420,6 +435,7 @@ VARIABLES: dict[str, int] = {
     **{f"der({n})": vr for n, vr in zip(NU_NAMES, DER_NU, strict=True)},
     **dict(zip(_THRUST_LAG_NAMES, THRUST_LAG, strict=True)),
     **{f"der({n})": vr for n, vr in zip(_THRUST_LAG_NAMES, DER_THRUST_LAG, strict=True)},
+    **dict(zip(CURRENT_NED_NAMES, CURRENT_NED, strict=True)),
 }
 """Every variable common to FMI 2.0 and 3.0, name -> value reference
 (FMI 3.0 adds ``time`` at :data:`VR_TIME`)."""

@@ -19,6 +19,7 @@
 #define ODIN_N_PARAMS 171  /* entries of the physical parameters */
 #define ODIN_NX 20  /* ME states: eta (6), nu (6), thrust_lag (8) */
 #define ODIN_NX_NO_LAG 12  /* states integrated when every tau[i] == 0 */
+#define ODIN_N_CURRENT_AXES 3  /* current_ned: north, east, down */
 #define ODIN_NZ 0  /* event indicators */
 
 /* Pitch margin of the Euler kinematics: states with
@@ -51,7 +52,8 @@
 #define VR_DER_NU 243  /* local */
 #define VR_THRUST_LAG 249  /* local (state) N */
 #define VR_DER_THRUST_LAG 257  /* local */
-#define VR_COUNT 265  /* VRs 0 .. VR_COUNT-1 are used */
+#define VR_CURRENT_NED 265  /* input     Real    m/s, NED: ocean current */
+#define VR_COUNT 268  /* VRs 0 .. VR_COUNT-1 are used */
 
 /* The physical parameters, in the order of the fields of OdinParams. */
 #define VR_P_M 65  /* 1 entries */
@@ -147,5 +149,6 @@
 #define DEFAULT_EFFICIENCY 1.0
 #define DEFAULT_THRUST_CMD 0.0
 #define DEFAULT_FAULT 0
+#define DEFAULT_CURRENT_NED 0.0
 
 #endif /* ODIN_CONFIG_H */

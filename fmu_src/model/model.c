@@ -1,4 +1,16 @@
-/* Fossen's generic vehicle model: the math of SPEC sec. 8 on plain arrays (see model.h). */
+/* Fossen's generic vehicle model: the math of SPEC sec. 8 and 9 on plain arrays (see model.h).
+ *
+ * Ocean current (SPEC sec. 9): with v_c the current in NED (m/s, taken constant over
+ * a step) and nu_r = nu - [J1(eta)^T v_c; 0] the velocity relative to the water,
+ *
+ *     M nu_dot + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau,
+ *
+ * M = M_RB + M_A multiplying nu_dot. This is the reading of SPEC sec. 9, which names
+ * C_A and D only: Fossen's relative-velocity model (2011, sec. 10.3) writes
+ * M_RB nu_dot + M_A nu_r_dot, and nu_r_dot - nu_dot = [S(omega) J1^T v_c; 0] for a
+ * current constant in NED, so the two differ by M_A [S(omega) J1^T v_c; 0] when the
+ * vehicle turns in a current; that term is not modelled. With v_c = 0 (all three
+ * exactly 0) the arithmetic is that of the model without a current, bit for bit. */
 #include "model.h"
 
 #include <string.h>
@@ -26,12 +38,12 @@ void odin_thruster_config(const OdinParams *p, double E[6 * ODIN_N_THRUSTERS]) {
     }
 }
 
-/* M = M_RB + M_A, M_RB = [[m I3, -m S(r_G)], [m S(r_G), I_O]]. */
-void odin_mass_matrix(const OdinParams *p, double M[36]) {
+/* M_RB = [[m I3, -m S(r_G)], [m S(r_G), I_O]]. */
+void odin_rigid_body_mass_matrix(const OdinParams *p, double rb[36]) {
     const double m = p->m;
     const double x = m * p->r_G[0], y = m * p->r_G[1], z = m * p->r_G[2];
     const double S[9] = {0.0, -z, y, z, 0.0, -x, -y, x, 0.0}; /* m S(r_G) */
-    double rb[36] = {0.0};
+    memset(rb, 0, 36 * sizeof(double));
     for (int i = 0; i < 3; i++) {
         rb[i * 6 + i] = m;
         for (int j = 0; j < 3; j++) {
@@ -40,6 +52,12 @@ void odin_mass_matrix(const OdinParams *p, double M[36]) {
             rb[(3 + i) * 6 + 3 + j] = p->I_O[i * 3 + j];
         }
     }
+}
+
+/* M = M_RB + M_A. */
+void odin_mass_matrix(const OdinParams *p, double M[36]) {
+    double rb[36];
+    odin_rigid_body_mass_matrix(p, rb);
     for (int k = 0; k < 36; k++) M[k] = rb[k] + p->M_A[k];
 }
 
@@ -119,6 +137,7 @@ int odin_derive(const OdinParams *p, OdinDerived *d) {
     const double buoyancy = p->V * p->rho * p->g;
     d->net_weight = weight - buoyancy;
     for (int k = 0; k < 3; k++) d->arm[k] = p->r_G[k] * weight - p->r_B[k] * buoyancy;
+    odin_rigid_body_mass_matrix(p, d->rigid_mass);
     odin_mass_matrix(p, d->mass);
     odin_thruster_config(p, d->E);
     d->lag = 0;
@@ -148,6 +167,19 @@ static Trig trig_of(const double eta[6]) {
     return t;
 }
 
+/* J1: the body-to-NED rotation. */
+static void rotation_trig(const Trig *t, double J1[9]) {
+    J1[0] = t->cp * t->ct;
+    J1[1] = -t->sp * t->cf + t->cp * t->st * t->sf;
+    J1[2] = t->sp * t->sf + t->cp * t->cf * t->st;
+    J1[3] = t->sp * t->ct;
+    J1[4] = t->cp * t->cf + t->sp * t->st * t->sf;
+    J1[5] = -t->cp * t->sf + t->sp * t->cf * t->st;
+    J1[6] = -t->st;
+    J1[7] = t->ct * t->sf;
+    J1[8] = t->ct * t->cf;
+}
+
 /* D(nu) = diag(D_lin + D_quad |nu|). */
 void odin_damping_diagonal(const OdinParams *p, const double nu[6], double D[6]) {
     for (int i = 0; i < 6; i++) D[i] = p->D_quad[i] * fabs(nu[i]) + p->D_lin[i];
@@ -171,12 +203,12 @@ void odin_restoring_forces(const OdinDerived *d, const double eta[6], double G[6
     restoring_trig(d, &t, G);
 }
 
-/* C(nu) nu by Kirchhoff's form of M = M_RB + M_A (linear in M, so C_RB + C_A):
- * with (a; b) = M nu, C(nu) nu = [n2 x a; n1 x a + n2 x b]. */
-static void coriolis_times_nu(const OdinDerived *d, const double nu[6], double cn[6]) {
+/* C(v) v, C(v) Kirchhoff's form of the symmetric 6x6 mass matrix A:
+ * with (a; b) = A v, C(v) v = [v2 x a; v1 x a + v2 x b]. */
+static void kirchhoff_times(const double A[36], const double nu[6], double cn[6]) {
     double mom[6];
     for (int i = 0; i < 6; i++) {
-        const double *row = d->mass + i * 6;
+        const double *row = A + i * 6;
         mom[i] = row[0] * nu[0] + row[1] * nu[1] + row[2] * nu[2] + row[3] * nu[3] +
                  row[4] * nu[4] + row[5] * nu[5];
     }
@@ -189,20 +221,57 @@ static void coriolis_times_nu(const OdinDerived *d, const double nu[6], double c
     cn[5] = (n1[0] * a[1] - n1[1] * a[0]) + (n2[0] * b[1] - n2[1] * b[0]);
 }
 
+/* 1 when the current is exactly zero: the model without a current applies, bit for bit. */
+static int no_current(const double v_c[3]) {
+    return v_c[0] == 0.0 && v_c[1] == 0.0 && v_c[2] == 0.0;
+}
+
+/* zeta = C(nu) nu + D(nu) nu + G(eta), C(nu) nu by one Kirchhoff product of
+ * M = M_RB + M_A (linear in M, so C_RB + C_A). */
 static void nonlinear_trig(const OdinParams *p, const OdinDerived *d, const Trig *t,
                            const double nu[6], double zeta[6]) {
     double cn[6], D[6], G[6];
-    coriolis_times_nu(d, nu, cn);
+    kirchhoff_times(d->mass, nu, cn);
     odin_damping_diagonal(p, nu, D);
     restoring_trig(d, t, G);
     for (int i = 0; i < 6; i++) zeta[i] = cn[i] + D[i] * nu[i] + G[i];
 }
 
-/* zeta = C(nu) nu + D(nu) nu + G(eta). */
+/* In the current v_c (NED): zeta = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + G(eta),
+ * nu_r = nu - [J1^T v_c; 0], J1 the body-to-NED rotation at eta (see the top of the file). */
+static void nonlinear_current_trig(const OdinParams *p, const OdinDerived *d, const Trig *t,
+                                   const double J1[9], const double nu[6],
+                                   const double v_c[3], double zeta[6]) {
+    double nu_r[6], c_rb[6], c_a[6], D[6], G[6];
+    for (int i = 0; i < 3; i++) {
+        nu_r[i] = nu[i] - (J1[0 * 3 + i] * v_c[0] + J1[1 * 3 + i] * v_c[1] +
+                           J1[2 * 3 + i] * v_c[2]);
+        nu_r[3 + i] = nu[3 + i];
+    }
+    kirchhoff_times(d->rigid_mass, nu, c_rb);
+    kirchhoff_times(p->M_A, nu_r, c_a);
+    odin_damping_diagonal(p, nu_r, D);
+    restoring_trig(d, t, G);
+    for (int i = 0; i < 6; i++) zeta[i] = c_rb[i] + c_a[i] + D[i] * nu_r[i] + G[i];
+}
+
+/* zeta for the current v_c: without one (v_c = 0) by nonlinear_trig. */
+static void nonlinear_in_current(const OdinParams *p, const OdinDerived *d, const Trig *t,
+                                 const double J1[9], const double nu[6], const double v_c[3],
+                                 double zeta[6]) {
+    if (no_current(v_c)) {
+        nonlinear_trig(p, d, t, nu, zeta);
+    } else {
+        nonlinear_current_trig(p, d, t, J1, nu, v_c, zeta);
+    }
+}
+
 void odin_nonlinear_forces(const OdinParams *p, const OdinDerived *d, const double eta[6],
-                           const double nu[6], double zeta[6]) {
+                           const double nu[6], const double current_ned[3], double zeta[6]) {
     const Trig t = trig_of(eta);
-    nonlinear_trig(p, d, &t, nu, zeta);
+    double J1[9];
+    rotation_trig(&t, J1);
+    nonlinear_in_current(p, d, &t, J1, nu, current_ned, zeta);
 }
 
 /* cos(theta) > cos(limit); false for a non-finite theta (cos gives NaN). */
@@ -212,18 +281,6 @@ static int pitch_ok_cos(double cos_theta) {
 
 int odin_pitch_ok(double theta) {
     return isfinite(theta) && pitch_ok_cos(cos(theta));
-}
-
-static void rotation_trig(const Trig *t, double J1[9]) {
-    J1[0] = t->cp * t->ct;
-    J1[1] = -t->sp * t->cf + t->cp * t->st * t->sf;
-    J1[2] = t->sp * t->sf + t->cp * t->cf * t->st;
-    J1[3] = t->sp * t->ct;
-    J1[4] = t->cp * t->cf + t->sp * t->st * t->sf;
-    J1[5] = -t->cp * t->sf + t->sp * t->cf * t->st;
-    J1[6] = -t->st;
-    J1[7] = t->ct * t->sf;
-    J1[8] = t->ct * t->cf;
 }
 
 /* J2 with tan(theta) = sin/cos; the caller has checked the pitch. */
@@ -317,8 +374,8 @@ static int derivatives_with_wrench(const OdinParams *p, const OdinDerived *d,
         dx[i] = J1[i * 3 + 0] * nu[0] + J1[i * 3 + 1] * nu[1] + J1[i * 3 + 2] * nu[2];
         dx[3 + i] = J2[i * 3 + 0] * nu[3] + J2[i * 3 + 1] * nu[4] + J2[i * 3 + 2] * nu[5];
     }
-    /* nu_dot = M^-1 (tau - zeta), zeta = C(nu) nu + D(nu) nu + G(eta) */
-    nonlinear_trig(p, d, &t, nu, zeta);
+    /* nu_dot = M^-1 (tau - zeta), zeta = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + G(eta) */
+    nonlinear_in_current(p, d, &t, J1, nu, in->current_ned, zeta);
     for (int i = 0; i < 6; i++) rhs[i] = tau[i] - zeta[i];
     for (int i = 0; i < 6; i++) {
         double a = 0.0;

@@ -1,5 +1,6 @@
-/* Fossen's generic 6-DOF vehicle model (SPEC sec. 8; for ODIN exactly SPEC sec. 2)
- * as plain C functions on arrays. Nothing here knows about FMI.
+/* Fossen's generic 6-DOF vehicle model (SPEC sec. 8; for ODIN exactly SPEC sec. 2),
+ * in an ocean current (SPEC sec. 9), as plain C functions on arrays. Nothing here
+ * knows about FMI.
  *
  * Conventions: eta = [x, y, z, phi, theta, psi] (NED m, rad), nu = [u, v, w,
  * p, q, r] (body m/s, rad/s). Matrices are row-major: A[i*ncols + j].
@@ -45,6 +46,7 @@ typedef struct {
 typedef struct {
     double net_weight;     /* W - B = m g - rho g V (N) */
     double arm[3];         /* r_G W - r_B B (N m) */
+    double rigid_mass[36]; /* M_RB */
     double mass[36];       /* M = M_RB + M_A */
     double mass_inv[36];   /* M^-1 */
     double E[6 * ODIN_N_THRUSTERS];  /* thruster configuration matrix, column i [d_i; r_i x d_i] */
@@ -57,6 +59,7 @@ typedef struct {
     const double *thrust_cmd;   /* [n] commanded forces (N) */
     const int *fault;           /* [n] 0 healthy, 1 lost propeller, 2 jammed */
     const double *efficiency;   /* [n] in [0, 1] */
+    const double *current_ned;  /* [3] ocean current velocity v_c, NED frame (m/s) */
 } OdinInputs;
 
 void odin_default_params(OdinParams *p);
@@ -66,12 +69,15 @@ int odin_derive(const OdinParams *p, OdinDerived *d);
 
 /* Matrices and forces of Eq. 1 */
 void odin_thruster_config(const OdinParams *p, double E[6 * ODIN_N_THRUSTERS]);
+void odin_rigid_body_mass_matrix(const OdinParams *p, double M_RB[36]);
 void odin_mass_matrix(const OdinParams *p, double M[36]);
 int odin_invert6(const double A[36], double A_inv[36]);
 void odin_damping_diagonal(const OdinParams *p, const double nu[6], double D[6]);
 void odin_restoring_forces(const OdinDerived *d, const double eta[6], double G[6]);
+/* zeta = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + G(eta), nu_r = nu - [J1^T v_c; 0],
+ * with v_c = current_ned (m/s, NED); v_c = 0 gives C(nu) nu + D(nu) nu + G(eta). */
 void odin_nonlinear_forces(const OdinParams *p, const OdinDerived *d, const double eta[6],
-                           const double nu[6], double zeta[6]);
+                           const double nu[6], const double current_ned[3], double zeta[6]);
 
 /* Kinematics of Eq. 2 and 5 */
 int odin_pitch_ok(double theta);

@@ -28,6 +28,7 @@ static const Block BLOCKS[] = {
     {VR_DER_NU, ODIN_N_DOF, "der(nu"},
     {VR_THRUST_LAG, ODIN_N_THRUSTERS, "thrust_lag"},
     {VR_DER_THRUST_LAG, ODIN_N_THRUSTERS, "der(thrust_lag"},
+    {VR_CURRENT_NED, ODIN_N_CURRENT_AXES, "current_ned"},
 };
 
 /* The physical parameters: entry k (VR_PARAM_FIRST + k) is ((double *)&p)[k], in the
@@ -84,7 +85,9 @@ VarKind model_var_kind(unsigned vr) {
     if (in_block(vr, VR_FAULT, ODIN_N_THRUSTERS)) return VAR_INPUT_DISCRETE;
     if (in_block(vr, VR_ETA, VR_ETA0 - VR_ETA)) return VAR_OUTPUT;
     if (in_block(vr, VR_ETA0, VR_DER_ETA - VR_ETA0)) return VAR_PARAMETER;
-    if (in_block(vr, VR_DER_ETA, VR_COUNT - VR_DER_ETA)) return VAR_LOCAL;
+    if (in_block(vr, VR_DER_ETA, VR_DER_THRUST_LAG + ODIN_N_THRUSTERS - VR_DER_ETA))
+        return VAR_LOCAL;
+    if (in_block(vr, VR_CURRENT_NED, ODIN_N_CURRENT_AXES)) return VAR_INPUT_CONTINUOUS;
     return VAR_NONE;
 }
 
@@ -136,6 +139,7 @@ void model_set_start_values(ModelData *md) {
         md->efficiency[i] = DEFAULT_EFFICIENCY;
         md->fault[i] = DEFAULT_FAULT;
     }
+    for (int k = 0; k < ODIN_N_CURRENT_AXES; k++) md->current_ned[k] = DEFAULT_CURRENT_NED;
     reset_state_from_start(md);
 }
 
@@ -176,6 +180,7 @@ static OdinInputs inputs_of(const ModelData *md) {
     in.thrust_cmd = md->thrust_cmd;
     in.fault = md->fault;
     in.efficiency = md->efficiency;
+    in.current_ned = md->current_ned;
     return in;
 }
 
@@ -207,6 +212,8 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
         *value = md->thrust_cmd[vr - VR_THRUST_CMD];
     } else if (in_block(vr, VR_EFFICIENCY, ODIN_N_THRUSTERS)) {
         *value = md->efficiency[vr - VR_EFFICIENCY];
+    } else if (in_block(vr, VR_CURRENT_NED, ODIN_N_CURRENT_AXES)) {
+        *value = md->current_ned[vr - VR_CURRENT_NED];
     } else if (in_block(vr, VR_ETA, 2 * ODIN_N_DOF)) {
         *value = md->x[vr - VR_ETA];
     } else if (in_block(vr, VR_THRUST, ODIN_N_THRUSTERS)) {
@@ -280,6 +287,8 @@ int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n
             return MODEL_ERROR;
         }
         md->efficiency[vr - VR_EFFICIENCY] = value;
+    } else if (in_block(vr, VR_CURRENT_NED, ODIN_N_CURRENT_AXES)) {
+        md->current_ned[vr - VR_CURRENT_NED] = value;
     } else if (in_block(vr, VR_ETA0, ODIN_N_DOF)) {
         if (vr == VR_ETA0 + 4 && !odin_pitch_ok(value)) {
             model_var_name(vr, name, sizeof(name));

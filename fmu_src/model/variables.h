@@ -22,7 +22,7 @@ typedef enum {
     VAR_NONE = 0,          /* not a value reference of this model */
     VAR_INDEPENDENT,       /* time (FMI 3.0 only) */
     VAR_PARAMETER,         /* causality parameter, variability fixed */
-    VAR_INPUT_CONTINUOUS,  /* thrust_cmd, efficiency */
+    VAR_INPUT_CONTINUOUS,  /* thrust_cmd, efficiency, current_ned */
     VAR_INPUT_DISCRETE,    /* fault */
     VAR_OUTPUT,            /* eta, nu, thrust, current */
     VAR_LOCAL              /* derivatives and the lag states */
@@ -38,6 +38,7 @@ typedef struct {
     double thrust_cmd[ODIN_N_THRUSTERS];
     double efficiency[ODIN_N_THRUSTERS];
     int fault[ODIN_N_THRUSTERS];
+    double current_ned[ODIN_N_CURRENT_AXES];  /* ocean current, NED (m/s) */
     double x[ODIN_NX];                 /* eta, nu, thrust_lag */
 } ModelData;
 
@@ -59,7 +60,8 @@ int model_set_integer(ModelData *md, unsigned vr, int value, char *msg, size_t n
 /* 1 if an input whose change makes the dynamics jump (fault, efficiency) differs
  * between `before` and `after`: set in Event Mode, such a change is reported to a
  * Model Exchange importer as valuesOfContinuousStatesChanged, so that an importer
- * which restarts its integrator only on that flag restarts it. */
+ * which restarts its integrator only on that flag restarts it. thrust_cmd and
+ * current_ned are continuous inputs without such a report. */
 int model_dynamics_inputs_differ(const ModelData *before, const ModelData *after);
 
 /* Model Exchange: the ODIN_NX continuous states and their derivatives. */
