@@ -186,6 +186,9 @@ class FmuPlant:
         fault_in = vr_list(fv.indexed_names("fault", n))
         out_vrs = vr_list(fv.ETA_NAMES + fv.NU_NAMES + fv.indexed_names("thrust", n)
                           + fv.indexed_names("current", n))
+        # an FMU built before ocean currents lacks them; it runs without a current
+        self._has_current_inputs = all(name in vrs for name in fv.CURRENT_NED_NAMES)
+        current_in = vr_list(fv.CURRENT_NED_NAMES) if self._has_current_inputs else []
         self.eta_nu, self.thrust_current, self.current = _sample_slices(n)
         physical = fmu_parameter_values(params) if params is not None else {}
         par_names = [*physical, "internal_step"]
@@ -199,10 +202,12 @@ class FmuPlant:
         self._eff_vr = (vr_t * n)(*eff_in)
         self._fault_vr = (vr_t * n)(*fault_in)
         self._out_vr = (vr_t * len(out_vrs))(*out_vrs)
+        self._current_vr = (vr_t * len(current_in))(*current_in)
         self._cmd_buf = (ctypes.c_double * n)()
         self._eff_buf = (ctypes.c_double * n)()
         self._fault_buf = (ctypes.c_int32 * n)()
         self._out_buf = (ctypes.c_double * len(out_vrs))()
+        self._current_buf = (ctypes.c_double * len(current_in))()
         # a numpy view of the output buffer: one copy per sample, no Python lists
         self._out_view = np.ctypeslib.as_array(self._out_buf)
         self._cmd_view = np.ctypeslib.as_array(self._cmd_buf)
@@ -286,9 +291,11 @@ class FmuPlant:
         eff = sized_args(self._eff_vr, n8, self._eff_buf)
         fault = sized_args(self._fault_vr, n8, self._fault_buf)
         out = sized_args(self._out_vr, nout, self._out_buf)
+        current = sized_args(self._current_vr, len(self._current_vr), self._current_buf)
         # partials of the ctypes functions: called without a Python frame of their own
         self._raw_set_cmd = partial(set_real, *cmd)
         self._raw_set_faults = lambda: set_real(*eff) or set_int(*fault)
+        self._raw_set_current = partial(set_real, *current)
         self._raw_step = partial(do_step, comp)
         self._step_tail = step_tail
         self._raw_get = partial(get_real, *out)
@@ -317,6 +324,40 @@ class FmuPlant:
         self._fault_buf[:] = [int(f) for f in fault]
         self._eff_buf[:] = [float(e) for e in efficiency]
         self._check(self._raw_set_faults(), "fault/efficiency input", t)
+
+    def set_current(self, current_ned: np.ndarray, t: float = 0.0) -> None:
+        """Set the ocean current velocity (held until changed, like :meth:`set_faults`).
+
+        Parameters
+        ----------
+        current_ned : array_like
+            The current ``v_c`` (3,), NED frame (m/s): the FMU inputs
+            ``current_ned[1..3]``, 0 at the start. It enters the plant's ``C_A``
+            and ``D`` through the relative velocity (SPEC sec. 9).
+        t : float, optional
+            The time it is set at (s), for messages.
+
+        Raises
+        ------
+        PlantError
+            If ``current_ned`` has not 3 entries, the FMU refuses a value (not
+            finite), or the FMU has no current inputs (built before them) and
+            the current is not zero.
+        """
+        values = [float(v) for v in current_ned]
+        if len(values) != len(fv.CURRENT_NED_NAMES):
+            msg = f"current_ned needs {len(fv.CURRENT_NED_NAMES)} entries (NED), got {len(values)}"
+            raise PlantError(msg)
+        if not self._has_current_inputs:
+            if any(v != 0.0 for v in values):
+                msg = (
+                    f"FMU {self.fmu_path} has no current_ned inputs (built before ocean "
+                    f"currents), so it cannot take the current {values} m/s: rebuild it"
+                )
+                raise PlantError(msg)
+            return
+        self._current_buf[:] = values
+        self._check(self._raw_set_current(), "current_ned input", t)
 
     def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
         """Set the commanded thruster forces (N) for the next step."""
@@ -393,6 +434,22 @@ class PythonPlant:
         """Set the fault modes and efficiencies (held until changed)."""
         p = self._plant
         self._guard(lambda: p.set_inputs(p.thrust_cmd, fault, efficiency), "fault input", t)
+
+    def set_current(self, current_ned: np.ndarray, t: float = 0.0) -> None:
+        """Accept a zero ocean current: the Python reference plant has none.
+
+        Raises
+        ------
+        PlantError
+            If some component of ``current_ned`` (3,, NED m/s) is not 0.
+        """
+        values = [float(v) for v in current_ned]
+        if any(v != 0.0 for v in values):
+            msg = (
+                f"the Python reference plant has no ocean current (got {values} m/s at "
+                f"t = {t:.6f} s); use the plant FMU"
+            )
+            raise PlantError(msg)
 
     def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
         """Set the commanded thruster forces (N) for the next step."""

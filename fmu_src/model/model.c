@@ -1,16 +1,17 @@
 /* Fossen's generic vehicle model: the math of SPEC sec. 8 and 9 on plain arrays (see model.h).
  *
- * Ocean current (SPEC sec. 9): with v_c the current in NED (m/s, taken constant over
- * a step) and nu_r = nu - [J1(eta)^T v_c; 0] the velocity relative to the water,
+ * Ocean current (SPEC sec. 9): with v_c the current in NED (m/s, held over a step)
+ * and nu_r = nu - [J1(eta)^T v_c; 0] the velocity relative to the water,
  *
  *     M nu_dot + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau,
  *
  * M = M_RB + M_A multiplying nu_dot. This is the reading of SPEC sec. 9, which names
- * C_A and D only: Fossen's relative-velocity model (2011, sec. 10.3) writes
- * M_RB nu_dot + M_A nu_r_dot, and nu_r_dot - nu_dot = [S(omega) J1^T v_c; 0] for a
- * current constant in NED, so the two differ by M_A [S(omega) J1^T v_c; 0] when the
- * vehicle turns in a current; that term is not modelled. With v_c = 0 (all three
- * exactly 0) the arithmetic is that of the model without a current, bit for bit. */
+ * C_A and D only. Fossen's relative-velocity model (Handbook sec. 8.3, as SPEC sec. 9
+ * cites it) writes M_RB nu_dot + M_A nu_r_dot; for a current constant in NED,
+ * nu_r_dot - nu_dot = [S(omega) J1^T v_c; 0], so the two differ by
+ * M_A [S(omega) J1^T v_c; 0] while the vehicle turns in a current: that term is not
+ * modelled. With v_c = 0 (all three exactly 0) the arithmetic is that of the model
+ * without a current, bit for bit. */
 #include "model.h"
 
 #include <string.h>

@@ -1,4 +1,16 @@
-"""Fossen's 6-DOF model of a vehicle: mass, Coriolis, damping, restoring (SPEC sec. 8)."""
+"""Fossen's 6-DOF model of a vehicle: mass, Coriolis, damping, restoring (SPEC sec. 8).
+
+In an ocean current ``v_c`` (NED, m/s; SPEC sec. 9) the relative velocity
+``nu_r = nu - [J1(eta)^T v_c; 0]`` enters ``C_A`` and ``D`` (Fossen's
+relative-velocity model): ``M nu_dot + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r
++ g(eta) = tau`` with ``M = M_RB + M_A`` multiplying ``nu_dot``. That is the
+reading of SPEC sec. 9, which names ``C_A`` and ``D`` only. Fossen's Handbook
+(sec. 8.3, as SPEC sec. 9 cites it) writes ``M_A nu_r_dot``, which for a current
+constant in NED differs from ``M_A nu_dot`` by ``M_A [S(omega) J1^T v_c; 0]`` while
+the vehicle turns; that term is not modelled (nor in the plant FMU's C model, which
+this one checks). Without a current (None, or all three components exactly 0)
+every function computes what it computed before currents existed, bit for bit.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..kinematics import kinematics_matrix
+from ..kinematics import kinematics_matrix, rotation_matrix
 from .configuration import thruster_config_matrix
 from .description import Vehicle
 
@@ -21,6 +33,7 @@ __all__ = [
     "coriolis_matrix",
     "damping_matrix",
     "restoring_forces",
+    "relative_velocity",
     "nonlinear_forces",
     "body_acceleration",
     "VehicleModel",
@@ -130,11 +143,50 @@ def restoring_forces(eta: np.ndarray, vehicle: Vehicle) -> np.ndarray:
     )
 
 
+def _in_current(current_ned: np.ndarray | None) -> bool:
+    """Whether ``current_ned`` is a current: not None and some component not exactly 0."""
+    return current_ned is not None and bool(np.any(np.asarray(current_ned, dtype=float) != 0.0))
+
+
+def relative_velocity(eta: np.ndarray, nu: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
+    """``nu_r = nu - [J1(eta)^T v_c; 0]`` (6,): the body velocity relative to the water.
+
+    Parameters
+    ----------
+    eta : array_like
+        Pose ``[x, y, z, phi, theta, psi]`` (NED m, rad); only the angles enter.
+    nu : array_like
+        Body velocity ``[u, v, w, p, q, r]`` (m/s, rad/s).
+    current_ned : array_like
+        Ocean current velocity ``v_c`` (3,), NED frame (m/s), irrotational.
+    """
+    current_body = rotation_matrix(eta).T @ np.asarray(current_ned, dtype=float)
+    nu_r = np.array(nu, dtype=float)
+    nu_r[:3] -= current_body
+    return nu_r
+
+
 def nonlinear_forces(
-    eta: np.ndarray, nu: np.ndarray, vehicle: Vehicle, hydro_scale: float = 1.0
+    eta: np.ndarray,
+    nu: np.ndarray,
+    vehicle: Vehicle,
+    hydro_scale: float = 1.0,
+    current_ned: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``C(nu) nu + D(nu) nu + g(eta)`` (6,)."""
+    """``C(nu) nu + D(nu) nu + g(eta)`` (6,; N, N m).
+
+    In a current ``current_ned`` (3,, NED m/s; see the module docstring)
+    ``C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)``; None or zero: no current.
+    """
     nu = np.asarray(nu, dtype=float)
+    if _in_current(current_ned):
+        nu_r = relative_velocity(eta, nu, current_ned)
+        return (
+            rigid_body_coriolis_matrix(nu, vehicle) @ nu
+            + added_mass_coriolis_matrix(nu_r, vehicle, hydro_scale) @ nu_r
+            + damping_matrix(nu_r, vehicle, hydro_scale) @ nu_r
+            + restoring_forces(eta, vehicle)
+        )
     return (
         coriolis_matrix(nu, vehicle, hydro_scale) @ nu
         + damping_matrix(nu, vehicle, hydro_scale) @ nu
@@ -148,9 +200,13 @@ def body_acceleration(
     tau: np.ndarray,
     vehicle: Vehicle,
     hydro_scale: float = 1.0,
+    current_ned: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``nu_dot = M^-1 (tau - C nu - D nu - g)``, body frame (m/s^2, rad/s^2)."""
-    forces = nonlinear_forces(eta, nu, vehicle, hydro_scale)
+    """``nu_dot = M^-1 (tau - C nu - D nu - g)``, body frame (m/s^2, rad/s^2).
+
+    ``current_ned`` (3,, NED m/s) as in :func:`nonlinear_forces`.
+    """
+    forces = nonlinear_forces(eta, nu, vehicle, hydro_scale, current_ned)
     return np.linalg.solve(mass_matrix(vehicle, hydro_scale), np.asarray(tau) - forces)
 
 
@@ -189,12 +245,25 @@ class VehicleModel:
             self.added_mass, nu
         )
 
-    def nonlinear_forces(self, eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        """``C(nu) nu + D(nu) nu + g(eta)`` (6,) of this model.
+    def nonlinear_forces(
+        self, eta: np.ndarray, nu: np.ndarray, current_ned: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``C(nu) nu + D(nu) nu + g(eta)`` (6,; N, N m) of this model.
 
-        The same numbers as :func:`nonlinear_forces`, without rebuilding the mass matrices.
+        The same numbers as :func:`nonlinear_forces`, without rebuilding the mass
+        matrices. In a current ``current_ned`` (3,, NED m/s) ``C_RB(nu) nu +
+        C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)`` with ``nu_r`` from
+        :func:`relative_velocity`; None or all three exactly 0: no current.
         """
         nu = np.asarray(nu, dtype=float)
+        if _in_current(current_ned):
+            nu_r = relative_velocity(eta, nu, current_ned)
+            return (
+                kirchhoff_coriolis_matrix(self.rigid_body_mass, nu) @ nu
+                + kirchhoff_coriolis_matrix(self.added_mass, nu_r) @ nu_r
+                + damping_matrix(nu_r, self.vehicle, self.hydro_scale) @ nu_r
+                + restoring_forces(eta, self.vehicle)
+            )
         return (
             self.coriolis_matrix(nu) @ nu
             + damping_matrix(nu, self.vehicle, self.hydro_scale) @ nu
@@ -202,13 +271,20 @@ class VehicleModel:
         )
 
     def state_derivative(
-        self, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray
+        self,
+        eta: np.ndarray,
+        nu: np.ndarray,
+        tau: np.ndarray,
+        current_ned: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(eta_dot, nu_dot)`` for body wrench ``tau`` (N, N m): ``eta_dot = B(eta) nu``.
 
         ``nu_dot = M^-1 (tau - C(nu) nu - D(nu) nu - g(eta))``; with thruster
-        forces ``F`` pass ``tau = self.wrench(F)``.
+        forces ``F`` pass ``tau = self.wrench(F)``. In an ocean current
+        ``current_ned`` (3,, NED m/s) the forces are those of
+        :meth:`nonlinear_forces` in it; ``eta_dot`` is the velocity over ground.
         """
         eta_dot = kinematics_matrix(eta) @ np.asarray(nu, dtype=float)
-        nu_dot = self.mass_inv @ (np.asarray(tau, dtype=float) - self.nonlinear_forces(eta, nu))
+        forces = self.nonlinear_forces(eta, nu, current_ned)
+        nu_dot = self.mass_inv @ (np.asarray(tau, dtype=float) - forces)
         return eta_dot, nu_dot
