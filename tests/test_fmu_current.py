@@ -1,4 +1,4 @@
-"""The plant FMU in an ocean current (SPEC sec. 9): inputs, relative-velocity model, zero."""
+"""The plant FMU in an ocean current (SPEC sec. 9): inputs, relative velocity, zero current."""
 
 from __future__ import annotations
 
