@@ -60,9 +60,12 @@ def plot_paths(runs: Mapping[str, Mapping[str, np.ndarray]], path: Path) -> Path
     return path
 
 
-def _task_grid(path: Path, title: str, t: np.ndarray, series, labels, legend: bool = True) -> Path:
+def _task_grid(
+    path: Path, title: str, t: np.ndarray, series, labels, legend: bool = True, current=None
+) -> Path:
     """Six task axes in a 3x2 grid against time; ``series`` is ``[(values (n, 6), style,
-    line width, label), ...]``."""
+    line width, label), ...]``; ``current`` (n, 3; NED m/s), when given, is drawn on a
+    second axis of the x, y and z panels."""
     plt = pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True)
     for i, ax in enumerate(axes.T.ravel()):
@@ -70,6 +73,11 @@ def _task_grid(path: Path, title: str, t: np.ndarray, series, labels, legend: bo
             ax.plot(t, values[:, i], style, lw=width, label=label)
         ax.set_ylabel(labels[i])
         ax.grid(True, alpha=0.3)
+        if current is not None and i < 3:
+            twin = ax.twinx()
+            twin.plot(t, current[:, i], "C2--", lw=0.8, label="current")
+            twin.set_ylabel(f"current {'NED'[i]} (m/s)", color="C2")
+            twin.tick_params(axis="y", colors="C2")
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     if legend:
@@ -99,7 +107,12 @@ def plot_task_errors(name: str, arr: Mapping[str, np.ndarray], path: Path) -> Pa
     err[:, 3:] *= DEG_PER_RAD
     labels = ("e_x (mm)", "e_y (mm)", "e_z (mm)", "e_roll (deg)", "e_pitch (deg)", "e_yaw (deg)")
     title = f"{name}: task-space errors of the true state (cf. paper Fig. 3 / 5)"
-    return _task_grid(path, title, arr["t"], [(err, "C3", 0.8, "true error")], labels)
+    current = arr.get("current_ned")
+    if current is not None and not np.any(current):
+        current = None  # no current: the figure as the paper's
+    return _task_grid(
+        path, title, arr["t"], [(err, "C3", 0.8, "true error")], labels, current=current
+    )
 
 
 @dataclass(frozen=True)
