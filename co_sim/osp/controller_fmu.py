@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import shutil
 import sys
@@ -17,8 +18,9 @@ from typing import Any
 import numpy as np
 
 from co_sim import __version__
-from co_sim.fmu.variables import indexed_names
+from co_sim.fmu.variables import indexed_names, parameter_blocks
 from co_sim.osp.errors import OspError, require_extra
+from co_sim.osp.vehicle_parameters import vehicle_parameter_values, vehicle_table
 from co_sim.scenario.sensors import SensorModel
 from co_sim.scenario.spec import Scenario, builtin_scenario, scenario_from_dict
 from ftc_component.allocation import ALLOCATOR_NAMES
@@ -27,7 +29,10 @@ from ftc_component.parameters import AXIS_NAMES, N_DOF, N_THRUSTERS, OdinParamet
 __all__ = [
     "CONTROLLER_MODEL_NAME",
     "DEFAULTS_RESOURCE",
+    "VEHICLE_NAME_PARAMETER",
+    "VEHICLE_DESCRIPTION_PARAMETER",
     "FmuVariable",
+    "thruster_count",
     "controller_variables",
     "controller_parameters",
     "block_scenario",
@@ -50,7 +55,21 @@ _SLAVE_SCRIPT = Path(__file__).parents[1] / "data" / "odin_ftc_controller.py"
 
 # Parameters mirror the scenario's sections: ``controller.wn[3]`` is
 # ``scenario.controller.wn[2]``; ``model.*`` are the physical parameters of the
-# controller's model of ODIN (the scenario's plant parameters, before hydro_scale).
+# controller's model of the vehicle, before hydro_scale: for ODIN the scenario's
+# plant parameters (``OdinParameters``, SPEC sec. 2), for any other vehicle its
+# generic parameters under the plant FMU's names (``model.m``, ``model.r_G[1]``, ...,
+# ``model.I_stall[n]``; SPEC sec. 8) with its name and description.
+VEHICLE_NAME_PARAMETER = "model.name"
+"""String parameter naming the vehicle of the generic ``model.*`` parameters; ODIN's
+layout (``OdinParameters``) has none."""
+VEHICLE_DESCRIPTION_PARAMETER = "model.description"
+"""String parameter holding the vehicle's description (free text), beside its name."""
+_VEHICLE_STRINGS = {
+    VEHICLE_NAME_PARAMETER: ("name", "the vehicle the model.* parameters describe"),
+    VEHICLE_DESCRIPTION_PARAMETER: ("description", "the vehicle's description (free text)"),
+}
+_COUNTED_BLOCK = "max_forward"
+"""The per-thruster block whose entries count a generic layout's thrusters."""
 _SECTIONS = ("controller", "trajectory", "noise")
 _TOP_LEVEL = {
     "control_period_s": ("Real", "sampling period of the block (s); one sample per doStep"),
@@ -119,11 +138,14 @@ def _fmu_type(value: Any) -> str:
     raise TypeError(msg)
 
 
-def _parameter_layout() -> list[tuple[str, str, tuple]]:
+@functools.cache
+def _parameter_layout(n_thrusters: int | None = None) -> tuple[tuple[str, str, tuple], ...]:
     """``(name, type, path)`` of every parameter; ``path`` locates it in a scenario dict.
 
-    The layout follows the field order of the default scenario, so it changes
-    only when the scenario schema does.
+    ``n_thrusters`` None gives ODIN's layout (``model.*`` from ``OdinParameters``),
+    a count the generic vehicle's (``model.name``, ``model.description`` and the
+    plant FMU's physical parameters). The layout follows the field order of the
+    default scenario, so it changes only when the scenario schema does.
     """
     template = Scenario(name="layout").to_dict()
     layout: list[tuple[str, str, tuple]] = []
@@ -140,12 +162,35 @@ def _parameter_layout() -> list[tuple[str, str, tuple]]:
                     layout.append((name, kind, (section, field, i)))
             else:
                 layout.append((base, _fmu_type(value), (section, field)))
-    for field in OdinParameters().as_dict():
-        layout.append((f"model.{field}", "Real", ("model", field)))
-    return layout
+    if n_thrusters is None:
+        for field in OdinParameters().as_dict():
+            layout.append((f"model.{field}", "Real", ("model", field)))
+        return tuple(layout)
+    for name, (key, _) in _VEHICLE_STRINGS.items():
+        layout.append((name, "String", ("vehicle", key)))
+    for block in parameter_blocks(n_thrusters):
+        for entry in block.names:
+            layout.append((f"model.{entry}", "Real", ("model", entry)))
+    return tuple(layout)
 
 
-_LAYOUT = _parameter_layout()
+def thruster_count(values: Mapping[str, Any]) -> int | None:
+    """The thruster count of the generic layout parameter ``values`` follow; None for ODIN's.
+
+    Parameters
+    ----------
+    values : mapping
+        Controller FMU parameter values (:func:`controller_parameters`, or an
+        exported FMU's defaults).
+    """
+    if VEHICLE_NAME_PARAMETER not in values:
+        return None
+    prefix = f"model.{_COUNTED_BLOCK}["
+    return sum(1 for name in values if name.startswith(prefix))
+
+
+def _layout_of(scenario: Scenario) -> tuple[tuple[str, str, tuple], ...]:
+    return _parameter_layout(None if scenario.is_odin else scenario.n_thrusters)
 
 
 def controller_parameters(scenario: Scenario, command_delay_steps: int = 1) -> dict[str, Any]:
@@ -155,7 +200,8 @@ def controller_parameters(scenario: Scenario, command_delay_steps: int = 1) -> d
     ----------
     scenario : Scenario
         Gains, allocator, fault belief, reference trajectory, sensor noise and seed,
-        control period, and the plant parameters the controller's model starts from.
+        control period, and the vehicle the controller's model starts from (ODIN's
+        plant parameters, or any other vehicle's generic parameters).
     command_delay_steps : {0, 1}
         Communication steps between a sample and the interval its command drives:
         1 for a Jacobi master (libcosim), 0 for one that applies the command in
@@ -167,9 +213,12 @@ def controller_parameters(scenario: Scenario, command_delay_steps: int = 1) -> d
         Parameter name to value (float, int, bool or str).
     """
     data = scenario.to_dict()
-    data["model"] = scenario.plant_parameters().as_dict()
+    if scenario.is_odin:
+        data["model"] = scenario.plant_parameters().as_dict()
+    else:
+        data["model"] = vehicle_parameter_values(scenario.vehicle_description())
     values: dict[str, Any] = {}
-    for name, kind, path in _LAYOUT:
+    for name, kind, path in _layout_of(scenario):
         node: Any = data
         for part in path:
             node = node[part]
@@ -186,11 +235,14 @@ def block_scenario(values: Mapping[str, Any]) -> Scenario:
     Raises
     ------
     ScenarioError
-        Naming the offending parameter, for a value the scenario schema rejects.
+        Naming the offending parameter, for a value the scenario schema rejects
+        (a generic vehicle's ``model.*`` value by its vehicle-file key).
     """
+    n_thrusters = thruster_count(values)
     data: dict[str, Any] = {section: {} for section in _SECTIONS}
     model: dict[str, float] = {}
-    for name, kind, path in _LAYOUT:
+    vehicle: dict[str, str] = {}
+    for name, kind, path in _parameter_layout(n_thrusters):
         value = values[name]
         if kind == "Real":
             value = float(value)
@@ -200,6 +252,8 @@ def block_scenario(values: Mapping[str, Any]) -> Scenario:
             value = bool(value)
         if path[0] == "model":
             model[path[1]] = value
+        elif path[0] == "vehicle":
+            vehicle[path[1]] = str(value)
         elif len(path) == 1:
             data[path[0]] = value
         elif len(path) == 2:
@@ -210,12 +264,20 @@ def block_scenario(values: Mapping[str, Any]) -> Scenario:
             data[path[0]].setdefault(path[1], []).append(value)
     data["name"] = "controller-fmu"
     data["duration_s"] = data["control_period_s"]
-    data["plant"] = {"parameters": model}
+    if n_thrusters is None:
+        data["plant"] = {"parameters": model}
+    else:
+        name, description = vehicle["name"], vehicle["description"]
+        data["vehicle"] = vehicle_table(name, description, model, n_thrusters)
     return scenario_from_dict(data, origin="(controller FMU parameters)")
 
 
 def controller_variables(defaults: Mapping[str, Any] | None = None) -> list[FmuVariable]:
     """Every variable of the controller FMU, in value-reference order.
+
+    The per-thruster inputs and outputs (``current``, ``fault``, ``thrust_cmd``,
+    ``psi``, ``current_meas``, ``fdi_*``) have one entry per thruster of the
+    vehicle the defaults describe (:func:`thruster_count`; ODIN's 8).
 
     Parameters
     ----------
@@ -225,13 +287,14 @@ def controller_variables(defaults: Mapping[str, Any] | None = None) -> list[FmuV
     """
     if defaults is None:
         defaults = controller_parameters(builtin_scenario("case1"))
+    n_thrusters = thruster_count(defaults)
     out: list[FmuVariable] = []
     pose = ("x (m)", "y (m)", "z (m, down)", "roll (rad)", "pitch (rad)", "yaw (rad)")
     body = ("u (m/s)", "v (m/s)", "w (m/s)", "p (rad/s)", "q (rad/s)", "r (rad/s)")
     rate = ("x (m/s)", "y (m/s)", "z (m/s)", "roll (rad/s)", "pitch (rad/s)", "yaw (rad/s)")
     accel = ("x (m/s2)", "y (m/s2)", "z (m/s2)", "roll (rad/s2)", "pitch (rad/s2)", "yaw (rad/s2)")
     axes = AXIS_NAMES
-    thrusters = tuple(f"thruster {i}" for i in range(1, N_THRUSTERS + 1))
+    thrusters = tuple(f"thruster {i}" for i in range(1, _ports_size(n_thrusters) + 1))
 
     def block(base: str, labels, kind: str, causality: str, start, text: str) -> None:
         for name, label in zip(indexed_names(base, len(labels)), labels, strict=True):
@@ -270,44 +333,59 @@ def controller_variables(defaults: Mapping[str, Any] | None = None) -> list[FmuV
             "pairs currents with commands in the detector",
         )
     )
-    for name, kind, path in _LAYOUT:
+    blocks = {} if n_thrusters is None else {b.name: b for b in parameter_blocks(n_thrusters)}
+    for name, kind, path in _parameter_layout(n_thrusters):
         key = ".".join(str(p) for p in path[:2]) if path[0] != "model" else "model"
         if path[0] in _TOP_LEVEL:
             text = _TOP_LEVEL[path[0]][1]
-        elif path[0] == "model":
+        elif path[0] == "vehicle":
+            text = _VEHICLE_STRINGS[name][1]
+        elif path[0] == "model" and n_thrusters is None:
             text = f"controller model's {path[1]} (SI), before hydro_scale"
+        elif path[0] == "model":
+            b = blocks[path[1].partition("[")[0]]
+            unit = f" ({b.unit})" if b.unit else ""
+            text = f"controller model's {b.description}{unit}, before hydro_scale"
         else:
             text = _PARAMETER_DOCS.get(key, key)
         out.append(FmuVariable(name, kind, "parameter", defaults[name], text))
     return out
 
 
+def _ports_size(n_thrusters: int | None) -> int:
+    """The per-thruster port count of a layout (:func:`thruster_count`; ODIN's 8)."""
+    return N_THRUSTERS if n_thrusters is None else n_thrusters
+
+
 class ControllerPorts:
     """The FMU's variable storage: input, output and parameter values.
 
-    Inputs and outputs are numpy arrays the FMU getters and setters index into;
-    parameters are a dict by name.
+    Inputs and outputs are numpy arrays the FMU getters and setters index into,
+    the per-thruster ones of length :attr:`n_thrusters` (that of the vehicle the
+    defaults describe); parameters are a dict by name.
     """
 
     def __init__(self, defaults: Mapping[str, Any]):
         self.parameters: dict[str, Any] = dict(defaults)
+        n = _ports_size(thruster_count(defaults))
+        self.n_thrusters = n
         self.eta = np.zeros(N_DOF)
         self.nu = np.zeros(N_DOF)
-        self.current = np.zeros(N_THRUSTERS)
-        self.fault = np.zeros(N_THRUSTERS, dtype=np.int64)
-        self.thrust_cmd = np.zeros(N_THRUSTERS)
-        self.psi = np.ones(N_THRUSTERS)
+        self.current = np.zeros(n)
+        self.fault = np.zeros(n, dtype=np.int64)
+        self.thrust_cmd = np.zeros(n)
+        self.psi = np.ones(n)
         self.held_dofs = np.ones(N_DOF, dtype=np.int64)
         self.saturated = False
         self.unallocated = np.zeros(N_DOF)
         self.eta_meas = np.zeros(N_DOF)
         self.nu_meas = np.zeros(N_DOF)
-        self.current_meas = np.zeros(N_THRUSTERS)
+        self.current_meas = np.zeros(n)
         self.x_d = np.zeros(N_DOF)
         self.x_d_dot = np.zeros(N_DOF)
         self.x_d_ddot = np.zeros(N_DOF)
-        self.fdi_mode = np.zeros(N_THRUSTERS, dtype=np.int64)
-        self.fdi_detected_at = np.full(N_THRUSTERS, -1.0)
+        self.fdi_mode = np.zeros(n, dtype=np.int64)
+        self.fdi_detected_at = np.full(n, -1.0)
         self.sample_time = 0.0
 
 
@@ -354,8 +432,9 @@ class ControllerBlock:
         self.controller = build_controller(self.scenario)
         self.trajectory = build_trajectory(self.scenario)
         self.detector = build_detector(self.scenario)
-        self.sensors = SensorModel(self.scenario.noise, self.scenario.seed)
-        self._history = deque([np.zeros(N_THRUSTERS)] * (delay + 1), maxlen=delay + 1)
+        n = self.scenario.n_thrusters
+        self.sensors = SensorModel(self.scenario.noise, self.scenario.seed, n)
+        self._history = deque([np.zeros(n)] * (delay + 1), maxlen=delay + 1)
         self.samples = 0
 
     def _sample_index(self, current_time: float, step_size: float) -> int:
@@ -456,8 +535,11 @@ def export_controller_fmu(
 ) -> Path:
     """Export the control block as an FMI 2.0 Co-Simulation FMU with pythonfmu.
 
-    The FMU's parameter start values reproduce ``scenario`` (``case1`` when None).
-    Sensor noise lives inside the FMU: the scenario's seeded generator, so a run
+    The FMU's parameter start values reproduce ``scenario`` (``case1`` when None),
+    and its per-thruster inputs and outputs are those of the scenario's vehicle
+    (``thrust_cmd[1..n]``, ...): an FMU is exported per thruster count, its
+    ``model.*`` parameters (the vehicle's numbers) can still be changed at
+    instantiation. Sensor noise lives inside the FMU: the scenario's seeded generator, so a run
     draws the same sequence as the native master (set the ``noise.*`` parameters
     to 0 for none).
 
