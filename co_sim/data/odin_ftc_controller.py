@@ -141,6 +141,12 @@ class OdinFtcController(Fmi2Slave):
         except FtcError as exc:
             self._error(f"controller error at t = {current_time:.6f} s: {exc}")
             return False
+        except Exception as exc:  # noqa: BLE001 - a fatal status would crash the importer
+            # pythonfmu answers any other exception with fmi2Fatal, after which libcosim
+            # takes the whole process down; a failed step ends the run with the message.
+            text = f"controller failure at t = {current_time:.6f} s: {type(exc).__name__}: {exc}"
+            self._error(text)
+            return False
         return True
 
     def _error(self, text):
