@@ -358,14 +358,16 @@ class _Connector:
     description: str | None
 
 
-def _connectors(plant: FmuInterface, controller: FmuInterface) -> dict[str, list[_Connector]]:
+def _connectors(
+    plant: FmuInterface, controller: FmuInterface, n_thrusters: int
+) -> dict[str, list[_Connector]]:
     """Each component's connectors: the loop's ends, the plant's and controller's outputs.
 
     Inputs the fault schedule drives (``fault``, ``efficiency``) are left out: SSP
     connects a connector or leaves it at its start value, and fmpy.ssp would wire
     an unconnected input connector to an arbitrary output.
     """
-    loop = system_connections()
+    loop = system_connections(n_thrusters)
     inputs = {(c.target, c.input) for c in loop}
     units: dict[tuple[str, str], str | None] = {}
     for c in loop:
@@ -444,8 +446,8 @@ def _variant_xml(
             "name": f"odin_ftc_{name}",
             "generationTool": f"odin-ftc-cosim {__version__}",
             "description": (
-                f"ODIN plant FMU and fault-tolerant controller FMU in closed loop, "
-                f"parameter set {name!r}"
+                f"{_vehicle_label(scenario)} plant FMU and fault-tolerant controller FMU in "
+                f"closed loop, parameter set {name!r}"
             ),
         },
         nsmap={k: _NSMAP[k] for k in ("ssd", "ssc", "ssv", "osp", "ecos", "odin")},
@@ -485,7 +487,7 @@ def _variant_xml(
         bindings = etree.SubElement(element, _q("ssd", "ParameterBindings"))
         etree.SubElement(bindings, _q("ssd", "ParameterBinding"), {"source": files[component]})
     connections = etree.SubElement(system, _q("ssd", "Connections"))
-    for c in system_connections():
+    for c in system_connections(scenario.n_thrusters):
         etree.SubElement(
             connections,
             _q("ssd", "Connection"),
@@ -557,6 +559,25 @@ def _variant_xml(
     return root
 
 
+def _vehicle_label(scenario: Scenario) -> str:
+    return "ODIN" if scenario.is_odin else scenario.vehicle_name
+
+
+def _check_one_vehicle(scenarios: Sequence[Scenario]) -> None:
+    """Refuse scenarios of different vehicles: a package holds one plant and one
+    controller FMU, whose variables (and start values) are one vehicle's."""
+    first = scenarios[0]
+    for other in scenarios[1:]:
+        if other.vehicle != first.vehicle:
+            msg = (
+                f"scenarios {first.name!r} ({first.vehicle_name}, {first.n_thrusters} "
+                f"thrusters) and {other.name!r} ({other.vehicle_name}, {other.n_thrusters} "
+                "thrusters) run different vehicles: an SSP package holds one vehicle's "
+                "FMUs, so export one package per vehicle"
+            )
+            raise SspError(msg)
+
+
 def _check_names(scenarios: Sequence[Scenario]) -> list[str]:
     if not scenarios:
         msg = "an SSP package needs at least one scenario"
@@ -610,8 +631,9 @@ def export_ssp(
 
     Each variant binds one ``.ssv`` per component (SSP applies every binding of
     an element, the later winning, so alternatives are variants, not bindings).
-    Connectors carry the FMUs' types and units; the 28 connections close the loop
-    (:func:`co_sim.osp.system.system_connections`). ``DefaultExperiment`` gives
+    Connectors carry the FMUs' types and units; the ``12 + 2 n`` connections close
+    the loop for the vehicle's ``n`` thrusters (28 for ODIN;
+    :func:`co_sim.osp.system.system_connections`). ``DefaultExperiment`` gives
     the control period to libcosim (``osp:FixedStepAlgorithm``) and the fault
     events to Ecos (``ecos:Scenario``); the ``odin:ParameterSet`` annotation on
     the system lists the same events for any other importer. Every ``.ssd`` and
@@ -621,13 +643,16 @@ def export_ssp(
     Parameters
     ----------
     scenarios : sequence of Scenario
-        At least one; distinct names made of letters, digits, ``_.+-``.
+        At least one, all of one vehicle; distinct names made of letters, digits,
+        ``_.+-``.
     output : Path
         The ``.ssp`` file (replaced; its directory is created).
     plant_fmu : Path, optional
-        An FMI 2.0 plant FMU; :func:`co_sim.fmu.build.ensure_fmu` by default.
+        An FMI 2.0 plant FMU with the vehicle's thruster count; the vehicle's
+        (:func:`co_sim.fmu.build.scenario_fmu`) by default.
     controller_fmu : Path, optional
-        A controller FMU from :func:`export_controller_fmu`; exported when omitted.
+        A controller FMU from :func:`export_controller_fmu` for the vehicle;
+        exported when omitted.
 
     Returns
     -------
@@ -636,8 +661,8 @@ def export_ssp(
     Raises
     ------
     SspError
-        For an unusable name or output path, a scenario parameter the FMUs lack,
-        or XML that fails the schema.
+        For an unusable name or output path, scenarios of different vehicles, a
+        scenario parameter the FMUs lack, or XML that fails the schema.
     """
     output = Path(output)
     if output.suffix != SSP_SUFFIX:
@@ -647,10 +672,11 @@ def export_ssp(
         msg = f"SSP package path {str(output)!r} is a directory"
         raise SspError(msg)
     names = _check_names(scenarios)
+    _check_one_vehicle(scenarios)
     if plant_fmu is None:
-        from co_sim.fmu.build import ensure_fmu
+        from co_sim.fmu.build import scenario_fmu
 
-        plant_fmu = ensure_fmu(2)
+        plant_fmu = scenario_fmu(scenarios[0], 2)
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="odin-ssp-") as tmp:
         if controller_fmu is None:
@@ -659,7 +685,7 @@ def export_ssp(
             )
         plant = fmu_interface(Path(plant_fmu))
         controller = fmu_interface(Path(controller_fmu))
-        connectors = _connectors(plant, controller)
+        connectors = _connectors(plant, controller, scenarios[0].n_thrusters)
         entries: dict[str, bytes] = {}
         for scenario in scenarios:
             files = parameter_set_files(scenario.name)

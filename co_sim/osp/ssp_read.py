@@ -390,10 +390,11 @@ def check_ssp(desc: SspDescription, parameter_set: str | None = None) -> Checked
     """Check one parameter set's variant before a master runs it.
 
     Every connector and both ends of every connection must name a variable of
-    the component's FMU with the same type and direction; the control loop's 28
-    connections must all be there; each bound parameter must be a variable of
-    its FMU; and the parameters, step, coupling and fault events must be those
-    of the set's scenario (the run's log describes that scenario).
+    the component's FMU with the same type and direction; the control loop's
+    ``12 + 2 n`` connections (the set's vehicle's ``n`` thrusters) must all be
+    there; each bound parameter must be a variable of its FMU; and the
+    parameters, step, coupling and fault events must be those of the set's
+    scenario (the run's log describes that scenario).
 
     Raises
     ------
@@ -411,8 +412,9 @@ def check_ssp(desc: SspDescription, parameter_set: str | None = None) -> Checked
             "FMUs' variables: " + "; ".join(problems)
         )
         raise SspError(msg)
+    scenario = _scenario(desc, variant)
     present = set(variant.connections)
-    missing = [str(c) for c in system_connections() if c not in present]
+    missing = [str(c) for c in system_connections(scenario.n_thrusters) if c not in present]
     if missing:
         msg = f"{where} lacks {len(missing)} connection(s) of the control loop: " + ", ".join(
             missing
@@ -431,7 +433,6 @@ def check_ssp(desc: SspDescription, parameter_set: str | None = None) -> Checked
                 + f", no parameter or input of {variant.components[name].source}"
             )
             raise SspError(msg)
-    scenario = _scenario(desc, variant)
     if variant.command_delay_steps != COMMAND_DELAY_STEPS:
         msg = (
             f"{where}: commandDelaySteps {variant.command_delay_steps} is not "

@@ -6,6 +6,7 @@ import json
 import math
 import shutil
 import xml.etree.ElementTree as ET
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,8 +19,10 @@ from co_sim.osp.controller_fmu import (
     controller_parameters,
     export_controller_fmu,
     read_fmu_defaults,
+    thruster_count,
 )
 from co_sim.osp.errors import OspError
+from co_sim.osp.vehicle_parameters import vehicle_parameter_values
 from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import FAULT_MODES, N_DOF, N_THRUSTERS
 
@@ -37,6 +40,7 @@ __all__ = [
     "OspSystem",
     "SystemDescription",
     "system_connections",
+    "plant_thruster_count",
     "plant_initial_values",
     "fault_events",
     "export_system",
@@ -48,7 +52,8 @@ OSP_NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 """XML namespace of ``OspSystemStructure.xml`` (libcosim's schema, version 0.1)."""
 
 PLANT_NAME = "odin"
-"""Simulator name of the plant FMU in the system."""
+"""Simulator name of the plant FMU in the system (the plant FMU's model identifier, the
+same for every vehicle)."""
 
 CONTROLLER_NAME = "controller"
 """Simulator name of the controller FMU in the system."""
@@ -75,26 +80,67 @@ class Connection:
         return f"{self.source}.{self.output} -> {self.target}.{self.input}"
 
 
-def system_connections() -> list[Connection]:
-    """The loop: plant ``eta``, ``nu``, ``current`` to the controller, ``thrust_cmd`` back."""
+def system_connections(n_thrusters: int = N_THRUSTERS) -> list[Connection]:
+    """The loop: plant ``eta``, ``nu``, ``current`` to the controller, ``thrust_cmd`` back.
+
+    Parameters
+    ----------
+    n_thrusters : int
+        The vehicle's thruster count (ODIN's 8): ``12 + 2 n`` connections.
+    """
     out = [
         Connection(PLANT_NAME, name, CONTROLLER_NAME, name)
-        for base, count in (("eta", N_DOF), ("nu", N_DOF), ("current", N_THRUSTERS))
+        for base, count in (("eta", N_DOF), ("nu", N_DOF), ("current", n_thrusters))
         for name in indexed_names(base, count)
     ]
     out += [
         Connection(CONTROLLER_NAME, name, PLANT_NAME, name)
-        for name in indexed_names("thrust_cmd", N_THRUSTERS)
+        for name in indexed_names("thrust_cmd", n_thrusters)
     ]
     return out
 
 
+def plant_thruster_count(fmu: Path) -> int | None:
+    """The number of ``thrust_cmd[i]`` inputs of a plant FMU; None if it cannot be read.
+
+    An unreadable FMU is left for libcosim to refuse, with its own message.
+    """
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError):
+        return None
+    variables = root.find("ModelVariables")  # FMI 2.0 ScalarVariable, FMI 3.0 Float64, ...
+    if variables is None:
+        return None
+    return sum(1 for v in variables if v.get("name", "").startswith("thrust_cmd["))
+
+
+def _check_plant_fmu(where: str, fmu: Path, scenario: Scenario) -> None:
+    count = plant_thruster_count(fmu)
+    if count is not None and count != scenario.n_thrusters:
+        msg = (
+            f"{where}: the plant FMU {str(fmu)!r} has {count} thrusters but "
+            f"{scenario.vehicle_name} has {scenario.n_thrusters}: export the system again "
+            "for this scenario (its vehicle's FMU: ftc-cosim build-fmu --vehicle)"
+        )
+        raise OspError(msg)
+
+
 def plant_initial_values(scenario: Scenario) -> dict[str, float]:
-    """Plant FMU parameters: physical parameters, internal step, initial state (SI, rad)."""
+    """Plant FMU parameters: physical parameters, internal step, initial state (SI, rad).
+
+    The physical parameters are ODIN's plant parameters mapped to the generic
+    model's, or the scenario's vehicle's numbers: every one is set, so the system
+    runs its vehicle whatever start values the plant FMU was built with.
+    """
     from co_sim.scenario.build import build_trajectory, initial_state
 
     eta0, nu0 = initial_state(scenario, build_trajectory(scenario))
-    values = fmu_parameter_values(scenario.plant_parameters())
+    if scenario.is_odin:
+        values = fmu_parameter_values(scenario.plant_parameters())
+    else:
+        values = vehicle_parameter_values(scenario.vehicle_description())
     values["internal_step"] = float(scenario.plant.internal_step_s)
     values.update(zip(indexed_names("eta0", N_DOF), (float(x) for x in eta0), strict=True))
     values.update(zip(indexed_names("nu0", N_DOF), (float(x) for x in nu0), strict=True))
@@ -184,7 +230,7 @@ def _system_xml(scenario: Scenario, plant_values, controller_values) -> ET.Eleme
             item = ET.SubElement(initial, _q("InitialValue"), {"variable": variable})
             ET.SubElement(item, _q(kind), {"value": text})
     connections = ET.SubElement(root, _q("Connections"))
-    for c in system_connections():
+    for c in system_connections(scenario.n_thrusters):
         conn = ET.SubElement(connections, _q("VariableConnection"))
         ET.SubElement(conn, _q("Variable"), {"simulator": c.source, "name": c.output})
         ET.SubElement(conn, _q("Variable"), {"simulator": c.target, "name": c.input})
@@ -205,7 +251,8 @@ def export_system(
     The directory receives the FMI 2.0 plant FMU, the controller FMU (exported
     for the scenario unless given), ``OspSystemStructure.xml`` (simulators with
     the scenario's parameters as initial values, the control period as base and
-    simulator step, the eight-plus-twenty connections of the loop), ``faults.json``
+    simulator step, the ``12 + 2 n`` connections of the loop for the vehicle's ``n``
+    thrusters: 28 for ODIN), ``faults.json``
     (a libcosim scenario with the fault events, ``end`` = the scenario's duration)
     and ``scenario.json`` (the resolved scenario). libcosim steps the system as
     a Jacobi master: the command computed from the sample at ``t_k`` drives the
@@ -218,9 +265,11 @@ def export_system(
     out_dir : Path
         Created if missing; the files above are replaced.
     plant_fmu : Path, optional
-        An FMI 2.0 plant FMU; :func:`co_sim.fmu.build.ensure_fmu` by default.
+        An FMI 2.0 plant FMU with the vehicle's thruster count; the scenario's
+        vehicle's (:func:`co_sim.fmu.build.scenario_fmu`) by default.
     controller_fmu : Path, optional
-        A controller FMU from :func:`export_controller_fmu`; exported when omitted.
+        A controller FMU from :func:`export_controller_fmu` for the scenario's
+        vehicle; exported when omitted.
 
     Returns
     -------
@@ -231,11 +280,12 @@ def export_system(
     if out_dir.exists() and not out_dir.is_dir():
         msg = f"system directory {str(out_dir)!r} exists and is not a directory"
         raise OspError(msg)
-    out_dir.mkdir(parents=True, exist_ok=True)
     if plant_fmu is None:
-        from co_sim.fmu.build import ensure_fmu
+        from co_sim.fmu.build import scenario_fmu
 
-        plant_fmu = ensure_fmu(2)
+        plant_fmu = scenario_fmu(scenario, 2)
+    _check_plant_fmu(f"system of scenario {scenario.name!r}", Path(plant_fmu), scenario)
+    out_dir.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(plant_fmu, out_dir / PLANT_FILE)
     target = out_dir / CONTROLLER_FILE
     if controller_fmu is None:
@@ -351,8 +401,9 @@ def check_system(desc: SystemDescription, scenario: Scenario) -> dict[str, Any]:
     ------
     OspError
         Naming each missing simulator or connection, a step size that is not the
-        scenario's control period, an invalid controller parameter, or parameters
-        that are not the scenario's (the log would then misdescribe the run).
+        scenario's control period, a plant or controller FMU of another thruster
+        count, an invalid controller parameter, or parameters that are not the
+        scenario's (the log would then misdescribe the run).
     """
     where = str(desc.path)
     for name in (PLANT_NAME, CONTROLLER_NAME):
@@ -366,7 +417,7 @@ def check_system(desc: SystemDescription, scenario: Scenario) -> dict[str, Any]:
             msg = f"{where}: {name} step {step!r} s is not the control period {h!r} s"
             raise OspError(msg)
     present = set(desc.connections)
-    missing = [str(c) for c in system_connections() if c not in present]
+    missing = [str(c) for c in system_connections(scenario.n_thrusters) if c not in present]
     if missing:
         msg = (
             f"{where} lacks {len(missing)} connection(s) of the control loop: "
@@ -386,10 +437,21 @@ def check_system(desc: SystemDescription, scenario: Scenario) -> dict[str, Any]:
             f"exported by this package ({exc})"
         )
         raise OspError(msg) from None
+    expected = controller_parameters(scenario, 1)
+    exported_for = thruster_count(defaults["parameters"])
+    if set(defaults["parameters"]) != set(expected):
+        msg = (
+            f"{where}: controller FMU {str(controller_fmu)!r} was exported for "
+            + ("ODIN's model" if exported_for is None else f"a vehicle of {exported_for} thrusters")
+            + f", not {scenario.vehicle_name}'s ({scenario.n_thrusters} thrusters); export the "
+            "system again for this scenario"
+        )
+        raise OspError(msg)
+    _check_plant_fmu(where, desc.sources[PLANT_NAME], scenario)
     values = dict(defaults["parameters"])
     values.update(desc.initial_values.get(CONTROLLER_NAME, {}))
     block_scenario(values)
-    _check_same(where, CONTROLLER_NAME, values, controller_parameters(scenario, 1), scenario)
+    _check_same(where, CONTROLLER_NAME, values, expected, scenario)
     plant_values = desc.initial_values.get(PLANT_NAME, {})
     _check_same(where, PLANT_NAME, plant_values, plant_initial_values(scenario), scenario)
     return values
