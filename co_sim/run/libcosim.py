@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -26,14 +28,12 @@ from co_sim.run.context import RunContext
 from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER
 from co_sim.run.result import RunResult, run_record
 from co_sim.scenario.spec import Scenario
-from ftc_component.parameters import N_DOF, N_THRUSTERS
+from ftc_component.parameters import N_DOF
 
 __all__ = [
     "COMMAND_DELAY_STEPS",
-    "CONTROLLER_REALS",
-    "CONTROLLER_INTEGERS",
-    "PLANT_REALS",
-    "PLANT_INTEGERS",
+    "ReadBlocks",
+    "read_blocks",
     "load_libcosim",
     "last_error",
     "variable_references",
@@ -54,25 +54,48 @@ _PLANT_FMI_VERSION = 2
 
 _LOG_LEVEL_SET = False
 
-# The controller FMU's outputs read after each step, in this order.
-CONTROLLER_REALS = (
-    ("eta", N_DOF),
-    ("nu", N_DOF),
-    ("thrust_cmd", N_THRUSTERS),
-    ("psi", N_THRUSTERS),
-    ("unallocated", N_DOF),
-    ("eta_meas", N_DOF),
-    ("nu_meas", N_DOF),
-    ("current_meas", N_THRUSTERS),
-    ("x_d", N_DOF),
-    ("x_d_dot", N_DOF),
-    ("x_d_ddot", N_DOF),
-    ("fdi_detected_at", N_THRUSTERS),
-    ("sample_time", 1),
-)
-CONTROLLER_INTEGERS = (("held_dofs", N_DOF), ("fdi_mode", N_THRUSTERS))
-PLANT_REALS = (("thrust", N_THRUSTERS), ("current", N_THRUSTERS))
-PLANT_INTEGERS = (("fault", N_THRUSTERS),)
+@dataclass(frozen=True)
+class ReadBlocks:
+    """What a master reads after each step, ``(base, count)`` blocks in this order.
+
+    Attributes
+    ----------
+    controller_reals, controller_integers : tuple of (str, int)
+        The controller FMU's inputs (the sampled true state) and outputs.
+    plant_reals, plant_integers : tuple of (str, int)
+        The plant FMU's delivered thrust and current, and its fault inputs.
+    """
+
+    controller_reals: tuple[tuple[str, int], ...]
+    controller_integers: tuple[tuple[str, int], ...]
+    plant_reals: tuple[tuple[str, int], ...]
+    plant_integers: tuple[tuple[str, int], ...]
+
+
+@functools.cache
+def read_blocks(n_thrusters: int) -> ReadBlocks:
+    """The :class:`ReadBlocks` of a vehicle with ``n_thrusters`` (ODIN: 8)."""
+    n = int(n_thrusters)
+    return ReadBlocks(
+        controller_reals=(
+            ("eta", N_DOF),
+            ("nu", N_DOF),
+            ("thrust_cmd", n),
+            ("psi", n),
+            ("unallocated", N_DOF),
+            ("eta_meas", N_DOF),
+            ("nu_meas", N_DOF),
+            ("current_meas", n),
+            ("x_d", N_DOF),
+            ("x_d_dot", N_DOF),
+            ("x_d_ddot", N_DOF),
+            ("fdi_detected_at", n),
+            ("sample_time", 1),
+        ),
+        controller_integers=(("held_dofs", N_DOF), ("fdi_mode", n)),
+        plant_reals=(("thrust", n), ("current", n)),
+        plant_integers=(("fault", n),),
+    )
 
 
 def load_libcosim():
@@ -174,7 +197,9 @@ def record_step(
 
     ``c``/``ci_vals`` are the controller's real/integer outputs and ``p`` the
     plant's, split by block (:func:`split_blocks`); ``fault`` the plant's fault
-    inputs. A declared fault goes to ``detected_at`` and the log's FDI events.
+    inputs; ``rec`` the run's step records (the run context's layout for the
+    vehicle's ``n`` thrusters). A declared fault goes to ``detected_at`` (one
+    entry per thruster) and the log's FDI events.
     Returns ``"plant_error: ..."`` when the sample time or the plant's faults do
     not match the scenario (nothing is recorded then), else None.
     """
@@ -184,7 +209,7 @@ def record_step(
             f"time {c['sample_time'][0]!r} s (expected {t!r}), plant faults "
             f"{fault.tolist()} (expected {schedule.fault.tolist()})"
         )
-    for i in range(N_THRUSTERS):
+    for i in range(len(detected_at)):
         declared = c["fdi_detected_at"][i]
         if detected_at[i] is None and declared >= 0.0:
             detected_at[i] = float(declared)
@@ -222,7 +247,9 @@ def simulate_libcosim(
     every variable it logs through a last-value observer: the controller's inputs
     (the true state it sampled at ``t_k``) and diagnostics, the plant's delivered
     thrust, current and fault inputs. The arrays, log and summary have the layout
-    of :func:`co_sim.run.master.simulate`; the coupling is libcosim's (see
+    of :func:`co_sim.run.master.simulate` for the scenario's vehicle (its ``n``
+    thrusters: the run context's step layout, ``n`` detection times, the
+    Foxglove scene from its file); the coupling is libcosim's (see
     :data:`COMMAND_DELAY_STEPS`), which :func:`co_sim.run.master.simulate` reproduces with
     ``command_delay_steps=1``.
 
@@ -272,11 +299,12 @@ def simulate_libcosim(
         execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)
         ci = execution.slave_index_from_instance_name(CONTROLLER_NAME)
         pi = execution.slave_index_from_instance_name(PLANT_NAME)
-        c_real = variable_references(execution, ci, CONTROLLER_REALS)
-        c_int = variable_references(execution, ci, CONTROLLER_INTEGERS)
+        blocks = read_blocks(scenario.n_thrusters)
+        c_real = variable_references(execution, ci, blocks.controller_reals)
+        c_int = variable_references(execution, ci, blocks.controller_integers)
         c_bool = variable_references(execution, ci, (("saturated", 1),))
-        p_real = variable_references(execution, pi, PLANT_REALS)
-        p_int = variable_references(execution, pi, PLANT_INTEGERS)
+        p_real = variable_references(execution, pi, blocks.plant_reals)
+        p_int = variable_references(execution, pi, blocks.plant_integers)
         run = RunContext(
             scenario,
             record,
@@ -315,10 +343,12 @@ def simulate_libcosim(
                 else:
                     status = f"plant_error: libcosim: {reason}"
                 break
-            c = split_blocks(observer.last_real_values(ci, c_real), CONTROLLER_REALS)
-            ci_vals = split_blocks(observer.last_integer_values(ci, c_int), CONTROLLER_INTEGERS)
+            c = split_blocks(observer.last_real_values(ci, c_real), blocks.controller_reals)
+            ci_vals = split_blocks(
+                observer.last_integer_values(ci, c_int), blocks.controller_integers
+            )
             saturated = bool(observer.last_boolean_values(ci, c_bool)[0])
-            p = split_blocks(observer.last_real_values(pi, p_real), PLANT_REALS)
+            p = split_blocks(observer.last_real_values(pi, p_real), blocks.plant_reals)
             fault = np.asarray(observer.last_integer_values(pi, p_int), dtype=np.int64)
             problem = record_step(
                 rec, k, t, c, ci_vals, p, fault, saturated, schedule, detected_at, log,

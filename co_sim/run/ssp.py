@@ -16,7 +16,6 @@ import numpy as np
 
 from co_sim.fmu.variables import indexed_names
 from co_sim.hashing import file_sha256
-from co_sim.log import RunLogWriter, hull_radius, new_step_records
 from co_sim.osp.controller_fmu import recent_messages
 from co_sim.osp.errors import MissingExtraError, OspError, require_extra
 from co_sim.osp.ssp import (
@@ -29,13 +28,12 @@ from co_sim.osp.ssp import (
 )
 from co_sim.osp.ssp_read import CheckedParameterSet, check_ssp, read_ssp
 from co_sim.osp.system import CONTROLLER_NAME, PLANT_NAME
+from co_sim.run.context import RunContext
 from co_sim.run.libcosim import (
-    CONTROLLER_INTEGERS,
-    CONTROLLER_REALS,
-    PLANT_INTEGERS,
-    PLANT_REALS,
+    ReadBlocks,
     last_error,
     load_libcosim,
+    read_blocks,
     record_step,
     restore_sys_path,
     split_blocks,
@@ -45,13 +43,13 @@ from co_sim.run.names import (
     DEFAULT_SSP_MASTER,
     ECOS_MASTER,
     FMPY_MASTER,
+    FMU_PLANT,
     LIBCOSIM_MASTER,
     SSP_MASTERS,
 )
-from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
-from co_sim.scenario.build import FaultSchedule
+from co_sim.run.result import RunResult, run_record
 from co_sim.scenario.spec import Scenario
-from ftc_component.parameters import N_DOF, N_THRUSTERS
+from ftc_component.parameters import N_DOF
 
 __all__ = [
     "SSP_MASTERS",
@@ -68,14 +66,20 @@ TBB_LIBRARY = "libtbb.so.12"
 the ``tbb`` wheel installs it into ``lib`` under ``sys.prefix`` (or the user base), where
 :func:`load_ecos` finds it."""
 
-_BLOCKS = (
-    (CONTROLLER_NAME, "Real", CONTROLLER_REALS),
-    (CONTROLLER_NAME, "Integer", CONTROLLER_INTEGERS),
-    (CONTROLLER_NAME, "Boolean", (("saturated", 1),)),
-    (PLANT_NAME, "Real", PLANT_REALS),
-    (PLANT_NAME, "Integer", PLANT_INTEGERS),
-)
-"""What each step reads, in the order :meth:`_Stepper.read` returns it."""
+_PLANT_FMI_VERSION = 2
+"""A package's plant FMU is the FMI 2.0 one (the version every SSP master here runs)."""
+
+
+def _step_reads(blocks: ReadBlocks) -> tuple[tuple[str, str, tuple], ...]:
+    """What each step reads, ``(component, type, blocks)`` in the order
+    :meth:`_Stepper.read` returns it."""
+    return (
+        (CONTROLLER_NAME, "Real", blocks.controller_reals),
+        (CONTROLLER_NAME, "Integer", blocks.controller_integers),
+        (CONTROLLER_NAME, "Boolean", (("saturated", 1),)),
+        (PLANT_NAME, "Real", blocks.plant_reals),
+        (PLANT_NAME, "Integer", blocks.plant_integers),
+    )
 
 
 def _names(blocks) -> list[str]:
@@ -95,7 +99,7 @@ class _Stepper:
         raise NotImplementedError
 
     def read(self) -> list[list]:
-        """The values of :data:`_BLOCKS` after the step, one list per block."""
+        """The values of :func:`_step_reads` after the step, one list per block."""
         raise NotImplementedError
 
     def close(self) -> None:
@@ -114,7 +118,7 @@ class _LibcosimStepper(_Stepper):
 
     master = LIBCOSIM_MASTER
 
-    def __init__(self, checked: CheckedParameterSet, unpacked: Path):
+    def __init__(self, checked: CheckedParameterSet, unpacked: Path, blocks: ReadBlocks):
         CosimExecution, CosimManipulator, CosimObserver = load_libcosim()
         variant = checked.variant
         ssd = unpacked / variant.file
@@ -143,9 +147,9 @@ class _LibcosimStepper(_Stepper):
             "Integer": self.observer.last_integer_values,
             "Boolean": self.observer.last_boolean_values,
         }
-        for component, kind, blocks in _BLOCKS:
+        for component, kind, wanted in _step_reads(blocks):
             i = index[component]
-            self._reads.append((getters[kind], i, variable_references(execution, i, blocks)))
+            self._reads.append((getters[kind], i, variable_references(execution, i, wanted)))
 
     def step(self, k: int, t: float) -> str | None:
         if self.execution.step():
@@ -209,7 +213,7 @@ class _EcosStepper(_Stepper):
 
     master = ECOS_MASTER
 
-    def __init__(self, checked: CheckedParameterSet, unpacked: Path):
+    def __init__(self, checked: CheckedParameterSet, unpacked: Path, blocks: ReadBlocks):
         ecospy = load_ecos()
         variant = checked.variant
         view = unpacked.parent / f"ecos-{variant.parameter_set}"
@@ -229,11 +233,11 @@ class _EcosStepper(_Stepper):
             )
             raise OspError(msg)
         self._ids = [
-            (kind, [f"{component}::{name}" for name in _names(blocks)])
-            for component, kind, blocks in _BLOCKS
+            (kind, [f"{component}::{name}" for name in _names(wanted)])
+            for component, kind, wanted in _step_reads(blocks)
         ]
         held = [f"{CONTROLLER_NAME}::{n}" for n in _names(_ECOS_HELD_CONTROLLER)]
-        held += [f"{PLANT_NAME}::{n}" for n in _names(PLANT_REALS)]
+        held += [f"{PLANT_NAME}::{n}" for n in _names(blocks.plant_reals)]
         self._held_ids = frozenset(held)
         self._held: dict[str, float] = {}
         sim = self.sim
@@ -276,7 +280,7 @@ class _FmpyStepper(_Stepper):
 
     master = FMPY_MASTER
 
-    def __init__(self, checked: CheckedParameterSet, unpacked: Path):
+    def __init__(self, checked: CheckedParameterSet, unpacked: Path, blocks: ReadBlocks):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
         from fmpy.ssp.ssd import find_components, get_connections, read_ssd, read_ssv
@@ -328,9 +332,9 @@ class _FmpyStepper(_Stepper):
         for event in variant.fault_events:
             self._events.setdefault(round(event.time / self.h), []).append(event)
         self._reads = []
-        for component, kind, blocks in _BLOCKS:
+        for component, kind, wanted in _step_reads(blocks):
             variables = self._variables[component]
-            refs = [variables[n].valueReference for n in _names(blocks)]
+            refs = [variables[n].valueReference for n in _names(wanted)]
             self._reads.append((component, kind, refs))
 
     def _set(self, component: str, name: str, kind: str, value) -> None:
@@ -399,7 +403,7 @@ class _FmpyStepper(_Stepper):
 
 
 _ECOS_HELD_CONTROLLER = (("eta", N_DOF), ("nu", N_DOF))
-"""The controller's inputs among :data:`CONTROLLER_REALS`: sampled before Ecos's step."""
+"""The controller's inputs among ``ReadBlocks.controller_reals``: sampled before Ecos's step."""
 
 _STEPPERS = {
     LIBCOSIM_MASTER: _LibcosimStepper,
@@ -489,9 +493,9 @@ def _run(
     scenario = checked.scenario
     h = scenario.control_period_s
     n_steps = scenario.steps
-    schedule = FaultSchedule(scenario)
+    blocks = read_blocks(scenario.n_thrusters)
     plant_sha = file_sha256(unpacked / PLANT_SOURCE)
-    record = run_record(scenario, "fmu", 2, plant_sha)
+    record = run_record(scenario, FMU_PLANT, _PLANT_FMI_VERSION, plant_sha)
     extra = {
         "master": master,
         "ssp_parameter_set": checked.variant.parameter_set,
@@ -503,20 +507,27 @@ def _run(
     recent_messages(CONTROLLER_NAME)  # forget messages of an earlier instance
     stepper: _Stepper | None = None
     try:
-        stepper = _STEPPERS[master](checked, unpacked)
-        log = RunLogWriter(log_path, record, scenario.period_ns).open() if log_path else None
+        stepper = _STEPPERS[master](checked, unpacked, blocks)
+        run = RunContext(
+            scenario,
+            record,
+            log_path,
+            plant=FMU_PLANT,
+            fmi_version=_PLANT_FMI_VERSION,
+            fmu_sha256=plant_sha,
+            command_delay_steps=COMMAND_DELAY_STEPS,
+        )
     except BaseException:
         if stepper is not None:
             stepper.close()
         restore_sys_path(saved_path)
         raise
-    rec = new_step_records(n_steps)
-    vehicle = scenario.vehicle_description()
-    thruster_xyz, hull = np.array(vehicle.positions), hull_radius(vehicle)
-    detected_at: list[float | None] = [None] * N_THRUSTERS
+    run.summary_extra.update(extra)
+    schedule, log, rec, detected_at = run.schedule, run.log, run.records, run.detected_at
+    thruster_xyz, hull_radius = run.thruster_xyz, run.hull_radius
     status = "completed"
     done = 0
-    progress_every = max(1, n_steps // 100)
+    progress_every = run.progress_every
     wall_start = time.perf_counter()
     try:
         for k in range(n_steps):
@@ -526,15 +537,15 @@ def _run(
                 break
             changed = schedule.apply(k)
             if log is not None and (changed or k == 0):
-                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull)
+                log.write_scene(k, schedule.fault, schedule.efficiency, thruster_xyz, hull_radius)
             failed = stepper.step(k, t)
             if failed is not None:
                 status = failed
                 break
             c_real, c_int, c_bool, p_real, p_int = stepper.read()
-            c = split_blocks(c_real, CONTROLLER_REALS)
-            ci_vals = split_blocks(c_int, CONTROLLER_INTEGERS)
-            p = split_blocks(p_real, PLANT_REALS)
+            c = split_blocks(c_real, blocks.controller_reals)
+            ci_vals = split_blocks(c_int, blocks.controller_integers)
+            p = split_blocks(p_real, blocks.plant_reals)
             fault = np.asarray(p_int, dtype=np.int64)
             problem = record_step(
                 rec, k, t, c, ci_vals, p, fault, bool(c_bool[0]), schedule, detected_at, log, master
@@ -552,25 +563,6 @@ def _run(
     finally:
         stepper.close()
         restore_sys_path(saved_path)
-        arrays = step_arrays(rec[:done])
-        stats = summarize_errors(scenario, arrays, done)
-        if log is not None:
-            log.close(
-                {"status": status, "steps": done, **stats, "fault_detected_at_s": detected_at}
-            )
         wall = time.perf_counter() - wall_start
-    summary = run_summary(
-        scenario,
-        done=done,
-        plant="fmu",
-        fmi_version=2,
-        fmu_sha256=plant_sha,
-        stats=stats,
-        schedule=schedule,
-        detected_at=detected_at,
-        wall=wall,
-        status=status,
-        command_delay_steps=COMMAND_DELAY_STEPS,
-    )
-    summary.update(extra)
-    return RunResult(status=status, steps=done, wall_time_s=wall, arrays=arrays, summary=summary)
+        wall += run.finish(status, done)
+    return run.result(status, done, wall)
