@@ -1,4 +1,8 @@
-"""``ftc-cosim export-controller``: the control block as an FMI 2.0 Co-Simulation FMU."""
+"""``ftc-cosim export-controller``: the control block as an FMI 2.0 Co-Simulation FMU.
+
+The FMU is the scenario's vehicle's (``--vehicle`` overrides it): one ``current``,
+``fault``, ``thrust_cmd``, ``psi``, ... entry per thruster, its model the vehicle's.
+"""
 
 from __future__ import annotations
 
@@ -53,6 +57,9 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = resolve_scenario(args.scenario, args)
     path = export_controller_fmu(args.output, scenario, command_delay_steps=args.command_delay)
-    print(f"controller FMU for scenario {scenario.name!r}: {path}")
+    print(
+        f"controller FMU for scenario {scenario.name!r} ({scenario.vehicle_name}, "
+        f"{scenario.n_thrusters} thrusters): {path}"
+    )
     print(f"  at run time {RUNTIME_NOTE}")
     return 0

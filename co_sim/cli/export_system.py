@@ -91,7 +91,10 @@ def _export_osp(scenarios, args: argparse.Namespace) -> int:
         )
         raise UsageError(msg)
     system = export_system(scenario, args.out)
-    print(f"OSP system for scenario {scenario.name!r} in {system.directory}")
+    print(
+        f"OSP system for scenario {scenario.name!r} ({scenario.vehicle_name}, "
+        f"{scenario.n_thrusters} thrusters) in {system.directory}"
+    )
     for path in (system.system_file, system.faults_file, system.plant_fmu, system.controller_fmu):
         print(f"  {path.name}")
     print(
