@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import xml.etree.ElementTree as ET
 import zipfile
@@ -66,6 +67,9 @@ SCENARIO_FILE = "scenario.json"
 PLANT_FILE = "odin_plant.fmu"
 CONTROLLER_FILE = "odin_ftc_controller.fmu"
 
+_THRUST_CMD = re.compile(r"thrust_cmd\[(\d+)\]")
+"""A plant FMU's thrust command input; its largest index is the thruster count."""
+
 
 @dataclass(frozen=True)
 class Connection:
@@ -101,9 +105,10 @@ def system_connections(n_thrusters: int = N_THRUSTERS) -> list[Connection]:
 
 
 def plant_thruster_count(fmu: Path) -> int | None:
-    """The number of ``thrust_cmd[i]`` inputs of a plant FMU; None if it cannot be read.
+    """The largest ``i`` of a plant FMU's ``thrust_cmd[i]``; None if it cannot be read.
 
-    An unreadable FMU is left for libcosim to refuse, with its own message.
+    An unreadable FMU is left for libcosim to refuse with its own message, as is
+    one that lacks some ``thrust_cmd[i]`` below the largest.
     """
     try:
         with zipfile.ZipFile(fmu) as z:
@@ -113,7 +118,8 @@ def plant_thruster_count(fmu: Path) -> int | None:
     variables = root.find("ModelVariables")  # FMI 2.0 ScalarVariable, FMI 3.0 Float64, ...
     if variables is None:
         return None
-    return sum(1 for v in variables if v.get("name", "").startswith("thrust_cmd["))
+    found = (_THRUST_CMD.fullmatch(v.get("name", "")) for v in variables)
+    return max((int(m.group(1)) for m in found if m), default=None)
 
 
 def _check_plant_fmu(where: str, fmu: Path, scenario: Scenario) -> None:
