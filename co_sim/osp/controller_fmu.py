@@ -87,6 +87,7 @@ _PARAMETER_DOCS = {
     "controller.zeta": "damping ratio per axis: Kv = 2 zeta wn",
     "controller.thrust_limit_N": "saturation-aware allocators' limit (N); 0: model.thrust_max",
     "controller.fault_belief": "oracle (Psi from the fault inputs) or detector (from currents)",
+    "controller.ki": "integral gain per axis x..yaw (1/s^3); all 0: the paper's law",
     "trajectory.kind": "circle or hold",
     "trajectory.diameter_m": "circle diameter (m)",
     "trajectory.period_s": "circle period (s)",
