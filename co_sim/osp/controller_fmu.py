@@ -88,6 +88,7 @@ _PARAMETER_DOCS = {
     "controller.thrust_limit_N": "saturation-aware allocators' limit (N); 0: model.thrust_max",
     "controller.fault_belief": "oracle (Psi from the fault inputs) or detector (from currents)",
     "controller.ki": "integral gain per axis x..yaw (1/s^3); all 0: the paper's law",
+    "controller.anti_windup": "stop integrating after a saturated step (false: for comparison)",
     "trajectory.kind": "circle or hold",
     "trajectory.diameter_m": "circle diameter (m)",
     "trajectory.period_s": "circle period (s)",
