@@ -276,11 +276,13 @@ def test_a_system_with_another_vehicles_fmu_is_refused(fmu_cache, plant_fmu2, tm
         check_system(read_system(odin.system_file), builtin_scenario("bluerov2_case1"))
 
 
-def test_an_ssp_package_holds_one_vehicle(tmp_path):
+def test_an_ssp_package_holds_one_vehicle_and_its_fmu(plant_fmu2, tmp_path):
     scenarios = [builtin_scenario("case1"), builtin_scenario("bluerov2_case1")]
     with pytest.raises(SspError, match=r"run different vehicles: .*one package per vehicle"):
         export_ssp(scenarios, tmp_path / "mixed.ssp")
-    assert not (tmp_path / "mixed.ssp").exists()
+    with pytest.raises(OspError, match=r"has 8 thrusters but hexa has 6"):
+        export_ssp([_hexa()], tmp_path / "hexa.ssp", plant_fmu=plant_fmu2)
+    assert not any(tmp_path.iterdir())
 
 
 # --- libcosim for the BlueROV2 and the hexa, against the native master ------------------------

@@ -28,6 +28,7 @@ from co_sim.osp.system import (
     CONTROLLER_NAME,
     PLANT_FILE,
     PLANT_NAME,
+    check_plant_fmu,
     fault_events,
     fault_scenario,
     plant_initial_values,
@@ -663,6 +664,8 @@ def export_ssp(
     SspError
         For an unusable name or output path, scenarios of different vehicles, a
         scenario parameter the FMUs lack, or XML that fails the schema.
+    OspError
+        When the plant FMU's thruster count is not the vehicle's.
     """
     output = Path(output)
     if output.suffix != SSP_SUFFIX:
@@ -677,6 +680,7 @@ def export_ssp(
         from co_sim.fmu.build import scenario_fmu
 
         plant_fmu = scenario_fmu(scenarios[0], 2)
+    check_plant_fmu(f"SSP package {str(output)!r}", Path(plant_fmu), scenarios[0])
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="odin-ssp-") as tmp:
         if controller_fmu is None:

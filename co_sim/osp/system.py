@@ -42,6 +42,7 @@ __all__ = [
     "SystemDescription",
     "system_connections",
     "plant_thruster_count",
+    "check_plant_fmu",
     "plant_initial_values",
     "fault_events",
     "export_system",
@@ -122,7 +123,14 @@ def plant_thruster_count(fmu: Path) -> int | None:
     return max((int(m.group(1)) for m in found if m), default=None)
 
 
-def _check_plant_fmu(where: str, fmu: Path, scenario: Scenario) -> None:
+def check_plant_fmu(where: str, fmu: Path, scenario: Scenario) -> None:
+    """Refuse a plant FMU whose thruster count is not the scenario's vehicle's.
+
+    Raises
+    ------
+    OspError
+        Naming ``where``, the FMU and both counts.
+    """
     count = plant_thruster_count(fmu)
     if count is not None and count != scenario.n_thrusters:
         msg = (
@@ -281,6 +289,12 @@ def export_system(
     -------
     OspSystem
         The written files.
+
+    Raises
+    ------
+    OspError
+        When ``out_dir`` is not a directory, or the plant FMU's thruster count is
+        not the vehicle's.
     """
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
@@ -290,7 +304,7 @@ def export_system(
         from co_sim.fmu.build import scenario_fmu
 
         plant_fmu = scenario_fmu(scenario, 2)
-    _check_plant_fmu(f"system of scenario {scenario.name!r}", Path(plant_fmu), scenario)
+    check_plant_fmu(f"system of scenario {scenario.name!r}", Path(plant_fmu), scenario)
     out_dir.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(plant_fmu, out_dir / PLANT_FILE)
     target = out_dir / CONTROLLER_FILE
@@ -453,7 +467,7 @@ def check_system(desc: SystemDescription, scenario: Scenario) -> dict[str, Any]:
             "system again for this scenario"
         )
         raise OspError(msg)
-    _check_plant_fmu(where, desc.sources[PLANT_NAME], scenario)
+    check_plant_fmu(where, desc.sources[PLANT_NAME], scenario)
     values = dict(defaults["parameters"])
     values.update(desc.initial_values.get(CONTROLLER_NAME, {}))
     block_scenario(values)
