@@ -161,3 +161,19 @@ def test_a_version_1_log_reads_with_no_current(tmp_path):
     assert log.run["log_format_version"] == 1
     assert log.n_steps == 3
     assert_array_equal(log.steps["current_ned"], np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "case2_current", "--master", "libcosim"],
+        ["export-system", "--scenario", "case2_current"],
+        ["export-system", "--format", "ssp", "case2_current", "-o"],
+    ],
+)
+def test_the_osp_side_refuses_a_current_it_would_drop(argv, tmp_path, capsys):
+    target = tmp_path / ("system.ssp" if argv[-1] == "-o" else "out")
+    argv = [*argv, str(target)] if argv[-1] == "-o" else [*argv, "--out", str(target)]
+    assert main(argv) == 2
+    assert "has an ocean current, which OSP systems and SSP packages" in capsys.readouterr().err
+    assert not target.exists()

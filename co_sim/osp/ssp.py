@@ -28,6 +28,7 @@ from co_sim.osp.system import (
     CONTROLLER_NAME,
     PLANT_FILE,
     PLANT_NAME,
+    check_no_current,
     check_plant_fmu,
     fault_events,
     fault_scenario,
@@ -676,6 +677,8 @@ def export_ssp(
         raise SspError(msg)
     names = _check_names(scenarios)
     _check_one_vehicle(scenarios)
+    for scenario in scenarios:
+        check_no_current(scenario)
     if plant_fmu is None:
         from co_sim.fmu.build import scenario_fmu
 

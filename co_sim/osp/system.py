@@ -29,6 +29,7 @@ from ftc_component.parameters import FAULT_MODES, N_DOF, N_THRUSTERS
 
 __all__ = [
     "OSP_NAMESPACE",
+    "check_no_current",
     "PLANT_NAME",
     "CONTROLLER_NAME",
     "SYSTEM_FILE",
@@ -253,6 +254,25 @@ def _system_xml(scenario: Scenario, plant_values, controller_values) -> ET.Eleme
     return tree
 
 
+def check_no_current(scenario: Scenario) -> None:
+    """Refuse a scenario with an ocean current: OSP systems and SSP packages carry none yet.
+
+    The plant FMU has the ``current_ned`` inputs, but the exported systems do not
+    drive them, so such a run would go without the current, silently. The native
+    master runs it (``ftc-cosim run`` without ``--master``).
+
+    Raises
+    ------
+    OspError
+    """
+    if not scenario.current.is_zero:
+        msg = (
+            f"scenario {scenario.name!r} has an ocean current, which OSP systems and SSP "
+            "packages do not carry yet: run it with the native master"
+        )
+        raise OspError(msg)
+
+
 def export_system(
     scenario: Scenario,
     out_dir: Path,
@@ -296,6 +316,7 @@ def export_system(
         When ``out_dir`` is not a directory, or the plant FMU's thruster count is
         not the vehicle's.
     """
+    check_no_current(scenario)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         msg = f"system directory {str(out_dir)!r} exists and is not a directory"
