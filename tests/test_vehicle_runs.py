@@ -10,6 +10,7 @@ import pytest
 from mcap.reader import make_reader
 from numpy.testing import assert_allclose
 
+from co_sim.campaign.plan import plan_campaign
 from co_sim.cli import main
 from co_sim.errors import ScenarioError
 from co_sim.fmu.build import scenario_fmu
@@ -19,6 +20,7 @@ from co_sim.log.schemas import SCENE_TOPIC
 from co_sim.run.master import simulate
 from co_sim.scenario.spec import builtin_scenario, load_scenario, scenario_from_dict
 from co_sim.scenario.vehicle_file import VEHICLE_DIR, load_vehicle
+from ftc_component.vehicle import TASK_WITHOUT_ROLL_PITCH, tolerable_fault_sets
 
 HEXA = Path(__file__).parent / "data" / "vehicles" / "hexa.toml"
 """The third vehicle: 6 thrusters, rank 5, asymmetric limits, deadbands."""
@@ -180,3 +182,37 @@ def test_a_six_thruster_rank_five_vehicle_runs_and_holds_what_it_can(tmp_path, f
     lower = -load_vehicle(HEXA).max_reverse
     upper = load_vehicle(HEXA).max_forward
     assert np.all((log.steps["thrust"] >= lower - 1e-12) & (log.steps["thrust"] <= upper + 1e-12))
+
+
+# --- campaigns on a vehicle ---------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("scenario", "declared"),
+    [
+        # the BlueROV2 is not passively upright: the rule keeps x, y, z and yaw only where
+        # all six axes can be held, its 6-DOF-tolerable sets
+        ("bluerov2_case2", tolerable_fault_sets(load_vehicle("bluerov2_heavy"), 3)),
+        # ODIN drops roll and pitch: every set that keeps x, y, z and yaw (58 of 92)
+        ("case2", tolerable_fault_sets(load_vehicle("odin"), 3, TASK_WITHOUT_ROLL_PITCH)),
+    ],
+)
+def test_a_campaign_plan_states_what_the_rule_declares_holdable(scenario, declared, tmp_path):
+    plan = plan_campaign(builtin_scenario(scenario), max_faults=3, fmu_path=tmp_path / "p.fmu")
+    best = [t for t in plan.tasks if t["method"] == "best"]
+    assert len(best) == 92
+    holdable = {tuple(t["faults"]) for t in best if t["declared_holdable"]}
+    assert holdable == set(declared)
+    assert len(holdable) == {"bluerov2_case2": 24, "case2": 58}[scenario]
+    assert all("declared_holdable" not in t for t in plan.tasks if t["method"] == "paper")
+
+
+@pytest.mark.slow
+def test_a_bluerov_campaign_confirms_the_rule_on_single_faults(tmp_path, fmu_cache, capsys):
+    out = tmp_path / "campaign"
+    argv = ["campaign", "--vehicle", "bluerov2_heavy", "--scenario", "bluerov2_case2",
+            "--max-faults", "1", "--out", str(out), "--no-figure", "--workers", "2"]  # fmt: skip
+    assert main(argv) == 0
+    totals = json.loads((out / "campaign.json").read_text())["totals"]
+    assert totals["paper"]["survived"] == totals["best"]["survived"] == 8
+    assert totals["best"]["declared_holdable"] == 8
+    assert totals["best"]["declared_holdable_failed"] == []
+    assert "declared holdable by the degradation rule: 8 runs, 0 failed" in capsys.readouterr().out

@@ -365,8 +365,15 @@ def plan_campaign(
                     {
                         "key": row_key(faults, method, seed),
                         "faults": list(faults),
-                        "declared_held": declared[faults],
-                        "declared_holdable": _holds_survival_axes(declared[faults]),
+                        # what the rule declares, for the methods that apply it
+                        **(
+                            {
+                                "declared_held": declared[faults],
+                                "declared_holdable": _holds_survival_axes(declared[faults]),
+                            }
+                            if METHODS[method].degrade
+                            else {}
+                        ),
                         "method": method,
                         "seed": seed,
                         "fault_time_s": float(fault_time_s),

@@ -198,6 +198,8 @@ def _csv_value(column: str, row: Mapping[str, Any]) -> str:
     if column in ("held_dofs", "false_alarms"):
         return " ".join(str(x) for x in value)
     if column == "declared_held":
+        if "declared_holdable" not in row or row.get("declared_holdable") is None:
+            return ""  # a method without degradation: the rule declares nothing for it
         return "none" if value is None else " ".join(str(x) for x in value)
     if column == "detected_at_s":
         if value is None:

@@ -143,7 +143,7 @@ def _task_fields(task: Mapping[str, Any]) -> dict[str, Any]:
         "method": task["method"],
         "seed": int(task["seed"]),
         "declared_held": task.get("declared_held"),
-        "declared_holdable": bool(task.get("declared_holdable")),
+        "declared_holdable": task.get("declared_holdable"),  # None: the method does not degrade
     }
 
 

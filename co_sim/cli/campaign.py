@@ -150,6 +150,8 @@ def _report(result: CampaignResult, out_dir: Path) -> None:
         )
         print(f"  {method}: survived {total['survived']}/{total['runs']} ({counts})")
         failed = total.get("declared_holdable_failed", [])
+        if not total.get("declared_holdable"):
+            continue  # a method without degradation
         print(
             f"    declared holdable by the degradation rule: {total['declared_holdable']} runs, "
             f"{len(failed)} failed" + (f" ({', '.join(failed)})" if failed else "")
