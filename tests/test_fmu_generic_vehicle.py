@@ -130,3 +130,14 @@ def test_the_thruster_count_is_a_parameter_of_the_rendering(tmp_path: Path) -> N
         str(path), stop_time=0.5, start_values={"thrust_cmd[1]": 10.0}, output=["eta[1]"]
     )
     assert result["eta[1]"][-1] > 0.0
+
+
+def test_each_vehicle_has_its_own_instantiation_token(bluerov_fmu: Path) -> None:
+    vehicle = load_vehicle(VEHICLE)
+    md = fmpy.read_model_description(str(bluerov_fmu))
+    token = md.guid if md.fmiVersion == "2.0" else md.instantiationToken
+    assert token == fv.instantiation_token(vehicle) != fv.INSTANTIATION_TOKEN
+    assert fv.instantiation_token(load_vehicle(VEHICLE)) == token  # the same vehicle, the same
+    lighter = dataclasses.replace(vehicle, m=vehicle.m + 0.1)
+    assert fv.instantiation_token(lighter) != token
+    assert fv.instantiation_token(load_vehicle("odin")) == fv.INSTANTIATION_TOKEN

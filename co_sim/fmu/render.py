@@ -5,10 +5,10 @@ from __future__ import annotations
 from xml.sax.saxutils import quoteattr
 
 from co_sim.fmu.variables import (
-    INSTANTIATION_TOKEN,
     MODEL_IDENTIFIER,
     VR_TIME,
     Variable,
+    instantiation_token,
     layout,
     parameter_blocks,
     variable_table,
@@ -83,7 +83,7 @@ def _type_attrs(var: Variable, version: int) -> list[tuple[str, object]]:
     return pairs
 
 
-def _head(version: int, vehicle_name: str, n: int) -> list[str]:
+def _head(version: int, vehicle_name: str, n: int, token_value: str) -> list[str]:
     description = (
         f"{vehicle_name} plant: Fossen's 6-DOF model with {n} thrusters: saturation, lag, "
         "deadband, partial loss, fault modes, motor currents and an ocean current"
@@ -94,7 +94,7 @@ def _head(version: int, vehicle_name: str, n: int) -> list[str]:
         '<?xml version="1.0" encoding="UTF-8"?>',
         f"<!-- {_GENERATED_NOTE} -->",
         f'<fmiModelDescription fmiVersion="{version}.0" modelName="{MODEL_IDENTIFIER}" '
-        f'{token}="{INSTANTIATION_TOKEN}" description={quoteattr(description)} '
+        f'{token}="{token_value}" description={quoteattr(description)} '
         'version="0.2.0" generationTool="odin-ftc-cosim (co_sim.fmu.render)" '
         f'variableNamingConvention="structured"{extra}>',
     ]
@@ -190,7 +190,7 @@ def render_model_description(vehicle, version: int) -> str:
     outputs = [v.vr for v in table if v.causality == "output"]
     derivatives = [v.vr for v in table if v.derivative is not None]
     unknowns = outputs + [v.vr for v in table if v.causality == "local"]
-    lines = _head(version, vehicle.name, vehicle.n_thrusters)
+    lines = _head(version, vehicle.name, vehicle.n_thrusters, instantiation_token(vehicle))
     lines += _interfaces(version) + _definitions() + ["  <ModelVariables>"]
     if version == 2:
         index_of = {v.vr: i for i, v in enumerate(table, start=1)}
@@ -260,7 +260,7 @@ def render_config_header(vehicle) -> str:
         "",
         f"#define MODEL_IDENTIFIER {MODEL_IDENTIFIER}",
         f'#define MODEL_IDENTIFIER_STRING "{MODEL_IDENTIFIER}"',
-        f'#define INSTANTIATION_TOKEN "{INSTANTIATION_TOKEN}"',
+        f'#define INSTANTIATION_TOKEN "{instantiation_token(vehicle)}"',
         "",
         "/* Sizes */",
         "#define ODIN_N_DOF 6",

@@ -16,6 +16,8 @@ The module-level constants describe ODIN's eight thrusters; the table of any
 
 from __future__ import annotations
 
+import json
+import uuid
 from dataclasses import dataclass
 
 from ftc_component.parameters import N_DOF, N_THRUSTERS
@@ -23,6 +25,7 @@ from ftc_component.parameters import N_DOF, N_THRUSTERS
 __all__ = [
     "MODEL_IDENTIFIER",
     "INSTANTIATION_TOKEN",
+    "instantiation_token",
     "N_STATES",
     "VR_TIME",
     "ParameterBlock",
@@ -68,6 +71,23 @@ MODEL_IDENTIFIER = "odin"
 """The FMU's model identifier (shared library ``odin.so``)."""
 
 INSTANTIATION_TOKEN = "{04b272b9-28bb-4aae-b2b9-f133cdaeffb3}"
+
+_TOKEN_NAMESPACE = uuid.UUID("04b272b9-28bb-4aae-b2b9-f133cdaeffb3")
+"""The namespace of the tokens of other vehicles' FMUs (ODIN's token)."""
+
+
+def instantiation_token(vehicle) -> str:
+    """The plant FMU's instantiation token for ``vehicle``: :data:`INSTANTIATION_TOKEN`
+    for ODIN's built-in vehicle, else a name-based UUID (``uuid5``) of the vehicle's
+    whole description, so that two vehicles' FMUs never accept each other's
+    model description and the same vehicle always builds the same token."""
+    from co_sim.scenario.vehicle_file import load_vehicle
+
+    description = vehicle.as_dict()
+    if description == load_vehicle("odin").as_dict():
+        return INSTANTIATION_TOKEN
+    text = json.dumps(description, sort_keys=True, separators=(",", ":"))
+    return "{" + str(uuid.uuid5(_TOKEN_NAMESPACE, text)) + "}"
 """The FMI 2.0 ``guid`` and FMI 3.0 ``instantiationToken``."""
 
 VR_TIME = 0
