@@ -117,3 +117,56 @@ def test_the_mask_leaves_every_other_byte_counted(fmu_env, tmp_path):
     data[len(data) // 2] ^= 0x01
     log.write_bytes(bytes(data))
     assert masked_log_digest(log) != before
+
+
+# --- zero current: the step content as before currents ---------------------------------
+STEP_CONTENT_RECORDED_AT = "d37f968"
+"""The commit the step-content digests come from: main before ocean currents and the
+integral term (issue 15), with the generic C model; log format 1."""
+
+STEP_CONTENT_FIELDS = (
+    "t", "eta_true", "nu_true", "eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot",
+    "thrust_cmd", "thrust", "current", "current_meas", "psi", "unallocated", "fault",
+    "held_dofs", "saturated",
+)  # fmt: skip
+"""Every step field of log format 1: all but ``current_ned``, which format 2 added."""
+
+STEP_CONTENT_DIGESTS = {
+    "case1": "dfa1084b3b4599ede55a305789559e40e723fcd1947b85598e94f0363dda2751",
+    "case2": "ea6bea1d17db0d22067d47f0c52c23221adb4632d7f2ce1b347f67a13dfcf469",
+}
+"""SHA-256 over each field's name and its values (little-endian float64 or int64), in
+:data:`STEP_CONTENT_FIELDS` order; the same for FMI 2 and FMI 3."""
+
+
+def step_content_digest(arrays) -> str:
+    digest = hashlib.sha256()
+    for name in STEP_CONTENT_FIELDS:
+        values = np.ascontiguousarray(arrays[name])
+        values = values.astype("<f8") if values.dtype.kind == "f" else values.astype("<i8")
+        digest.update(name.encode())
+        digest.update(values.tobytes())
+    return digest.hexdigest()
+
+
+@pytest.mark.parametrize("case", sorted(STEP_CONTENT_DIGESTS))
+@pytest.mark.parametrize("plant_fmu", [2, 3], indirect=True)
+def test_without_a_current_every_step_is_as_before_currents_bit_for_bit(plant_fmu, case):
+    from co_sim.run.master import simulate
+    from co_sim.scenario.spec import builtin_scenario
+
+    scenario = builtin_scenario(case)
+    assert scenario.current.is_zero and not any(scenario.controller.ki)
+    arrays = simulate(scenario, fmu_path=plant_fmu).arrays
+    assert not np.any(arrays["current_ned"])
+    assert step_content_digest(arrays) == STEP_CONTENT_DIGESTS[case]
+
+
+def test_the_step_content_digest_sees_one_ulp():
+    from co_sim.run.master import simulate
+    from co_sim.scenario.spec import builtin_scenario
+
+    arrays = simulate(builtin_scenario("case1"), plant="python", fmu_path=None).arrays
+    before = step_content_digest(arrays)
+    arrays["thrust"][1234, 5] = np.nextafter(arrays["thrust"][1234, 5], np.inf)
+    assert step_content_digest(arrays) != before
