@@ -284,3 +284,17 @@ def test_check_refuses_a_missing_file(tmp_path, monkeypatch, capsys):
 def test_load_vehicle_raises_a_scenario_error():
     with pytest.raises(VehicleError, match=r"^vehicle 'no_such_vehicle' is neither a built-in"):
         load_vehicle("no_such_vehicle")
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "roll", "held"),
+    [
+        ("bluerov2_heavy", "roll: (roll) not passively upright", "(24 of 92)"),
+        ("odin", "roll: (roll) passively upright", "(58 of 92)"),
+    ],
+)
+def test_vehicle_show_says_what_degradation_may_leave_free(vehicle, roll, held, capsys):
+    assert main(["vehicle", "show", vehicle]) == 0
+    out = capsys.readouterr().out
+    assert roll in out
+    assert "degradation rule holds x, y, z, yaw: 8 of 8 singles" in out and held in out

@@ -17,6 +17,8 @@ from ftc_component.vehicle import (
     VehicleModel,
     configuration_rank,
     count_fault_sets,
+    count_holdable_fault_sets,
+    passive_stability,
 )
 
 __all__ = ["configure", "run", "DEFAULT_MAX_FAULTS"]
@@ -119,7 +121,17 @@ def _show(vehicle: Vehicle, max_faults: int) -> list[str]:
             ", ".join(AXIS_NAMES[a] for a in TASK_WITHOUT_ROLL_PITCH) + " (roll, pitch dropped)",
             count_fault_sets(vehicle, k, TASK_WITHOUT_ROLL_PITCH),
         ),
+        "passive stability of the axes degradation may leave free (at rest, level):",
     ]
+    for axis in (3, 4):  # roll, pitch
+        verdict = passive_stability(vehicle, (axis,))
+        lines.append(f"  {AXIS_NAMES[axis]}: {verdict.reason}")
+    lines.append(
+        _fault_counts_line(
+            "degradation rule holds x, y, z, yaw",
+            count_holdable_fault_sets(vehicle, k, TASK_WITHOUT_ROLL_PITCH),
+        )
+    )
     return lines
 
 
