@@ -3,9 +3,10 @@
 One module per topic, as python-control splits ``statesp``, ``margins`` and
 ``freqplot``:
 
-- :mod:`.error_dynamics`: Eq. 13 per axis (poles, frequency, damping, step response);
+- :mod:`.error_dynamics`: Eq. 13 per axis (poles, frequency, damping, step response),
+  third order with the integral term of SPEC sec. 9;
 - :mod:`.sampled`: the loop under a zero-order hold, largest stable control period
-  with and without one step of delay;
+  with and without one step of delay (with the controller's rectangle-rule integral);
 - :mod:`.margins`: gain, phase and delay margins, and the loop's frequency response
   as numbers (drawing it is ``co_sim.analysis.figures``' job);
 - :mod:`.plant`: the plant analysed, ODIN's parameters or any vehicle, behind one
@@ -40,15 +41,19 @@ from .linearization import (
     linearize,
     linearize_python_plant,
     linearize_task_space_law,
+    task_space_acceleration_gain,
 )
 from .margins import loop_frequency_responses, loop_margins, loop_transfer
 from .model_error import (
     DEFAULT_MODEL_FACTOR_CAP,
+    axis_polynomial_roots,
+    axis_polynomial_stable,
     critical_model_factor,
     critical_model_factor_closed_form,
     critical_model_factor_coupled,
     decoupled_axis_terms,
     first_unstable_factor,
+    integral_axes,
     model_error_axis_coefficients,
     model_error_axis_poles,
     model_error_closed_loop,
@@ -92,6 +97,7 @@ __all__ = [
     "linearize",
     "linearize_python_plant",
     "linearize_task_space_law",
+    "task_space_acceleration_gain",
     "model_error_closed_loop",
     "model_error_eigenvalues",
     "model_error_axis_coefficients",
@@ -101,6 +107,9 @@ __all__ = [
     "critical_model_factor_closed_form",
     "decoupled_axis_terms",
     "first_unstable_factor",
+    "integral_axes",
+    "axis_polynomial_roots",
+    "axis_polynomial_stable",
     "validate_model_factor_cap",
     "PlantDescription",
     "plant_description",

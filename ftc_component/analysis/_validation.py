@@ -10,7 +10,15 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..parameters import N_DOF
 
-__all__ = ["as_axis_vector", "validate_gains", "validate_positive", "validate_delay"]
+__all__ = [
+    "as_axis_vector",
+    "validate_gains",
+    "validate_integral_gains",
+    "validate_routh",
+    "validate_nonnegative",
+    "validate_positive",
+    "validate_delay",
+]
 
 
 def as_axis_vector(value: Any, name: str) -> np.ndarray:
@@ -40,6 +48,71 @@ def as_axis_vector(value: Any, name: str) -> np.ndarray:
 def validate_gains(kp: Any, kv: Any) -> tuple[np.ndarray, np.ndarray]:
     """``Kp`` (1/s^2) and ``Kv`` (1/s) as 6 positive floats each (see :func:`as_axis_vector`)."""
     return as_axis_vector(kp, "Kp"), as_axis_vector(kv, "Kv")
+
+
+def validate_integral_gains(ki: Any) -> np.ndarray:
+    """``Ki`` (1/s^3) as 6 finite floats >= 0; zeros (the paper's law) when None.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``ki`` is not numeric, not of 6 values (or one), or not finite and >= 0.
+    """
+    if ki is None:
+        return np.zeros(N_DOF)
+    try:
+        arr = np.asarray(ki, dtype=float)
+    except (TypeError, ValueError):
+        msg = f"Ki must be 6 numbers (one per task axis) or one number, got {ki!r}"
+        raise ConfigurationError(msg) from None
+    if arr.shape == ():
+        arr = np.full(N_DOF, float(arr))
+    if arr.shape != (N_DOF,):
+        msg = f"Ki must hold {N_DOF} values (one per task axis), got shape {arr.shape}"
+        raise ConfigurationError(msg)
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+        msg = f"Ki must be finite and >= 0 on every axis, got {arr.tolist()}"
+        raise ConfigurationError(msg)
+    return arr
+
+
+def validate_routh(kp: np.ndarray, kv: np.ndarray, ki: np.ndarray) -> None:
+    """Refuse integral gains that leave ``s^3 + Kv s^2 + Kp s + Ki`` unstable.
+
+    With ``Kp, Kv > 0`` and ``Ki >= 0`` Routh's test asks ``Ki < Kp Kv`` on every
+    axis (``Ki = 0`` always passes).
+
+    Raises
+    ------
+    ConfigurationError
+        Naming the axes (0..5) where ``Ki >= Kp Kv``.
+    """
+    bad = np.flatnonzero(ki >= kp * kv)
+    if bad.size:
+        msg = (
+            f"Ki must be below Kp Kv on every axis (Routh's test on s^3 + Kv s^2 + Kp s + Ki), "
+            f"got Ki = {ki[bad].tolist()} >= Kp Kv = {(kp * kv)[bad].tolist()} on axes "
+            f"{bad.tolist()}: the continuous loop is unstable"
+        )
+        raise ConfigurationError(msg)
+
+
+def validate_nonnegative(value: Any, name: str, unit: str) -> float:
+    """``value`` as a finite float >= 0; strings are refused even when they hold a number.
+
+    Raises
+    ------
+    ConfigurationError
+        Naming ``name`` and ``unit`` (e.g. ``"(1/s^3)"``) in its message.
+    """
+    try:
+        number = math.nan if isinstance(value, (str, bytes)) else float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and number >= 0.0):
+        msg = f"{name} must be a finite number >= 0 {unit}, got {value!r}"
+        raise ConfigurationError(msg)
+    return number
 
 
 def validate_positive(value: Any, name: str, unit: str) -> float:

@@ -1,4 +1,4 @@
-"""Ideal error dynamics of each task axis (Eq. 13): poles, frequency, damping, step response."""
+"""Ideal error dynamics of each task axis (Eq. 13, and third order with the integral term)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,19 @@ import control
 import numpy as np
 
 from ..parameters import AXIS_NAMES, N_DOF
-from ._validation import validate_gains
+from ._validation import validate_gains, validate_integral_gains
 
 __all__ = ["error_dynamics", "error_poles", "natural_frequency_damping", "step_response_info"]
 
 
-def error_dynamics(kp: Any, kv: Any) -> list[control.StateSpace]:
+def _axis_loop(axis: str, kp: float, kv: float, ki: float) -> control.StateSpace:
+    if ki == 0.0:
+        return control.ss([[0.0, 1.0], [-kp, -kv]], [[0.0], [kp]], [[1.0, 0.0]], [[0.0]], name=axis)
+    a = [[0.0, 1.0, 0.0], [-kp, -kv, ki], [-1.0, 0.0, 0.0]]
+    return control.ss(a, [[0.0], [kp], [1.0]], [[1.0, 0.0, 0.0]], [[0.0]], name=axis)
+
+
+def error_dynamics(kp: Any, kv: Any, ki: Any = None) -> list[control.StateSpace]:
     """Ideal closed loop of each task axis under Eq. 12 with an exact model.
 
     Each system has the state ``[x, x_dot]`` of one axis, the set-point ``x_d``
@@ -24,32 +31,47 @@ def error_dynamics(kp: Any, kv: Any) -> list[control.StateSpace]:
     ``e = x_d - x``; a unit step of the input is a unit set-point change, so
     :func:`control.step_info` gives the error's rise and settling times.
 
+    An axis with ``Ki > 0`` has the integral ``z = int(x_d - x) dt`` as a third
+    state (SPEC sec. 9): ``x_ddot = Kp (x_d - x) - Kv x_dot + Ki z``,
+    ``A = [[0, 1, 0], [-Kp, -Kv, Ki], [-1, 0, 0]]``, ``B = [0, Kp, 1]^T``,
+    ``C = [1, 0, 0]``, whose characteristic polynomial is
+    ``s^3 + Kv s^2 + Kp s + Ki`` (unit DC gain: no steady error).
+
     Parameters
     ----------
     kp, kv : array_like
         Proportional (1/s^2) and derivative (1/s) gains, 6 values or one scalar.
+    ki : array_like, optional
+        Integral gains (1/s^3, >= 0), 6 values or one scalar; 0 (the paper's
+        law) by default.
 
     Returns
     -------
     list of control.StateSpace
-        One continuous-time SISO system per axis of :data:`AXIS_NAMES`.
+        One continuous-time SISO system per axis of :data:`AXIS_NAMES`, of
+        order 2, or 3 where ``Ki > 0``.
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
     return [
-        control.ss([[0.0, 1.0], [-p, -v]], [[0.0], [p]], [[1.0, 0.0]], [[0.0]], name=axis)
-        for axis, p, v in zip(AXIS_NAMES, kp, kv, strict=True)
+        _axis_loop(axis, float(p), float(v), float(i))
+        for axis, p, v, i in zip(AXIS_NAMES, kp, kv, ki, strict=True)
     ]
 
 
-def error_poles(kp: Any, kv: Any) -> np.ndarray:
-    """Poles (1/s) of Eq. 13 per axis, the roots of ``s^2 + Kv s + Kp``.
+def error_poles(kp: Any, kv: Any, ki: Any = None) -> np.ndarray | list[np.ndarray]:
+    """Poles (1/s) of each axis's error dynamics: the roots of ``s^2 + Kv s + Kp``,
+    or of ``s^3 + Kv s^2 + Kp s + Ki`` where ``Ki > 0``.
 
     Returns
     -------
-    ndarray of complex, shape (6, 2)
-        Per axis, sorted by real part then imaginary part.
+    ndarray of complex, shape (6, 2) or (6, 3); or list of 6 ndarrays
+        Per axis, sorted by real part then imaginary part: an array when every
+        axis has the same order (no integral anywhere, or on every axis), else
+        a list (2 poles where ``Ki = 0``, 3 where ``Ki > 0``).
     """
-    return np.array([np.sort_complex(sys.poles()) for sys in error_dynamics(kp, kv)])
+    poles = [np.sort_complex(sys.poles()) for sys in error_dynamics(kp, kv, ki)]
+    return np.array(poles) if len({p.size for p in poles}) == 1 else poles
 
 
 def natural_frequency_damping(kp: Any, kv: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -73,8 +95,13 @@ def natural_frequency_damping(kp: Any, kv: Any) -> tuple[np.ndarray, np.ndarray]
     return wn, zeta
 
 
-def step_response_info(kp: Any, kv: Any) -> list[dict[str, float]]:
+def step_response_info(kp: Any, kv: Any, ki: Any = None) -> list[dict[str, float]]:
     """Set-point step response of each axis, from :func:`control.step_info`.
+
+    Parameters
+    ----------
+    kp, kv, ki : array_like
+        As in :func:`error_dynamics`.
 
     Returns
     -------
@@ -83,7 +110,7 @@ def step_response_info(kp: Any, kv: Any) -> list[dict[str, float]]:
         ``overshoot_percent``, ``peak_time_s``.
     """
     out = []
-    for sys in error_dynamics(kp, kv):
+    for sys in error_dynamics(kp, kv, ki):
         info = control.step_info(sys)
         out.append(
             {

@@ -33,6 +33,7 @@ __all__ = [
     "linearize",
     "linearize_python_plant",
     "linearize_task_space_law",
+    "task_space_acceleration_gain",
 ]
 
 DEFAULT_OPERATING_POINT = (0.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2.0)
@@ -350,3 +351,29 @@ def linearize_task_space_law(
     # controller's measurement y, and the "input" is the set-point.
     gain_y, gain_r = linearize(law, y0, eta0, step)
     return thrust0, gain_y, gain_r
+
+
+def task_space_acceleration_gain(model: OdinModel | VehicleModel, eta0: Any = None) -> np.ndarray:
+    """``dF / da`` of Eq. 12 (``Psi = I``, S = I): how the thrust follows the bracket.
+
+    Eq. 12 is linear in the commanded task acceleration ``a`` (the bracket
+    ``x_ddot_d + Kv e_dot + Kp e``, and the integral term's ``Ki int(e)`` inside
+    it, SPEC sec. 9): ``F = mu^T (mu mu^T)^-1 (a - beta)`` with ``mu = B(eta0)
+    M^-1 E`` of the controller's ``model``, which does not depend on the
+    velocity. So the gain is exact: ``mu^T (mu mu^T)^-1``.
+
+    Parameters
+    ----------
+    model : OdinModel or VehicleModel
+        The controller's model of the vehicle, n thrusters.
+    eta0 : array_like, shape (6,), optional
+        Pose (NED m, rad); :data:`DEFAULT_OPERATING_POINT` by default.
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+        N per (m/s^2, rad/s^2) of each task axis.
+    """
+    eta0 = checked_operating_point(eta0)
+    mu = kinematics_matrix(eta0) @ model.mass_inv @ model.thruster_config
+    return mu.T @ np.linalg.inv(mu @ mu.T)

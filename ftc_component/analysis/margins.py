@@ -12,8 +12,14 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..parameters import AXIS_NAMES, N_DOF
-from ._blocks import double_integrator, pd_gain, unit_delay
-from ._validation import validate_delay, validate_gains, validate_positive
+from ._blocks import double_integrator, pid_gain, unit_delay
+from ._validation import (
+    validate_delay,
+    validate_gains,
+    validate_integral_gains,
+    validate_nonnegative,
+    validate_positive,
+)
 
 __all__ = ["loop_transfer", "loop_margins", "loop_frequency_responses"]
 
@@ -22,7 +28,7 @@ _MARGIN_GRID_POINTS = 500
 
 
 def loop_transfer(
-    kp: float, kv: float, period: float | None = None, delay_steps: int = 0
+    kp: float, kv: float, period: float | None = None, delay_steps: int = 0, ki: float = 0.0
 ) -> control.StateSpace:
     """Loop transfer of one axis broken at the plant input.
 
@@ -30,7 +36,10 @@ def loop_transfer(
     ``K = [Kp, Kv]``, in the negative-feedback convention of
     :func:`control.stability_margins`: ``L(s) = (Kp + Kv s) / s^2``
     continuous, or its zero-order-hold discretisation at ``period`` followed
-    by ``delay_steps`` samples of delay.
+    by ``delay_steps`` samples of delay. With ``ki > 0`` the law has its
+    integral term, ``L(s) = (Kv s^2 + Kp s + Ki) / s^3`` continuous, and
+    sampled the rectangle rule the controller implements (``Ki h q / (q - 1)``
+    on the error, see :func:`~.sampled.sampled_closed_loop`).
 
     Parameters
     ----------
@@ -40,19 +49,22 @@ def loop_transfer(
         Control period (s); None for the continuous-time loop.
     delay_steps : int, optional
         Steps of delay (discrete loop only).
+    ki : float, optional
+        Integral gain (1/s^3, >= 0); 0 by default.
     """
     kp = validate_positive(kp, "Kp", "(1/s^2)")
     kv = validate_positive(kv, "Kv", "(1/s)")
+    ki = validate_nonnegative(ki, "Ki", "(1/s^3)")
     delay_steps = validate_delay(delay_steps)
     plant = double_integrator()
     if period is None:
         if delay_steps:
             msg = "delay_steps needs a control period (the delay is whole samples)"
             raise ConfigurationError(msg)
-        return control.series(plant, pd_gain(kp, kv, None))
+        return control.series(plant, pid_gain(kp, kv, ki, None))
     period = validate_positive(period, "control period", "(s)")
     plant_d = control.c2d(plant, period, method="zoh")
-    return control.series(plant_d, pd_gain(kp, kv, period), unit_delay(delay_steps, period))
+    return control.series(plant_d, pid_gain(kp, kv, ki, period), unit_delay(delay_steps, period))
 
 
 def _finite_or_inf(value: Any) -> float:
@@ -83,19 +95,55 @@ def _discrete_response_data(
     return np.abs(response), np.degrees(np.unwrap(np.angle(response))), omega
 
 
+def _lower_gain_margin(sysdata: Any, epsw: float) -> tuple[float, float]:
+    """The largest gain margin below 1 and its frequency (0 and NaN when there is none).
+
+    With an integral term the phase starts at -270 deg and crosses -180 deg at a
+    low frequency where ``|L| > 1``: the loop stays stable only while its gain
+    does not fall below that crossing's ``1 / |L|`` (a conditionally stable loop).
+    """
+    with np.errstate(all="ignore"):
+        gms, _, _, w180, _, _ = control.stability_margins(sysdata, returnall=True, epsw=epsw)
+    gms = np.asarray(gms, dtype=float)
+    w180 = np.asarray(w180, dtype=float)
+    below = gms < 1.0
+    if not np.any(below):
+        return 0.0, math.nan
+    i = int(np.argmax(np.where(below, gms, -np.inf)))
+    return float(gms[i]), float(w180[i])
+
+
+def _upper_gain_margin(sysdata: Any, epsw: float) -> tuple[float, float]:
+    """The least gain margin above 1 and its frequency (inf and NaN when there is none)."""
+    with np.errstate(all="ignore"):
+        gms, _, _, w180, _, _ = control.stability_margins(sysdata, returnall=True, epsw=epsw)
+    gms = np.asarray(gms, dtype=float)
+    w180 = np.asarray(w180, dtype=float)
+    above = gms >= 1.0
+    if not np.any(above):
+        return math.inf, math.nan
+    i = int(np.argmin(np.where(above, gms, np.inf)))
+    return _finite_or_inf(gms[i]), float(w180[i])
+
+
 @functools.lru_cache(maxsize=1024)
-def _axis_margins(kp: float, kv: float, period: float | None, delay_steps: int) -> dict:
-    loop = loop_transfer(kp, kv, period, delay_steps)
+def _axis_margins(
+    kp: float, kv: float, period: float | None, delay_steps: int, ki: float = 0.0
+) -> dict:
+    loop = loop_transfer(kp, kv, period, delay_steps, ki)
     # For a discrete loop the 'poly' method is ill-conditioned at the double
     # integrator's double pole z = 1 once h sqrt(Kp) is small (spurious
     # crossings, or a UserWarning and a coarse fallback): stability_margins
     # gets the loop's exact frequency response on a dense grid instead.
     discrete = loop.isdtime(strict=True)
     sysdata = _discrete_response_data(loop, kp) if discrete else loop
+    epsw = _DC_ASYMPTOTE_FRACTION * math.sqrt(kp)
     with np.errstate(all="ignore"):
-        gm, pm, sm, wpc, wgc, _ = control.stability_margins(
-            sysdata, epsw=_DC_ASYMPTOTE_FRACTION * math.sqrt(kp)
-        )
+        gm, pm, sm, wpc, wgc, _ = control.stability_margins(sysdata, epsw=epsw)
+    if ki > 0.0:
+        # stability_margins returns the crossing whose margin is nearest 1 in
+        # log terms, which may be the integral's low crossing: keep the two apart.
+        gm, wpc = _upper_gain_margin(sysdata, epsw)
     gm = _finite_or_inf(gm) if gm is not None else math.inf
     wpc = float(wpc) if wpc is not None and math.isfinite(float(wpc)) else math.nan
     if discrete:
@@ -116,7 +164,7 @@ def _axis_margins(kp: float, kv: float, period: float | None, delay_steps: int) 
     pm = float(pm)
     wgc = float(wgc)
     delay_margin = math.radians(pm) / wgc if wgc > 0.0 and math.isfinite(pm) else math.nan
-    return {
+    margins = {
         "gain_margin": gm,
         "gain_margin_db": 20.0 * math.log10(gm) if math.isfinite(gm) else math.inf,
         "phase_margin_deg": pm,
@@ -125,10 +173,16 @@ def _axis_margins(kp: float, kv: float, period: float | None, delay_steps: int) 
         "stability_margin": float(sm),
         "delay_margin_s": delay_margin,
     }
+    if ki > 0.0:
+        lower, w_lower = _lower_gain_margin(sysdata, epsw)
+        margins["lower_gain_margin"] = lower
+        margins["lower_gain_margin_db"] = 20.0 * math.log10(lower) if lower > 0.0 else -math.inf
+        margins["lower_phase_crossover_rad_s"] = w_lower
+    return margins
 
 
 def loop_margins(
-    kp: Any, kv: Any, period: float | None = None, delay_steps: int = 0
+    kp: Any, kv: Any, period: float | None = None, delay_steps: int = 0, ki: Any = None
 ) -> list[dict[str, float]]:
     """Gain and phase margins of each axis's loop broken at the plant input.
 
@@ -143,26 +197,33 @@ def loop_margins(
         Gains (1/s^2, 1/s), 6 values or one scalar.
     period : float, optional
         Control period (s); None for the continuous loop, whose gain margin
-        is infinite.
+        is infinite without an integral term.
     delay_steps : int, optional
         Steps of delay in the discrete loop.
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
 
     Returns
     -------
     list of dict
-        Per axis: ``gain_margin`` (absolute, inf when none), ``gain_margin_db``,
-        ``phase_margin_deg``, ``crossover_rad_s`` (gain crossover, where the
-        phase margin is read), ``phase_crossover_rad_s`` (NaN when none),
-        ``stability_margin`` (least distance of the Nyquist curve to -1) and
-        ``delay_margin_s`` (phase margin / crossover).
+        Per axis: ``gain_margin`` (the factor by which the loop gain may rise,
+        absolute, inf when none), ``gain_margin_db``, ``phase_margin_deg``,
+        ``crossover_rad_s`` (gain crossover, where the phase margin is read),
+        ``phase_crossover_rad_s`` (NaN when none), ``stability_margin`` (least
+        distance of the Nyquist curve to -1) and ``delay_margin_s`` (phase
+        margin / crossover). An axis with ``Ki > 0`` also has
+        ``lower_gain_margin`` (the factor below 1 to which its loop gain may
+        fall: ``Ki / (Kp Kv)`` continuous, Routh's test), ``lower_gain_margin_db``
+        and ``lower_phase_crossover_rad_s`` (``sqrt(Ki / Kv)`` continuous).
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
     delay_steps = validate_delay(delay_steps)
     if period is not None:
         period = validate_positive(period, "control period", "(s)")
     return [
-        dict(_axis_margins(float(p), float(v), period, delay_steps))
-        for p, v in zip(kp, kv, strict=True)
+        dict(_axis_margins(float(p), float(v), period, delay_steps, float(i)))
+        for p, v, i in zip(kp, kv, ki, strict=True)
     ]
 
 
@@ -184,6 +245,7 @@ def loop_frequency_responses(
     delay_steps: int = 0,
     task_axes: Sequence[int] | None = None,
     omega: Any = None,
+    ki: Any = None,
 ) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
     """Frequency response of each axis's :func:`loop_transfer`, as numbers (for Bode, Nyquist).
 
@@ -204,6 +266,8 @@ def loop_frequency_responses(
         Frequencies (rad/s); by default 600 points, logarithmically spaced, from
         ``0.01 min(wn)`` to ``100 max(wn, Kv)`` (continuous) or to the Nyquist
         frequency ``pi / h`` (discrete).
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
 
     Returns
     -------
@@ -213,13 +277,14 @@ def loop_frequency_responses(
         Per selected axis, its name and ``L`` at each frequency (dimensionless).
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
     if period is not None:
         period = validate_positive(period, "control period", "(s)")
     w = _frequency_grid(kp, kv, period) if omega is None else np.asarray(omega, dtype=float)
     selected = range(N_DOF) if task_axes is None else task_axes
     curves = []
     for i in selected:
-        loop = loop_transfer(kp[i], kv[i], period, delay_steps)
+        loop = loop_transfer(kp[i], kv[i], period, delay_steps, ki[i])
         z = 1j * w if period is None else np.exp(1j * w * period)
         curves.append((AXIS_NAMES[i], _evaluate_siso(loop, z)))
     return w, curves

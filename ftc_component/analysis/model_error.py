@@ -15,7 +15,12 @@ from ..kinematics import kinematics_matrix
 from ..parameters import N_DOF, OdinParameters
 from ..vehicle import Vehicle
 from ..vehicle.model import added_mass_matrix, mass_matrix
-from ._validation import validate_gains, validate_positive
+from ._validation import (
+    validate_gains,
+    validate_integral_gains,
+    validate_positive,
+    validate_routh,
+)
 from .boundary import bisect_stability_boundary
 from .linearization import (
     DEFAULT_LINEARIZATION_STEP,
@@ -24,11 +29,15 @@ from .linearization import (
     linearize,
     linearize_python_plant,
     linearize_task_space_law,
+    task_space_acceleration_gain,
 )
 from .plant import PlantDescription, ideal_thrusters, plant_description, plant_model
 
 __all__ = [
     "DEFAULT_MODEL_FACTOR_CAP",
+    "integral_axes",
+    "axis_polynomial_stable",
+    "axis_polynomial_roots",
     "validate_model_factor_cap",
     "first_unstable_factor",
     "model_error_closed_loop",
@@ -49,6 +58,38 @@ _FACTOR_START = 1e-3  # first ``k - 1`` of the geometric scan for the critical f
 _FACTOR_SCAN_POINTS = 40
 
 
+def integral_axes(ki: Any) -> tuple[int, ...]:
+    """The task axes (0..5) with an integral term, ``Ki > 0``."""
+    return tuple(int(i) for i in np.flatnonzero(validate_integral_gains(ki) > 0.0))
+
+
+def _has_integral_row(coeff: np.ndarray) -> bool:
+    return coeff.size == 3 and coeff[2] != 0.0
+
+
+def axis_polynomial_roots(coefficients: Any) -> np.ndarray:
+    """Roots (1/s, sorted) of ``s^2 + a1 s + a0`` (``[a1, a0]``, or ``[a1, a0, 0]``)
+    or of ``s^3 + a1 s^2 + a0 s + c`` (``[a1, a0, c]``, ``c != 0``)."""
+    coeff = np.asarray(coefficients, dtype=float)
+    row = coeff if _has_integral_row(coeff) else coeff[:2]
+    return np.sort_complex(np.roots([1.0, *row]))
+
+
+def axis_polynomial_stable(coefficients: Any) -> bool:
+    """Whether ``s^2 + a1 s + a0`` (``[a1, a0]``) or ``s^3 + a1 s^2 + a0 s + c``
+    (``[a1, a0, c]``, ``c > 0``) has every root in the open left half-plane.
+
+    Routh's test: all coefficients > 0, and for the cubic ``a1 a0 > c``. A cubic
+    row with ``c = 0`` is an axis without an integral term in a set where some
+    axis has one: its quadratic is tested.
+    """
+    coeff = np.asarray(coefficients, dtype=float)
+    if _has_integral_row(coeff):
+        a1, a0, c = coeff
+        return bool(a1 > 0.0 and a0 > 0.0 and c > 0.0 and a1 * a0 > c)
+    return bool(np.all(coeff[:2] > 0.0))
+
+
 def model_error_closed_loop(
     kp: Any,
     kv: Any,
@@ -57,6 +98,7 @@ def model_error_closed_loop(
     eta0: Any = None,
     step: float = DEFAULT_LINEARIZATION_STEP,
     nu0: Any = None,
+    ki: Any = None,
 ) -> control.StateSpace:
     """Linearised closed loop of the true plant under Eq. 12 with a scaled model.
 
@@ -75,6 +117,11 @@ def model_error_closed_loop(
     Thrusters are ideal (no lag, no deadband: :func:`~.plant.ideal_thrusters`),
     as in the paper.
 
+    With ``Ki > 0`` on some axes, each such axis adds the state
+    ``z_i = int(x_d_i - eta_i) dt`` (SPEC sec. 9), fed into the bracket as
+    ``Ki_i z_i``, i.e. into the thrust by
+    :func:`~.linearization.task_space_acceleration_gain`.
+
     Parameters
     ----------
     kp, kv : array_like
@@ -90,14 +137,18 @@ def model_error_closed_loop(
         Relative central-difference step.
     nu0 : array_like, shape (6,), optional
         Body velocity (m/s, rad/s) of the operating point; at rest by default.
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
 
     Returns
     -------
     control.StateSpace
-        12 states ``[eta, nu]``, inputs: the set-point deviation (6, m and
+        12 states ``[eta, nu]``, then one integral per axis with ``Ki > 0``
+        (m s, rad s, in axis order); inputs: the set-point deviation (6, m and
         rad), outputs ``[eta, nu]``.
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
     k = validate_positive(hydro_scale, "hydro_scale", "")
     eta0 = checked_operating_point(eta0)
     velocity = checked_velocity(nu0)
@@ -105,8 +156,19 @@ def model_error_closed_loop(
     ctrl_model = plant_model(params, hydro_scale=k)
     thrust0, gain_y, gain_r = linearize_task_space_law(kp, kv, ctrl_model, eta0, step, nu0)
     plant = linearize_python_plant(eta0, velocity, thrust0, params, step)
-    closed = control.feedback(plant, control.ss([], [], [], gain_y), sign=1)
-    return control.series(control.ss([], [], [], gain_r), closed)
+    axes = integral_axes(ki)
+    if not axes:
+        closed = control.feedback(plant, control.ss([], [], [], gain_y), sign=1)
+        return control.series(control.ss([], [], [], gain_r), closed)
+    a, b, c = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
+    rows = list(axes)
+    gain_z = task_space_acceleration_gain(ctrl_model, eta0)[:, rows] * ki[rows]
+    select = np.eye(N_DOF)[rows]
+    m = len(rows)
+    a_cl = np.block([[a + b @ gain_y @ c, b @ gain_z], [-select @ c[:N_DOF], np.zeros((m, m))]])
+    b_cl = np.vstack([b @ gain_r, select])
+    c_cl = np.hstack([c, np.zeros((c.shape[0], m))])
+    return control.ss(a_cl, b_cl, c_cl, np.zeros((c.shape[0], N_DOF)))
 
 
 def model_error_eigenvalues(
@@ -116,43 +178,65 @@ def model_error_eigenvalues(
     params: PlantDescription | None = None,
     eta0: Any = None,
     nu0: Any = None,
+    ki: Any = None,
 ) -> np.ndarray:
     """Eigenvalues (1/s) of :func:`model_error_closed_loop` for each factor k.
 
     Returns
     -------
-    ndarray of complex, shape (len(factors), 12)
+    ndarray of complex, shape (len(factors), 12 + number of axes with Ki > 0)
         Each row sorted by real part (most stable first) then imaginary part.
     """
     factors = np.atleast_1d(np.asarray(factors, dtype=float))
 
     def poles(k: float) -> np.ndarray:
-        loop = model_error_closed_loop(kp, kv, k, params, eta0, nu0=nu0)
+        loop = model_error_closed_loop(kp, kv, k, params, eta0, nu0=nu0, ki=ki)
         return np.sort_complex(loop.poles())
 
     return np.array([poles(k) for k in factors])
 
 
-def _axis_blocks(a_cl: np.ndarray, eta0: np.ndarray, nu0: Any = None) -> np.ndarray:
-    """Per-axis 2x2 blocks of the closed loop in task coordinates ``[x - x0, x_dot]``.
+def _axis_blocks(
+    a_cl: np.ndarray, eta0: np.ndarray, nu0: Any = None, axes: tuple[int, ...] = ()
+) -> list[np.ndarray]:
+    """Per-axis blocks of the closed loop in task coordinates ``[x - x0, x_dot(, z)]``.
 
     ``x_dot = B(eta0) nu`` at rest, so ``T = blockdiag(I, B(eta0))`` maps
     ``[deta, dnu]`` to ``[dx, dx_dot]``; block i is rows and columns
     ``(i, 6 + i)`` of ``T A T^-1``. Moving at ``nu0``, ``T`` has
-    ``d(B(eta) nu0)/deta`` at ``eta0`` below its diagonal too.
+    ``d(B(eta) nu0)/deta`` at ``eta0`` below its diagonal too. An axis of
+    ``axes`` (those with an integral term, whose states follow the 12 in
+    that order) has its integral as a third row and column: a 3x3 block.
     """
-    t = np.eye(2 * N_DOF)
-    t[N_DOF:, N_DOF:] = kinematics_matrix(eta0)
+    t = np.eye(2 * N_DOF + len(axes))
+    t[N_DOF : 2 * N_DOF, N_DOF : 2 * N_DOF] = kinematics_matrix(eta0)
     if nu0 is not None:
         velocity = checked_velocity(nu0)
         rate, _ = linearize(lambda e, _u: kinematics_matrix(e) @ velocity, eta0, np.zeros(0))
-        t[N_DOF:, :N_DOF] = rate
-    a_task = t @ a_cl[: 2 * N_DOF, : 2 * N_DOF] @ np.linalg.inv(t)
-    blocks = np.empty((N_DOF, 2, 2))
+        t[N_DOF : 2 * N_DOF, :N_DOF] = rate
+    size = t.shape[0]
+    a_task = t @ a_cl[:size, :size] @ np.linalg.inv(t)
+    blocks = []
     for i in range(N_DOF):
         rows = [i, N_DOF + i]
-        blocks[i] = a_task[np.ix_(rows, rows)]
+        if i in axes:
+            rows.append(2 * N_DOF + axes.index(i))
+        blocks.append(a_task[np.ix_(rows, rows)])
     return blocks
+
+
+def _block_coefficients(block: np.ndarray, width: int) -> np.ndarray:
+    """``det(s I - block)`` as ``[a1, a0]`` (2x2) or ``[a1, a0, c]`` (3x3), padded to ``width``."""
+    if block.shape == (2, 2):
+        # block = [[0, 1], [-a0, -a1]]: trace = -a1, det = a0.
+        coeff = [-np.trace(block), np.linalg.det(block)]
+    else:
+        minors = sum(
+            block[i, i] * block[j, j] - block[i, j] * block[j, i]
+            for i, j in ((0, 1), (0, 2), (1, 2))
+        )
+        coeff = [-np.trace(block), minors, -np.linalg.det(block)]
+    return np.array(coeff + [0.0] * (width - len(coeff)))
 
 
 def model_error_axis_coefficients(
@@ -162,6 +246,7 @@ def model_error_axis_coefficients(
     params: PlantDescription | None = None,
     eta0: Any = None,
     nu0: Any = None,
+    ki: Any = None,
 ) -> np.ndarray:
     """Per-axis characteristic polynomial ``s^2 + a1 s + a0`` of the linearised loop.
 
@@ -169,24 +254,31 @@ def model_error_axis_coefficients(
     of each task axis in coordinates ``[x - x0, x_dot]`` (the cross-axis
     couplings, which for ODIN come from ``zG`` between sway and roll and between
     surge and pitch, are left out; :func:`critical_model_factor_coupled` keeps
-    them).
+    them). An axis with ``Ki > 0`` has the 3x3 block of ``[x - x0, x_dot, z]``
+    and the cubic ``s^3 + a1 s^2 + a0 s + c`` (``c`` the effective ``Ki``).
 
     Returns
     -------
-    ndarray, shape (6, 2)
-        ``[a1, a0]`` per axis: the effective ``Kv`` (1/s) and ``Kp`` (1/s^2).
+    ndarray, shape (6, 2), or (6, 3) when some axis has ``Ki > 0``
+        ``[a1, a0]`` per axis: the effective ``Kv`` (1/s) and ``Kp`` (1/s^2);
+        then ``c``, the effective ``Ki`` (1/s^3; 0 on an axis without one).
     """
     eta0 = checked_operating_point(eta0)
-    closed = model_error_closed_loop(kp, kv, hydro_scale, params, eta0, nu0=nu0)
-    blocks = _axis_blocks(np.asarray(closed.A), eta0, nu0)
-    # block = [[0, 1], [-a0, -a1]]: trace = -a1, det = a0.
-    return np.column_stack([-np.trace(blocks, axis1=1, axis2=2), np.linalg.det(blocks)])
+    axes = integral_axes(ki)
+    closed = model_error_closed_loop(kp, kv, hydro_scale, params, eta0, nu0=nu0, ki=ki)
+    blocks = _axis_blocks(np.asarray(closed.A), eta0, nu0, axes)
+    if not axes:
+        stacked = np.array(blocks)
+        # block = [[0, 1], [-a0, -a1]]: trace = -a1, det = a0.
+        return np.column_stack([-np.trace(stacked, axis1=1, axis2=2), np.linalg.det(stacked)])
+    return np.array([_block_coefficients(block, 3) for block in blocks])
 
 
 def _closed_form_coefficients(
-    kp: np.ndarray, kv: np.ndarray, k: float, params: OdinParameters
+    kp: np.ndarray, kv: np.ndarray, k: float, params: OdinParameters, ki: np.ndarray
 ) -> np.ndarray:
-    """``[a1, a0]`` per axis of ODIN's decoupled closed form (see the module's functions)."""
+    """``[a1, a0]`` per axis of ODIN's decoupled closed form (see the module's functions),
+    and ``c`` (the effective ``Ki``) as a third column when some axis has ``Ki > 0``."""
     mt = params.m + params.added_mass
     gain = (params.m + k * params.added_mass) / mt
     coeff = np.empty((N_DOF, 2))
@@ -194,7 +286,9 @@ def _closed_form_coefficients(
     coeff[:3, 1] = gain * kp[:3]
     coeff[3:, 0] = kv[3:] - (k - 1.0) * params.d2 / params.inertia
     coeff[3:, 1] = kp[3:]
-    return coeff
+    if not np.any(ki > 0.0):
+        return coeff
+    return np.column_stack([coeff, np.concatenate([gain * ki[:3], ki[3:]])])
 
 
 def _diagonal_terms(plant: PlantDescription) -> tuple[np.ndarray, ...]:
@@ -265,10 +359,24 @@ def decoupled_axis_terms(
 
 
 def _decoupled_coefficients(
-    kp: np.ndarray, kv: np.ndarray, k: float, alpha: np.ndarray, beta: np.ndarray
+    kp: np.ndarray,
+    kv: np.ndarray,
+    k: float,
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    ki: np.ndarray,
 ) -> np.ndarray:
     gain = 1.0 + (k - 1.0) * alpha
-    return np.column_stack([gain * kv - (k - 1.0) * beta, gain * kp])
+    coeff = np.column_stack([gain * kv - (k - 1.0) * beta, gain * kp])
+    if not np.any(ki > 0.0):
+        return coeff
+    return np.column_stack([coeff, gain * ki])
+
+
+def _axis_roots(coeff: np.ndarray) -> np.ndarray | list[np.ndarray]:
+    """:func:`axis_polynomial_roots` of each row: an array when all have one order."""
+    roots = [axis_polynomial_roots(row) for row in coeff]
+    return np.array(roots) if len({r.size for r in roots}) == 1 else roots
 
 
 def _uses_odin_closed_form(plant: PlantDescription, nu0: Any) -> bool:
@@ -282,7 +390,8 @@ def model_error_axis_poles(
     params: PlantDescription | None = None,
     eta0: Any = None,
     nu0: Any = None,
-) -> np.ndarray:
+    ki: Any = None,
+) -> np.ndarray | list[np.ndarray]:
     """Closed-form poles (1/s) of each axis with a model-error factor k.
 
     Decoupled axes at rest: translation
@@ -290,7 +399,9 @@ def model_error_axis_poles(
     ``I x_ddot = I a + (k - 1) d2 x_dot`` with ``a = -Kp x - Kv x_dot``
     (``M_RB``'s ``zG`` couplings and the quadratic terms, zero at rest, left
     out). For a vehicle, or at a velocity ``nu0``, the same decoupled form on
-    the diagonal of its matrices (:func:`decoupled_axis_terms`).
+    the diagonal of its matrices (:func:`decoupled_axis_terms`). With ``Ki > 0``
+    the command has ``+ Ki z``, ``z_dot = -x``, so the axis's polynomial is
+    ``s^3 + a1 s^2 + a0 s + (1 + (k - 1) alpha) Ki``.
 
     Parameters
     ----------
@@ -302,19 +413,25 @@ def model_error_axis_poles(
         The plant; ODIN's paper parameters by default.
     eta0, nu0 : array_like, optional
         See :func:`decoupled_axis_terms` (ODIN's closed form needs neither).
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
 
     Returns
     -------
-    ndarray of complex, shape (6, 2)
+    ndarray of complex, shape (6, 2) or (6, 3); or list of 6 ndarrays
+        An array when every axis has the same order, as
+        :func:`~.error_dynamics.error_poles`.
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
     k = validate_positive(hydro_scale, "hydro_scale", "")
     plant = plant_description(params)
     if _uses_odin_closed_form(plant, nu0):
-        coeff = _closed_form_coefficients(kp, kv, k, plant)
+        coeff = _closed_form_coefficients(kp, kv, k, plant, ki)
     else:
-        coeff = _decoupled_coefficients(kp, kv, k, *decoupled_axis_terms(plant, eta0, nu0))
-    return np.array([np.sort_complex(np.roots([1.0, a1, a0])) for a1, a0 in coeff])
+        terms = decoupled_axis_terms(plant, eta0, nu0)
+        coeff = _decoupled_coefficients(kp, kv, k, *terms, ki)
+    return _axis_roots(coeff)
 
 
 def critical_model_factor_closed_form(
@@ -323,6 +440,7 @@ def critical_model_factor_closed_form(
     params: PlantDescription | None = None,
     eta0: Any = None,
     nu0: Any = None,
+    ki: Any = None,
 ) -> np.ndarray:
     """Closed-form critical factor k per axis (SPEC sec. 5).
 
@@ -334,6 +452,12 @@ def critical_model_factor_closed_form(
     ``k = 1 + Kv / (beta - alpha Kv)`` when ``beta > alpha Kv``, else +inf;
     per body axis ``(M_RB_jj Kv + d_j) / (d_j - M_A_jj Kv)``.
 
+    With ``Ki > 0`` Routh's ``a1 a0 > c`` on ``s^3 + a1 s^2 + a0 s + g Ki``
+    (``g = 1 + (k - 1) alpha``, ``a0 = g Kp``) fails first, where ``a1 = Ki / Kp``:
+    ``Kv`` becomes ``Kv - Ki / Kp`` in the numerators above, ``1 + (Kv - Ki / Kp)
+    / (beta - alpha Kv)``; ODIN's rotation ``1 + I (Kv - Ki / Kp) / d2``. With
+    ``Ki = 0`` the numbers are those without it, bit for bit.
+
     Parameters
     ----------
     kp, kv : array_like
@@ -342,24 +466,36 @@ def critical_model_factor_closed_form(
         The plant; ODIN's paper parameters by default.
     eta0, nu0 : array_like, optional
         See :func:`decoupled_axis_terms` (ODIN's closed form needs neither).
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
 
     Returns
     -------
     ndarray, shape (6,)
+
+    Raises
+    ------
+    ConfigurationError
+        If ``Ki >= Kp Kv`` on some axis (unstable with the exact model).
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
+    validate_routh(kp, kv, ki)
+    # The velocity gain Routh leaves for the damping to eat (kv itself when Ki = 0).
+    kv_left = kv - ki / kp
     p = plant_description(params)
     out = np.empty(N_DOF)
     if _uses_odin_closed_form(p, nu0):
         for i in range(3):
             denom = p.dt2 - p.added_mass * kv[i]
-            out[i] = (p.m * kv[i] + p.dt2) / denom if denom > 0.0 else math.inf
-        out[3:] = 1.0 + p.inertia * kv[3:] / p.d2 if p.d2 > 0.0 else math.inf
+            numer = p.m * kv_left[i] + p.dt2 - p.added_mass * (kv[i] - kv_left[i])
+            out[i] = numer / denom if denom > 0.0 else math.inf
+        out[3:] = 1.0 + p.inertia * kv_left[3:] / p.d2 if p.d2 > 0.0 else math.inf
         return out
     alpha, beta = decoupled_axis_terms(p, eta0, nu0)
     for i in range(N_DOF):
         denom = beta[i] - alpha[i] * kv[i]
-        out[i] = 1.0 + kv[i] / denom if denom > 0.0 else math.inf
+        out[i] = 1.0 + kv_left[i] / denom if denom > 0.0 else math.inf
     return out
 
 
@@ -408,13 +544,15 @@ def critical_model_factor(
     eta0: Any = None,
     cap: float = DEFAULT_MODEL_FACTOR_CAP,
     nu0: Any = None,
+    ki: Any = None,
 ) -> np.ndarray:
     """Critical model-error factor k per axis, from the numerical linearisation.
 
     For each axis, the smallest ``k >= 1`` at which the axis's block of the
     linearised closed loop (:func:`model_error_axis_coefficients`: the
     effective ``Kv`` or ``Kp``) stops being positive, by scan and bisection
-    (relative 1e-6). +inf when the axis is still stable at ``cap``.
+    (relative 1e-6). +inf when the axis is still stable at ``cap``. With
+    ``Ki > 0`` the axis's cubic is tested by Routh (:func:`axis_polynomial_stable`).
 
     Parameters
     ----------
@@ -429,22 +567,32 @@ def critical_model_factor(
     nu0 : array_like, shape (6,), optional
         Body velocity (m/s, rad/s) of the operating point (see
         :func:`model_error_closed_loop`); at rest by default.
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
 
     Returns
     -------
     ndarray, shape (6,)
     """
     kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
     eta0 = checked_operating_point(eta0)
     cap = validate_model_factor_cap(cap)
 
     @functools.cache
     def coefficients(k: float) -> np.ndarray:
-        return model_error_axis_coefficients(kp, kv, k, params, eta0, nu0=nu0)
+        return model_error_axis_coefficients(kp, kv, k, params, eta0, nu0=nu0, ki=ki)
 
+    if not integral_axes(ki):
+        return np.array(
+            [
+                first_unstable_factor(lambda k, i=i: bool(np.all(coefficients(k)[i] > 0.0)), cap)
+                for i in range(N_DOF)
+            ]
+        )
     return np.array(
         [
-            first_unstable_factor(lambda k, i=i: bool(np.all(coefficients(k)[i] > 0.0)), cap)
+            first_unstable_factor(lambda k, i=i: axis_polynomial_stable(coefficients(k)[i]), cap)
             for i in range(N_DOF)
         ]
     )
@@ -457,19 +605,21 @@ def critical_model_factor_coupled(
     eta0: Any = None,
     cap: float = DEFAULT_MODEL_FACTOR_CAP,
     nu0: Any = None,
+    ki: Any = None,
 ) -> float:
-    """Smallest ``k >= 1`` at which the full 12-state linearised loop loses stability.
+    """Smallest ``k >= 1`` at which the full linearised loop loses stability.
 
     Like :func:`critical_model_factor` but on every eigenvalue of
-    :func:`model_error_closed_loop` (at rest, or moving at ``nu0``), cross-axis
-    couplings included. +inf when still stable at ``cap``.
+    :func:`model_error_closed_loop` (at rest, or moving at ``nu0``; 12 states,
+    plus the integrals of the axes with ``Ki > 0``), cross-axis couplings
+    included. +inf when still stable at ``cap``.
     """
     kp, kv = validate_gains(kp, kv)
     eta0 = checked_operating_point(eta0)
     cap = validate_model_factor_cap(cap)
 
     def is_stable(k: float) -> bool:
-        poles = model_error_closed_loop(kp, kv, k, params, eta0, nu0=nu0).poles()
+        poles = model_error_closed_loop(kp, kv, k, params, eta0, nu0=nu0, ki=ki).poles()
         return bool(np.max(poles.real) < 0.0)
 
     return first_unstable_factor(is_stable, cap)
