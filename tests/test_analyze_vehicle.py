@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 from pathlib import Path
@@ -13,15 +14,13 @@ from numpy.testing import assert_allclose
 
 from co_sim.analysis import confirmations as cf
 from co_sim.analysis import plant_loop as pl
-from co_sim.analysis.analyze import (
-    CONFIRMATION_PENDING_NOTE,
-    analysis_scenario,
-    analyze_scenario,
-)
+from co_sim.analysis.analyze import analysis_scenario, analyze_scenario
 from co_sim.analysis.report import render_report
 from co_sim.cli import main
 from co_sim.cli.analyze import resolve_analysis_scenario
 from co_sim.errors import UsageError
+from co_sim.fmu.build import scenario_fmu
+from co_sim.run.master import simulate
 from co_sim.scenario.spec import builtin_scenario
 from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component import analysis as la
@@ -54,9 +53,9 @@ def _with_vehicle(scenario, **thruster_changes):
 
 @pytest.fixture(scope="module")
 def analysis():
-    """The BlueROV2 Case 2 analysed on the Python plant, confirmations asked for."""
+    """The BlueROV2 Case 2 analysed on the Python plant (no confirmation runs)."""
     scenario, eta0 = analysis_scenario(bluerov_case2())
-    return analyze_scenario(scenario, eta0, plant="python")
+    return analyze_scenario(scenario, eta0, plant="python", confirm_bounds=False)
 
 
 def test_the_analysis_runs_on_the_vehicles_plant(analysis):
@@ -117,14 +116,78 @@ def test_the_tracking_prediction_is_the_damping_error_over_m_kp(analysis):
     assert 0.8 * expected < tracking["position_error_rms_m"] < expected
 
 
-def test_confirmations_wait_for_the_run_path(analysis):
-    note = CONFIRMATION_PENDING_NOTE.format(vehicle=VEHICLE)
-    assert analysis["confirmations"] == [] and analysis["confirmation_skipped"] == note
-    assert note in analysis["notes"]
+def test_the_report_describes_the_vehicles_plant(analysis):
+    assert analysis["confirmations"] == [] and "confirmation_skipped" not in analysis
     report = render_report(analysis)
-    assert f"Not run: {note}." in report
+    assert "Not run (`--no-confirm`)." in report
     assert "the Python model of bluerov2_heavy" in report
     assert "surge 1.45, sway inf" in report  # M_jj / D_lin_j
+
+
+def test_the_python_plant_does_not_cosimulate_a_vehicle():
+    scenario, eta0 = analysis_scenario(bluerov_case2())
+    with pytest.raises(UsageError, match="Python reference plant is ODIN's model: the "):
+        analyze_scenario(scenario, eta0, plant="python")
+
+
+# --------------------------------------------------------------------------- co-simulation
+
+
+@pytest.fixture(scope="module")
+def bluerov_loop(fmu_cache):
+    """``bluerov2_case2``'s loop, linearised on its plant FMU (FMI 2)."""
+    scenario, eta0 = analysis_scenario(builtin_scenario("bluerov2_case2"))
+    fmu = scenario_fmu(scenario, 2, cache=fmu_cache)
+    thrust0, _ = pl.controller_gain(scenario, eta0)
+    plant = pl.linearize_scenario_plant(scenario, eta0, thrust0, fmu_path=fmu)
+    return pl.ScenarioLoop(scenario, plant, eta0)
+
+
+def _simulate_on_its_fmu(fmu_cache):
+    def simulate_run(scenario, **options):
+        # the confirmation runs' vehicle (limits raised to 1e4 N) has its own FMU
+        return simulate(scenario, fmu_path=scenario_fmu(scenario, 2, cache=fmu_cache), **options)
+
+    return simulate_run
+
+
+@pytest.mark.parametrize("group", ["translation", "rotation"])
+@pytest.mark.parametrize("model", ["double_integrator", "linearised_plant"])
+def test_cosimulation_confirms_the_bluerovs_period_bounds(fmu_cache, bluerov_loop, group, model):
+    loop, kind = bluerov_loop, cf.BOUND_KINDS[0]
+    kp, kv = pl.scenario_gains(loop.scenario)
+    ideal = float(np.min(la.max_stable_period(kp, kv)[list(pl.AXIS_GROUPS[group])]))
+
+    def bound_of(variant):
+        if model == "double_integrator":
+            return ideal
+        return loop.max_period(pl.with_controller(variant, hydro_scale=1.0), group)
+
+    found = cf.isolate(loop, kind, group, bound_of)
+    assert found.variant is not None, found.reason
+    bound = cf.Bound(kind, group, model, found.value, found.variant)
+    c = cf.confirm(bound, loop, _simulate_on_its_fmu(fmu_cache))
+    assert c["confirmed"] is True
+    for run in (c["inside_run"], c["outside_run"]):
+        assert run["agrees_with_linearised_plant"] is True
+        assert run["status"] == "completed"
+    assert c["inside_run"]["final_ratio"] <= cf.DECAY_LIMIT
+    assert c["outside_run"]["peak_ratio"] >= cf.GROWTH_LIMIT
+    # wn 4 and 10 rad/s, zeta 1: 2 / Kv is 0.25 s and 0.1 s; the plant's damping moves
+    # the sampled loop's bound by under 1 %.
+    assert_allclose(found.value, {"translation": 0.25, "rotation": 0.1}[group], rtol=1e-2)
+
+
+@pytest.mark.slow
+def test_cli_confirms_the_bluerovs_bounds(fmu_cache, tmp_path):
+    out = tmp_path / "bluerov2_case2"
+    assert main(["analyze", "bluerov2_case2", "--out", str(out)]) == 0
+    analysis = json.loads((out / "analysis.json").read_text())
+    periods = [c for c in analysis["confirmations"] if c["bound"] == cf.BOUND_KINDS[0]]
+    assert len(periods) == 4 and all(c["confirmed"] for c in periods)
+    for c in analysis["confirmations"]:
+        for run in (c["inside_run"], c["outside_run"]):
+            assert run["agrees_with_linearised_plant"] is True
 
 
 def test_a_stiffer_translation_cuts_the_tracking_error_as_one_over_kp():

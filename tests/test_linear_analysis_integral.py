@@ -95,6 +95,7 @@ def test_zero_integral_gain_is_the_paper_law_exactly():
         (lambda: la.max_stable_period(4.0, 4.0, 0, 16.0), "Ki must be below Kp Kv"),
         (lambda: la.analyze(KP, KV, 0.01, ki=[20.0] * 6), "Routh's test"),
         (lambda: la.critical_model_factor_closed_form(4.0, 4.0, ki=17.0), "Ki must be below"),
+        (lambda: la.check_integral_gains(4.0, 4.0, [0, 0, 16, 0, 0, 0]), "on z: the loop is"),
         (lambda: la.sampled_closed_loop(4.0, 4.0, 0.1, ki="1"), "Ki must be a finite number"),
     ],
 )

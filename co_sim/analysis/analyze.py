@@ -21,6 +21,7 @@ from co_sim.analysis.plant_loop import (
     linearize_scenario_plant,
     operating_point,
     scenario_gains,
+    scenario_integral_gains,
     scenario_plant,
 )
 from co_sim.analysis.records import jsonable, plant_loop_record, plant_record
@@ -29,12 +30,12 @@ from co_sim.analysis.sweeps import factor_sweep, period_sweep
 from co_sim.errors import UsageError
 from co_sim.scenario.spec import Scenario
 from ftc_component import analysis as la
+from ftc_component.errors import ConfigurationError
 from ftc_component.kinematics import check_pitch
 
 __all__ = [
     "ANALYSIS_FILE",
     "OUTPUT_FILES",
-    "CONFIRMATION_PENDING_NOTE",
     "analysis_scenario",
     "scenario_gains",
     "analyze_scenario",
@@ -48,12 +49,6 @@ ANALYSIS_FILE = "analysis.json"
 OUTPUT_FILES = (ANALYSIS_FILE, REPORT_FILE, *ANALYSIS_FIGURES.values())
 """Files ``ftc-cosim analyze`` writes; an existing one is never overwritten silently."""
 
-CONFIRMATION_PENDING_NOTE = (
-    "confirmation by co-simulation skipped for the vehicle {vehicle}: the run path "
-    "(co_sim.run) co-simulates ODIN only so far; the linear analysis above is complete"
-)
-"""Why a vehicle other than ODIN has no confirmation runs (until the run path takes it)."""
-
 
 def _finite(values: Sequence[float] | None, name: str) -> np.ndarray | None:
     if values is None:
@@ -65,11 +60,15 @@ def _finite(values: Sequence[float] | None, name: str) -> np.ndarray | None:
     return arr
 
 
-def _check_gains(kp: np.ndarray, kv: np.ndarray) -> None:
+def _check_gains(kp: np.ndarray, kv: np.ndarray, ki: np.ndarray) -> None:
     for name, gains, unit in (("Kp", kp, "1/s^2"), ("Kv", kv, "1/s")):
         if np.any(gains <= 0.0):
             msg = f"{name} must be > 0 ({unit}) on every axis, got {gains.tolist()}"
             raise UsageError(msg)
+    try:
+        la.check_integral_gains(kp, kv, ki)
+    except ConfigurationError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _check_positive(value: float, message: str) -> float:
@@ -87,10 +86,12 @@ def analysis_scenario(
     period: float | None = None,
     hydro_scale: float | None = None,
     pose_deg: Sequence[float] | None = None,
+    ki: Sequence[float] | None = None,
 ) -> tuple[Scenario, np.ndarray]:
     """The scenario to analyse, with overrides, and its operating point.
 
     ``kp``/``kv`` become ``wn = sqrt(Kp)``, ``zeta = Kv / (2 sqrt(Kp))``;
+    ``ki`` becomes ``controller.ki`` (the integral gains, SPEC sec. 9);
     ``period`` also sets the duration to a whole number of periods; the
     operating point's depth and attitude become the trajectory's (its x and y
     do not matter: the dynamics are invariant under horizontal translation).
@@ -108,6 +109,8 @@ def analysis_scenario(
     pose_deg : sequence of 6 float, optional
         Linearisation pose ``x, y, z`` (NED m), ``roll, pitch, yaw`` (deg);
         by default the scenario's hold pose (:func:`operating_point`).
+    ki : sequence of 6 float, optional
+        Integral gains (1/s^3, >= 0); the scenario's ``controller.ki`` by default.
 
     Returns
     -------
@@ -119,7 +122,8 @@ def analysis_scenario(
     Raises
     ------
     UsageError
-        Gains <= 0, a period <= 0, a factor <= 0, or a value not finite.
+        Gains <= 0 (``Ki < 0``), ``Ki >= Kp Kv`` on an axis (Routh: unstable),
+        a period <= 0, a factor <= 0, or a value not finite.
     KinematicSingularityError
         An operating point with ``|pitch|`` at 90 deg.
     """
@@ -129,7 +133,9 @@ def analysis_scenario(
     wn, zeta = np.array(spec.wn), np.array(spec.zeta)
     kp_new = wn**2 if kp_new is None else kp_new
     kv_new = 2.0 * zeta * wn if kv_new is None else kv_new
-    _check_gains(kp_new, kv_new)
+    ki_new = _finite(ki, "Ki")
+    ki_new = np.array(spec.ki, dtype=float) if ki_new is None else ki_new
+    _check_gains(kp_new, kv_new, ki_new)
     h = scenario.control_period_s if period is None else period
     h = _check_positive(h, f"control period must be a finite number > 0 s, got {period!r}")
     k = spec.hydro_scale if hydro_scale is None else hydro_scale
@@ -145,6 +151,8 @@ def analysis_scenario(
     controller = spec.model_dump(mode="json")
     wn_new = np.sqrt(kp_new)
     controller.update(wn=wn_new.tolist(), zeta=(kv_new / (2.0 * wn_new)).tolist(), hydro_scale=k)
+    if ki is not None:
+        controller.update(ki=ki_new.tolist())
     steps = max(1, round(scenario.duration_s / h))
     trajectory = scenario.trajectory.model_dump(mode="json")
     trajectory.update(depth_m=float(eta0[2]), attitude_deg=np.degrees(eta0[3:]).tolist())
@@ -198,15 +206,20 @@ def _hold_thrust_and_gain(scenario: Scenario, eta0: np.ndarray) -> tuple[np.ndar
 
 
 def _sweeps(
-    kp: np.ndarray, kv: np.ndarray, eta0: np.ndarray, loop: ScenarioLoop, bounds: GroupBounds
+    kp: np.ndarray,
+    kv: np.ndarray,
+    ki: np.ndarray,
+    eta0: np.ndarray,
+    loop: ScenarioLoop,
+    bounds: GroupBounds,
 ) -> dict[str, Any]:
     period_kind, factor_kind = BOUND_KINDS
     return {
         "period": period_sweep(
-            kp, kv, loop, bounds.variants[period_kind], bounds.values(period_kind)
+            kp, kv, loop, bounds.variants[period_kind], bounds.values(period_kind), ki=ki
         ),
         "factor": factor_sweep(
-            kp, kv, eta0, loop, bounds.variants[factor_kind], bounds.values(factor_kind)
+            kp, kv, eta0, loop, bounds.variants[factor_kind], bounds.values(factor_kind), ki=ki
         ),
     }
 
@@ -219,13 +232,16 @@ def analyze_scenario(
     fmi_version: int = 2,
     fmu_path: Path | None = None,
     confirm_bounds: bool = True,
-    simulate_run: Callable[[Scenario], Any] | None = None,
+    simulate_run: Callable[..., Any] | None = None,
+    delay_bounds: bool = False,
 ) -> dict[str, Any]:
     """The whole analysis of a scenario's loop, as a JSON-ready dict.
 
-    1. :func:`ftc_component.analysis.analyze` of the scenario's gains,
-       control period and ``hydro_scale``: Eq. 13 poles, the double-integrator
-       sampled bounds (SPEC sec. 6), loop margins, critical model factors.
+    1. :func:`ftc_component.analysis.analyze` of the scenario's gains
+       (``controller.ki`` too: with ``Ki > 0`` each axis is third order, SPEC
+       sec. 9), control period and ``hydro_scale``: Eq. 13 poles, the
+       double-integrator sampled bounds (SPEC sec. 6), loop margins, critical
+       model factors.
     2. The plant linearised at the operating point (the FMU's Model Exchange
        interface, or the Python model) and the control block linearised
        there (:mod:`co_sim.analysis.plant_loop`); their zero-order-hold sampled loop
@@ -233,10 +249,9 @@ def analyze_scenario(
        critical factor per group at the scenario's period
        (:func:`co_sim.analysis.bounds.find_bounds`).
     3. For every finite bound, a co-simulation just inside and just outside
-       (:func:`co_sim.analysis.confirmations.confirm`). A vehicle other than
-       ODIN is confirmed only with a ``simulate_run`` given: the run path does
-       not co-simulate it yet (:data:`CONFIRMATION_PENDING_NOTE`, recorded in
-       ``confirmation_skipped`` and ``notes``).
+       (:func:`co_sim.analysis.confirmations.confirm`), on the scenario's
+       vehicle: ODIN's plant FMU, or the FMU of the confirmation runs' vehicle
+       (its thrust limits raised, :func:`~co_sim.analysis.confirmations.confirmation_scenario`).
     4. What the model error does along the scenario's reference
        (:mod:`co_sim.analysis.motion`): the quasi-static tracking error it
        leaves (``tracking_prediction``) and, on a circle, the critical factor
@@ -258,20 +273,35 @@ def analyze_scenario(
     confirm_bounds : bool, optional
         Run the confirmation co-simulations.
     simulate_run : callable, optional
-        ``simulate_run(scenario) -> RunResult``; :func:`co_sim.run.master.simulate`
-        on ``plant`` by default.
+        ``simulate_run(scenario, **options) -> RunResult``;
+        :func:`co_sim.run.master.simulate` on ``plant`` by default (``options``:
+        ``command_delay_steps=1`` for a one-step-delay bound).
+    delay_bounds : bool, optional
+        Also find, and confirm, the period bounds with one step of command
+        delay (:func:`co_sim.analysis.bounds.find_bounds`).
 
     Raises
     ------
     UsageError
         If the hold thrust reaches a thrust limit or a deadband's edge (the plant
-        is not differentiable there).
+        is not differentiable there), or if confirmations are asked of the
+        Python plant for a vehicle other than ODIN (the Python reference plant
+        is ODIN's model: co-simulate its FMU).
     """
+    from co_sim.fmu.build import scenario_fmu
     from co_sim.run.master import simulate
 
+    if confirm_bounds and simulate_run is None and plant == "python" and not scenario.is_odin:
+        msg = (
+            f"the Python reference plant is ODIN's model: the confirmation runs of "
+            f"{scenario.vehicle_name} co-simulate its plant FMU (--plant fmu), or skip them "
+            "(--no-confirm)"
+        )
+        raise UsageError(msg)
     eta0 = operating_point(scenario) if eta0 is None else np.asarray(eta0, dtype=float)
     thrust0, gain = _hold_thrust_and_gain(scenario, eta0)
     kp, kv = scenario_gains(scenario)
+    ki = scenario_integral_gains(scenario)
     ideal = la.analyze(
         kp,
         kv,
@@ -279,22 +309,19 @@ def analyze_scenario(
         params=scenario_plant(scenario),
         hydro_scale=scenario.controller.hydro_scale,
         eta0=eta0,
+        ki=ki,
     )
 
-    if plant == "fmu" and fmu_path is None:
-        from co_sim.fmu.build import ensure_fmu
-
-        if scenario.is_odin:
-            fmu_path = ensure_fmu(fmi_version)
-        else:
-            fmu_path = ensure_fmu(fmi_version, vehicle=scenario.vehicle_description())
-    skipped = None
+    built = plant == "fmu" and fmu_path is None
+    if built:
+        fmu_path = scenario_fmu(scenario, fmi_version)
     if simulate_run is None:
-        if confirm_bounds and not scenario.is_odin:
-            skipped = CONFIRMATION_PENDING_NOTE.format(vehicle=scenario.vehicle_name)
 
-        def simulate_run(run_scenario: Scenario):
-            return simulate(run_scenario, plant=plant, fmu_path=fmu_path)
+        def simulate_run(run_scenario: Scenario, **options: Any):
+            # A vehicle's numbers are its FMU's start values: the confirmation runs'
+            # vehicle (thrust limits raised) has an FMU of its own, built once.
+            run_fmu = scenario_fmu(run_scenario, fmi_version) if built else fmu_path
+            return simulate(run_scenario, plant=plant, fmu_path=run_fmu, **options)
 
     plant_ss = linearize_scenario_plant(scenario, eta0, thrust0, plant=plant, fmu_path=fmu_path)
     version = None
@@ -303,12 +330,11 @@ def analyze_scenario(
 
         version = int(read_model_description(str(fmu_path)).fmiVersion[0])
     loop = ScenarioLoop(scenario, plant_ss, eta0)
-    bounds = find_bounds(loop, ideal)
+    bounds = find_bounds(loop, ideal, delay_bounds=delay_bounds)
     loop_record = plant_loop_record(loop, bounds)
     confirmations = []
-    if confirm_bounds and skipped is None:
+    if confirm_bounds:
         confirmations = [confirm(b, loop, simulate_run) for b in bounds.to_confirm]
-    notes = bounds.notes if skipped is None else [*bounds.notes, skipped]
 
     analysis = {
         "scenario": scenario.name,
@@ -316,15 +342,14 @@ def analyze_scenario(
         "scenario_config": scenario.to_dict(),
         **ideal,
         "plant_linearization": plant_record(
-            scenario, eta0, thrust0, gain, plant_ss, plant, fmu_path, version
+            scenario, eta0, thrust0, gain, plant_ss, plant, fmu_path, version, loop.integral()
         ),
         "linearised_plant_loop": loop_record,
         "bounds": bounds.entries,
         "confirmation_method": {**METHOD, "plant": plant, "fmi_version": version},
         "confirmations": confirmations,
-        "confirmation_skipped": skipped,
-        "notes": notes,
-        "sweeps": _sweeps(kp, kv, eta0, loop, bounds),
+        "notes": bounds.notes,
+        "sweeps": _sweeps(kp, kv, ki, eta0, loop, bounds),
         "tracking_prediction": tracking_prediction(scenario),
         "model_error_in_motion": motion_model_error(scenario),
     }

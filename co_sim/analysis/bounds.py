@@ -7,7 +7,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from co_sim.analysis.confirmations import BOUND_KINDS, Bound, Isolation, isolate
+from co_sim.analysis.confirmations import (
+    BOUND_KINDS,
+    DELAY_BOUND_KIND,
+    PERIOD_BOUND_DELAYS,
+    Bound,
+    Isolation,
+    isolate,
+)
 from co_sim.analysis.plant_loop import AXIS_GROUPS, ScenarioLoop, with_controller
 from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import AXIS_NAMES
@@ -18,6 +25,7 @@ _PERIOD, _FACTOR = BOUND_KINDS
 
 BOUND_MODELS = {
     _PERIOD: ("double_integrator", "linearised_plant"),
+    DELAY_BOUND_KIND: ("double_integrator", "linearised_plant"),
     _FACTOR: ("continuous_linearisation", "linearised_plant_sampled"),
 }
 """Per bound kind, the two analyses that predict it: the ideal one (from
@@ -65,6 +73,10 @@ class GroupBounds:
         """Every bound of ``kind`` found (NaN: not computed, +inf: none)."""
         return [entry["value"] for entry in self.entries if entry["kind"] == kind]
 
+    def kinds(self) -> list[str]:
+        """The kinds of bound found, in the order found."""
+        return list(dict.fromkeys(entry["kind"] for entry in self.entries))
+
 
 def _record(bounds: GroupBounds, kind: str, group: str, model: str, found: Isolation) -> None:
     """Add one bound (found by :func:`isolate`) to ``bounds``."""
@@ -98,12 +110,14 @@ def _record_pair(
     _record(bounds, kind, group, ideal_model, isolate(loop, kind, group, lambda v: ideal))
     found = isolate(loop, kind, group, of_plant)
     _record(bounds, kind, group, plant_model, found)
-    bounds.linearised_plant[kind][group] = found.value
+    bounds.linearised_plant.setdefault(kind, {})[group] = found.value
     if found.variant is not None:
-        bounds.variants[kind][group] = found.variant
+        bounds.variants.setdefault(kind, {})[group] = found.variant
 
 
-def find_bounds(loop: ScenarioLoop, ideal: Mapping[str, Any]) -> GroupBounds:
+def find_bounds(
+    loop: ScenarioLoop, ideal: Mapping[str, Any], delay_bounds: bool = False
+) -> GroupBounds:
     """The period and model-factor bounds of each axis group, ideal and of the linearised plant.
 
     Per group: the largest stable control period of the double integrator
@@ -113,6 +127,8 @@ def find_bounds(loop: ScenarioLoop, ideal: Mapping[str, Any]) -> GroupBounds:
     (``ideal["critical_model_factor"]``) and of the sampled loop at the
     scenario's period. Each is paired with gains under which a co-simulation
     probes the group alone (:func:`co_sim.analysis.confirmations.isolate`).
+    The controller's integral term, when ``controller.ki`` has one, is in both
+    loops (``ideal`` is then the analysis with its ``Ki``).
 
     Parameters
     ----------
@@ -120,19 +136,31 @@ def find_bounds(loop: ScenarioLoop, ideal: Mapping[str, Any]) -> GroupBounds:
         The scenario's linearised plant and control block.
     ideal : mapping
         :func:`ftc_component.analysis.analyze` of the scenario's gains.
+    delay_bounds : bool, optional
+        Also the period bounds with one step of command delay
+        (:data:`~co_sim.analysis.confirmations.DELAY_BOUND_KIND`: the double
+        integrator's ``ideal["max_period_s"]["one_step_delay"]`` and the
+        linearised plant's sampled loop with the command applied a period late),
+        recorded after the no-delay ones.
     """
     bounds = GroupBounds()
-    ideal_h = ideal["max_period_s"]["no_delay"]
+    period_kinds = [_PERIOD, DELAY_BOUND_KIND] if delay_bounds else [_PERIOD]
+    ideal_keys = {_PERIOD: "no_delay", DELAY_BOUND_KIND: "one_step_delay"}
+    for kind in period_kinds:
+        ideal_h = ideal["max_period_s"][ideal_keys[kind]]
+        delay = PERIOD_BOUND_DELAYS[kind]
+        for group in AXIS_GROUPS:
+            _record_pair(
+                bounds,
+                loop,
+                kind,
+                group,
+                group_min(ideal_h, group),
+                lambda v, g=group, d=delay: loop.max_period(
+                    with_controller(v, hydro_scale=1.0), g, delay_steps=d
+                ),
+            )
     ideal_k = ideal["critical_model_factor"]
-    for group in AXIS_GROUPS:
-        _record_pair(
-            bounds,
-            loop,
-            _PERIOD,
-            group,
-            group_min(ideal_h, group),
-            lambda v, g=group: loop.max_period(with_controller(v, hydro_scale=1.0), g),
-        )
     for group in AXIS_GROUPS:
         _record_pair(
             bounds,

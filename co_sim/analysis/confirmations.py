@@ -17,6 +17,8 @@ from ftc_component.parameters import N_DOF
 
 __all__ = [
     "BOUND_KINDS",
+    "DELAY_BOUND_KIND",
+    "PERIOD_BOUND_DELAYS",
     "INSIDE_FACTOR",
     "OUTSIDE_FACTOR",
     "GROWTH_LIMIT",
@@ -38,6 +40,16 @@ __all__ = [
 
 BOUND_KINDS = ("max_period_no_delay", "critical_model_factor")
 """What a bound limits: the control period h (s), or the model-error factor k."""
+
+DELAY_BOUND_KIND = "max_period_one_step_delay"
+"""A bound on the control period h (s) with one step of command delay: confirmed by
+co-simulations with ``command_delay_steps=1`` (:func:`co_sim.run.master.simulate`),
+when asked for (``ftc-cosim analyze --delay-bounds``)."""
+
+PERIOD_BOUND_DELAYS = {BOUND_KINDS[0]: 0, DELAY_BOUND_KIND: 1}
+"""Steps of command delay of each kind of period bound (s)."""
+
+_KNOWN_KINDS = (*BOUND_KINDS, DELAY_BOUND_KIND)
 
 INSIDE_FACTOR = 0.8
 """A period bound h is probed at 0.8 h; a factor bound k at ``1 + 0.8 (k - 1)``."""
@@ -79,14 +91,16 @@ METHOD = {
     "unstable": "the run stops early, or the error norm reaches 10x its initial value",
     "stable": "the run completes, the norm stays below 10x and ends (last fifth) below 0.5x",
     "scenario": (
-        "hold trajectory at the scenario's depth and attitude, noise off, no faults, "
-        "oracle fault belief, thrust_max raised to 1e4 N, initial offset 2 mm (translation) "
-        "or 0.2 deg (rotation) on each axis of the group under test only; period bounds "
-        "with the exact model (k = 1), model-factor bounds at the scenario's control period"
+        "hold trajectory at the scenario's depth and attitude, noise off, no faults, no "
+        "current, oracle fault belief, thrust_max raised to 1e4 N, initial offset 2 mm "
+        "(translation) or 0.2 deg (rotation) on each axis of the group under test only; "
+        "period bounds with the exact model (k = 1), model-factor bounds at the scenario's "
+        "control period"
     ),
     "isolation": (
         "the other group's wn is scaled (x0.5 per try for a period bound, x2 for a "
-        "factor bound, zeta kept) until the linearised sampled loop is stable at the "
+        "factor bound, zeta kept, its integral term dropped) until the linearised sampled "
+        "loop is stable at the "
         "inside probe and, with the group under test held well inside its bound, still "
         "stable at 1.5x the outside probe; the gains used are recorded per bound"
     ),
@@ -105,7 +119,8 @@ class Bound:
     Attributes
     ----------
     kind : str
-        ``"max_period_no_delay"`` (a control period, s) or
+        ``"max_period_no_delay"`` (a control period, s),
+        ``"max_period_one_step_delay"`` (the same with one step of command delay) or
         ``"critical_model_factor"`` (a factor k on ``M_A``, ``C_A``, ``D``).
     group : str
         ``"translation"`` or ``"rotation"``.
@@ -125,8 +140,8 @@ class Bound:
     variant: Scenario
 
     def __post_init__(self) -> None:
-        if self.kind not in BOUND_KINDS:
-            msg = f"bound kind must be one of {BOUND_KINDS}, got {self.kind!r}"
+        if self.kind not in _KNOWN_KINDS:
+            msg = f"bound kind must be one of {_KNOWN_KINDS}, got {self.kind!r}"
             raise ConfigurationError(msg)
         if self.group not in AXIS_GROUPS:
             msg = f"group must be one of {sorted(AXIS_GROUPS)}, got {self.group!r}"
@@ -141,7 +156,7 @@ class Bound:
 
 def probe_values(kind: str, value: float, factor: float) -> float:
     """The probe ``factor`` times inside/outside a bound (see :data:`INSIDE_FACTOR`)."""
-    if kind == "max_period_no_delay":
+    if kind in PERIOD_BOUND_DELAYS:
         return factor * value
     return 1.0 + factor * (value - 1.0)
 
@@ -152,16 +167,35 @@ def other_group(group: str) -> str:
 
 
 def scale_group_wn(scenario: Scenario, group: str, scale: float) -> Scenario:
-    """``scenario`` with the natural frequencies of ``group``'s axes times ``scale``."""
+    """``scenario`` with the natural frequencies of ``group``'s axes times ``scale``.
+
+    ``zeta`` is kept; an integral term on ``group``'s axes is dropped (``Ki = 0``
+    there): these are the gains of a group *not* under test (see :func:`isolate`),
+    and its integral modes cannot be kept stable by scaling. Where the plant's
+    damping is fast against the period (ODIN's rotation, ``I / d2 = 0.02 s``),
+    the law cancels the damping only at ``t_k`` and the integral loop of the
+    linearised plant is unstable at long periods whatever the gains (measured at
+    h = 0.4 s: spectral radius above 1 for every scale of ``wn`` from 1 to 1/512
+    with ``Ki / wn^3`` kept, below 1 without the integral term).
+    """
     wn = list(scenario.controller.wn)
+    ki = list(scenario.controller.ki)
     for i in AXIS_GROUPS[group]:
         wn[i] *= scale
-    return with_controller(scenario, wn=wn)
+        ki[i] = 0.0
+    if not any(scenario.controller.ki):
+        return with_controller(scenario, wn=wn)
+    return with_controller(scenario, wn=wn, ki=ki)
+
+
+def _delay_steps(kind: str) -> int:
+    """Steps of command delay of a bound's runs (0 but for :data:`DELAY_BOUND_KIND`)."""
+    return PERIOD_BOUND_DELAYS.get(kind, 0)
 
 
 def _probe_config(bound_kind: str, variant: Scenario, value: float) -> tuple[Scenario, float]:
     """The controller variant and control period of a probe at ``value``."""
-    if bound_kind == "max_period_no_delay":
+    if bound_kind in PERIOD_BOUND_DELAYS:
         return with_controller(variant, hydro_scale=1.0), value
     return with_controller(variant, hydro_scale=value), variant.control_period_s
 
@@ -170,7 +204,7 @@ def _predicted_radius(
     loop: ScenarioLoop, kind: str, variant: Scenario, value: float, group: str | None
 ) -> float:
     config, period = _probe_config(kind, variant, value)
-    return loop.radius(config, period, group)
+    return loop.radius(config, period, group, _delay_steps(kind))
 
 
 def _neutralised(kind: str, variant: Scenario, group: str) -> Scenario:
@@ -181,7 +215,7 @@ def _neutralised(kind: str, variant: Scenario, group: str) -> Scenario:
     bound grows with ``Kv``, so ``wn`` is multiplied by the same 3.75.
     """
     factor = 2.0 * OUTSIDE_FACTOR * _ISOLATION_MARGIN
-    return scale_group_wn(variant, group, 1.0 / factor if kind == "max_period_no_delay" else factor)
+    return scale_group_wn(variant, group, 1.0 / factor if kind in PERIOD_BOUND_DELAYS else factor)
 
 
 def _isolated(loop: ScenarioLoop, kind: str, group: str, variant: Scenario, value: float) -> bool:
@@ -240,7 +274,7 @@ def isolate(
     bound for each candidate (recomputed: the groups couple through ``zG``).
     """
     other = other_group(group)
-    step = 0.5 if kind == "max_period_no_delay" else 2.0
+    step = 0.5 if kind in PERIOD_BOUND_DELAYS else 2.0
     scale = 1.0
     value = math.nan
     for _ in range(_ISOLATION_TRIES):
@@ -265,8 +299,9 @@ def confirmation_scenario(
 ) -> Scenario:
     """The co-simulation that probes ``group`` at one (period, k) point.
 
-    Hold at the scenario's depth and attitude, no noise, no faults, the oracle
-    fault belief, every thrust limit at :data:`CONFIRMATION_THRUST_MAX_N` (ODIN's
+    Hold at the scenario's depth and attitude, no noise, no faults, no ocean
+    current (the linearisation is at rest in still water), the oracle fault
+    belief, every thrust limit at :data:`CONFIRMATION_THRUST_MAX_N` (ODIN's
     ``thrust_max``, a vehicle's ``max_forward`` and ``max_reverse``; the
     controller's limit following it), and an initial offset of
     :data:`GROUP_OFFSETS` on each axis of ``group``; ``steps`` control periods.
@@ -286,6 +321,7 @@ def confirmation_scenario(
         trajectory=trajectory,
         noise=zero_noise,
         faults=[],
+        current={},
         initial={"eta_offset": offset, "nu_offset": [0.0] * N_DOF},
         controller=controller,
         **_raised_thrust_limits(scenario, data),
@@ -392,12 +428,17 @@ def _probe(
     simulate_run: Callable[[Scenario], Any],
 ) -> dict[str, Any]:
     config, period = _probe_config(bound.kind, bound.variant, value)
-    radius = loop.radius(config, period, bound.group)
+    delay = _delay_steps(bound.kind)
+    radius = loop.radius(config, period, bound.group, delay)
     steps = _steps_for(radius)
     run_scenario = confirmation_scenario(
         config, bound.group, period, config.controller.hydro_scale, steps
     )
-    result = simulate_run(run_scenario)
+    result = (
+        simulate_run(run_scenario, command_delay_steps=delay)
+        if delay
+        else (simulate_run(run_scenario))
+    )
     verdict = run_verdict(result, AXIS_GROUPS[bound.group], run_scenario.controller.wn)
     predicted = radius < 1.0
     expected = "stable" if predicted else "unstable"
@@ -431,7 +472,8 @@ def confirm(
         (``predicted_spectral_radius`` of the group's modes) and sets its length.
     simulate_run : callable
         ``simulate_run(scenario) -> RunResult``, e.g. :func:`co_sim.run.master.simulate`
-        on the FMU.
+        on the FMU; for a :data:`DELAY_BOUND_KIND` bound it is called with
+        ``command_delay_steps=1`` too.
 
     Returns
     -------
@@ -457,7 +499,7 @@ def confirm(
         "group": bound.group,
         "model": bound.model,
         "value": bound.value,
-        "unit": "s" if bound.kind == "max_period_no_delay" else "1",
+        "unit": "s" if bound.kind in PERIOD_BOUND_DELAYS else "1",
         "inside_value": inside["value"],
         "outside_value": outside["value"],
         "inside_stable": inside_stable,

@@ -48,13 +48,19 @@ def _gains(analysis: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(analysis["gains"]["Kp"]), np.asarray(analysis["gains"]["Kv"])
 
 
-def _distinct_axes(kp: np.ndarray, kv: np.ndarray) -> list[int]:
-    """One axis index per distinct (Kp, Kv) pair, in axis order."""
-    seen: list[tuple[float, float]] = []
+def _integral_gains(analysis: Mapping[str, Any]) -> np.ndarray:
+    """``Ki`` per axis (1/s^3): zeros when the analysis has none (the paper's law)."""
+    return np.asarray(analysis["gains"].get("Ki", [0.0] * len(AXIS_NAMES)), dtype=float)
+
+
+def _distinct_axes(kp: np.ndarray, kv: np.ndarray, ki: np.ndarray | None = None) -> list[int]:
+    """One axis index per distinct (Kp, Kv, Ki) triple, in axis order."""
+    ki = np.zeros(len(kp)) if ki is None else ki
+    seen: list[tuple[float, float, float]] = []
     axes = []
-    for i, pair in enumerate(zip(kp.tolist(), kv.tolist(), strict=True)):
-        if pair not in seen:
-            seen.append(pair)
+    for i, gains in enumerate(zip(kp.tolist(), kv.tolist(), ki.tolist(), strict=True)):
+        if gains not in seen:
+            seen.append(gains)
             axes.append(i)
     return axes
 
@@ -101,6 +107,7 @@ def plot_bode(
     delay_steps: int = 0,
     task_axes: Sequence[int] | None = None,
     omega: np.ndarray | None = None,
+    ki: Any = None,
 ) -> list[Any]:
     """Draw the Bode plot of each axis's loop transfer on two matplotlib Axes.
 
@@ -112,6 +119,8 @@ def plot_bode(
         Magnitude (dB) and phase (deg) axes, frequency in rad/s.
     kp, kv, period, delay_steps
         As in :func:`ftc_component.analysis.loop_transfer`.
+    ki : array_like, optional
+        Integral gains (1/s^3), 6 values or one scalar; 0 by default.
     task_axes : sequence of int, optional
         Indices into :data:`~ftc_component.parameters.AXIS_NAMES` to draw; all six by default.
     omega : ndarray, optional
@@ -132,7 +141,7 @@ def plot_bode(
         msg = f"plot_bode needs two Axes (magnitude, phase), got {len(axes)}"
         raise ConfigurationError(msg)
     ax_mag, ax_phase = axes
-    w, curves = loop_frequency_responses(kp, kv, period, delay_steps, task_axes, omega)
+    w, curves = loop_frequency_responses(kp, kv, period, delay_steps, task_axes, omega, ki)
     lines = []
     for name, response in curves:
         mag_db = 20.0 * np.log10(np.abs(response))
@@ -157,6 +166,7 @@ def plot_nyquist(
     task_axes: Sequence[int] | None = None,
     omega: np.ndarray | None = None,
     radius: float = 4.0,
+    ki: Any = None,
 ) -> list[Any]:
     """Draw the Nyquist curve of each axis's loop transfer on a matplotlib Axes.
 
@@ -168,7 +178,7 @@ def plot_nyquist(
     ----------
     ax : matplotlib.axes.Axes
         Target axes (real and imaginary part of L).
-    kp, kv, period, delay_steps, task_axes, omega
+    kp, kv, period, delay_steps, task_axes, omega, ki
         As in :func:`plot_bode`.
     radius : float, optional
         Half-width of the view around the origin (> 0).
@@ -183,7 +193,7 @@ def plot_nyquist(
         If ``radius`` is not a finite number > 0.
     """
     radius = _view_radius(radius)
-    w, curves = loop_frequency_responses(kp, kv, period, delay_steps, task_axes, omega)
+    w, curves = loop_frequency_responses(kp, kv, period, delay_steps, task_axes, omega, ki)
     lines = []
     for name, response in curves:
         (line,) = ax.plot(response.real, response.imag, label=name)
@@ -234,8 +244,12 @@ def plot_pole_map(analysis: Mapping[str, Any], path: Path) -> Path:
     z = _complex(loop["poles"])
     groups = loop["pole_groups"]
     kp, kv = _gains(analysis)
+    ki = _integral_gains(analysis)
     h = float(analysis["period_s"])
-    ideal = {i: sampled_closed_loop(kp[i], kv[i], h).poles() for i in _distinct_axes(kp, kv)}
+    ideal = {
+        i: sampled_closed_loop(kp[i], kv[i], h, 0, ki[i]).poles()
+        for i in _distinct_axes(kp, kv, ki)
+    }
     for ax in (ax_z, ax_zoom):
         for group, color in _GROUP_COLORS.items():
             sel = np.array([g == group for g in groups])
@@ -254,7 +268,8 @@ def plot_pole_map(analysis: Mapping[str, Any], path: Path) -> Path:
                 p.imag,
                 "+",
                 ms=10,
-                label=f"double integrator ({AXIS_NAMES[i]}: Kp={kp[i]:g}, Kv={kv[i]:g})",
+                label=f"double integrator ({AXIS_NAMES[i]}: Kp={kp[i]:g}, Kv={kv[i]:g}"
+                + (f", Ki={ki[i]:g})" if ki[i] > 0.0 else ")"),
             )
         _unit_circle(ax)
         ax.set_xlabel("Re z")
@@ -275,19 +290,22 @@ def plot_margins(analysis: Mapping[str, Any], path: Path) -> Path:
     """Bode and Nyquist plots of the sampled loop broken at the plant input."""
     plt = pyplot()
     kp, kv = _gains(analysis)
+    ki = _integral_gains(analysis)
     h = float(analysis["period_s"])
-    axes_idx = _distinct_axes(kp, kv)
+    axes_idx = _distinct_axes(kp, kv, ki)
     fig = plt.figure(figsize=(12.0, 6.0))
     grid = fig.add_gridspec(2, 2, width_ratios=(1.4, 1.0))
     ax_mag = fig.add_subplot(grid[0, 0])
     ax_phase = fig.add_subplot(grid[1, 0], sharex=ax_mag)
     ax_nyq = fig.add_subplot(grid[:, 1])
-    plot_bode((ax_mag, ax_phase), kp, kv, period=h, task_axes=axes_idx)
-    plot_nyquist(ax_nyq, kp, kv, period=h, task_axes=axes_idx, radius=3.0)
+    plot_bode((ax_mag, ax_phase), kp, kv, period=h, task_axes=axes_idx, ki=ki)
+    plot_nyquist(ax_nyq, kp, kv, period=h, task_axes=axes_idx, radius=3.0, ki=ki)
     lines = []
     for i in axes_idx:
         m = analysis["margins"][AXIS_NAMES[i]]
         gm = "inf" if m["gain_margin"] is None else f"{m['gain_margin']:.3g}"
+        if m.get("lower_gain_margin") is not None:
+            gm += f" (down to {m['lower_gain_margin']:.3g})"
         lines.append(
             f"{AXIS_NAMES[i]}: GM {gm}, PM {m['phase_margin_deg']:.1f} deg "
             f"at {m['crossover_rad_s']:.3g} rad/s"

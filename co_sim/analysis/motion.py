@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from co_sim.analysis.plant_loop import scenario_gains, scenario_plant
+from co_sim.analysis.plant_loop import scenario_gains, scenario_integral_gains, scenario_plant
 from co_sim.scenario.spec import Scenario
 from ftc_component import analysis as la
 from ftc_component.kinematics import kinematics_matrix
@@ -14,11 +14,19 @@ from ftc_component.parameters import AXIS_NAMES
 
 __all__ = [
     "TRACKING_MODEL",
+    "TRACKING_INTEGRAL_NOTE",
     "MOTION_MODEL",
     "MOTION_PHASES",
     "tracking_prediction",
     "motion_model_error",
 ]
+
+TRACKING_INTEGRAL_NOTE = (
+    "the integral term (Ki > 0) is left out of this prediction: per axis it removes the "
+    "error's constant part (as it removes a current's) and filters the rest by "
+    "Kp s / (s^3 + Kv s^2 + Kp s + Ki) against it"
+)
+"""Why ``tracking_prediction`` is an upper estimate when the controller has an integral term."""
 
 TRACKING_MODEL = (
     "quasi-static error of Eq. 16 with the controller's M_A, C_A, D scaled by k, on the "
@@ -54,7 +62,8 @@ def tracking_prediction(scenario: Scenario) -> dict[str, Any]:
     dict
         ``model`` (:data:`TRACKING_MODEL`), ``hydro_scale``, ``steps``,
         ``position_error_rms_m``, ``position_error_max_m``,
-        ``attitude_error_rms_deg``, ``attitude_error_max_deg``.
+        ``attitude_error_rms_deg``, ``attitude_error_max_deg``; and
+        ``integral_term`` (:data:`TRACKING_INTEGRAL_NOTE`) when the controller has one.
     """
     from co_sim.scenario.build import build_trajectory
 
@@ -66,7 +75,7 @@ def tracking_prediction(scenario: Scenario) -> dict[str, Any]:
     )
     position = np.linalg.norm(error[:, :3], axis=1)
     attitude = np.degrees(np.linalg.norm(error[:, 3:], axis=1))
-    return {
+    record = {
         "model": TRACKING_MODEL,
         "hydro_scale": k,
         "steps": scenario.steps,
@@ -75,6 +84,9 @@ def tracking_prediction(scenario: Scenario) -> dict[str, Any]:
         "attitude_error_rms_deg": float(np.sqrt(np.mean(attitude**2))),
         "attitude_error_max_deg": float(np.max(attitude)),
     }
+    if np.any(scenario_integral_gains(scenario) > 0.0):
+        record["integral_term"] = TRACKING_INTEGRAL_NOTE
+    return record
 
 
 def motion_model_error(scenario: Scenario, phases: int = MOTION_PHASES) -> dict[str, Any] | None:
@@ -106,6 +118,7 @@ def motion_model_error(scenario: Scenario, phases: int = MOTION_PHASES) -> dict[
     from co_sim.scenario.build import build_trajectory
 
     kp, kv = scenario_gains(scenario)
+    ki = scenario_integral_gains(scenario)
     plant = la.ideal_thrusters(scenario_plant(scenario))
     times = np.arange(phases) * scenario.trajectory.period_s / phases
     poses, rates, _ = build_trajectory(scenario).sample(times)
@@ -114,12 +127,14 @@ def motion_model_error(scenario: Scenario, phases: int = MOTION_PHASES) -> dict[
     ]
     factors = np.array(
         [
-            la.critical_model_factor_closed_form(kp, kv, plant, pose, nu)
+            la.critical_model_factor_closed_form(kp, kv, plant, pose, nu, ki=ki)
             for pose, nu in zip(poses, velocities, strict=True)
         ]
     )
     worst = int(np.argmin(np.min(factors, axis=1)))
-    coupled = la.critical_model_factor_coupled(kp, kv, plant, poses[worst], nu0=velocities[worst])
+    coupled = la.critical_model_factor_coupled(
+        kp, kv, plant, poses[worst], nu0=velocities[worst], ki=ki
+    )
     least = np.min(factors, axis=0)
     k = scenario.controller.hydro_scale
     thrust0, _, _ = la.linearize_task_space_law(

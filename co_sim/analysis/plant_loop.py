@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +31,11 @@ __all__ = [
     "PERIOD_SEARCH_MAX_S",
     "scenario_plant",
     "scenario_gains",
+    "scenario_integral_gains",
     "operating_point",
     "controller_gain",
+    "IntegralFeedback",
+    "controller_integral_gain",
     "linearize_scenario_plant",
     "zoh_discretize",
     "sampled_loop",
@@ -69,6 +73,11 @@ def scenario_gains(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """The scenario's task-space gains: ``Kp = wn^2`` (1/s^2), ``Kv = 2 zeta wn`` (1/s)."""
     wn = np.array(scenario.controller.wn)
     return wn**2, 2.0 * np.array(scenario.controller.zeta) * wn
+
+
+def scenario_integral_gains(scenario: Scenario) -> np.ndarray:
+    """The scenario's integral gains ``controller.ki`` (1/s^3, (6,); zeros: the paper's law)."""
+    return np.array(scenario.controller.ki, dtype=float)
 
 
 def operating_point(scenario: Scenario) -> np.ndarray:
@@ -125,6 +134,61 @@ def controller_gain(
     thrust0 = np.array(law(y0, np.zeros(0)))
     gain, _ = linearize(law, y0, np.zeros(0), step)
     return thrust0, gain
+
+
+@dataclass(frozen=True)
+class IntegralFeedback:
+    """The integral term of the linearised control block: ``F += gain z``.
+
+    ``z`` holds ``int(x_d_i - x_i) dt`` (m s, rad s) of each task axis in
+    ``axes`` (those with ``Ki > 0``), by the controller's rectangle rule
+    ``z_k = z_{k-1} + h e_k`` (:meth:`ftc_component.controller.TaskSpaceController._integrate`).
+
+    Attributes
+    ----------
+    axes : tuple of int
+        Task axes (0..5) with an integral term, in order; empty for none.
+    gain : ndarray, shape (n, len(axes))
+        ``dF / dz`` (N per m s, rad s): ``dF / dx_ddot_d`` times ``Ki``.
+    """
+
+    axes: tuple[int, ...]
+    gain: np.ndarray
+
+
+def controller_integral_gain(
+    scenario: Scenario, eta0: Any, step: float = DEFAULT_LINEARIZATION_STEP
+) -> IntegralFeedback:
+    """The integral term of the scenario's control block, linearised at rest at ``eta0``.
+
+    The controller adds ``Ki z`` to the reference acceleration inside Eq. 16's
+    bracket (SPEC sec. 9), so ``dF / dz = dF / dx_ddot_d diag(Ki)``: the
+    controller of :func:`controller_gain` is differentiated by central
+    differences with respect to ``x_ddot_d`` about the same point (its integral
+    stays 0 there: every call is at ``t = 0``), on the axes with ``Ki > 0``.
+
+    Returns
+    -------
+    IntegralFeedback
+        No axes (and an (n, 0) gain) when ``controller.ki`` is 0 everywhere.
+    """
+    from co_sim.scenario.build import build_controller
+
+    ki = scenario_integral_gains(scenario)
+    axes = tuple(int(i) for i in np.flatnonzero(ki > 0.0))
+    if not axes:
+        return IntegralFeedback((), np.zeros((scenario.n_thrusters, 0)))
+    controller = build_controller(scenario)
+    eta0 = np.array(eta0, dtype=float)
+    zero = np.zeros(N_DOF)
+    psi = np.ones(scenario.n_thrusters)
+
+    def law(accel: np.ndarray, _unused: np.ndarray) -> np.ndarray:
+        return controller.step(0.0, eta0, zero, eta0, zero, accel, psi).thrust_cmd
+
+    gain_a, _ = linearize(law, zero, np.zeros(0), step)
+    rows = list(axes)
+    return IntegralFeedback(axes, gain_a[:, rows] * ki[rows])
 
 
 def linearize_scenario_plant(
@@ -193,12 +257,61 @@ def _validate_period(period: Any) -> float:
     return value
 
 
-def _closed_matrix(plant: control.StateSpace, gain: np.ndarray, period: float) -> np.ndarray:
-    ad, bd = zoh_discretize(plant.A, plant.B, period)
-    return ad + bd @ np.asarray(gain) @ np.asarray(plant.C)
+def _closed_matrix(
+    ad: np.ndarray,
+    bd: np.ndarray,
+    c: np.ndarray,
+    gain: np.ndarray,
+    period: float,
+    integral: IntegralFeedback | None = None,
+    delay_steps: int = 0,
+) -> np.ndarray:
+    """The sampled loop's matrix, from the plant's ZOH pair ``(ad, bd)`` and output ``c``.
+
+    The command computed at ``t_k`` is ``c_k = gain y_k + integral.gain z_k`` with
+    ``z_k = z_{k-1} - h S eta_k`` (the error is ``-eta`` about the set-point) and
+    drives the plant over ``[t_k, t_{k+1})``, or with ``delay_steps = 1`` over
+    ``[t_{k+1}, t_{k+2})``. States: the plant's, then ``z_{k-1}`` per integral
+    axis, then (delay) the command waiting to be applied.
+    """
+    if not (integral and integral.axes) and not delay_steps:
+        return ad + bd @ gain @ c
+    n_plant, n_in = bd.shape
+    axes = list(integral.axes) if integral else []
+    m = len(axes)
+    g_z = integral.gain if integral else np.zeros((n_in, 0))
+    select = np.eye(N_DOF)[axes] @ c[:N_DOF]  # S C_eta: the integrated axes' poses
+    # the command c_k on [x_k, w_k]
+    command_x = gain @ c - period * g_z @ select
+    top = np.hstack([ad, np.zeros((n_plant, m))])
+    integ = np.hstack([-period * select, np.eye(m)])
+    if not delay_steps:
+        top = top + bd @ np.hstack([command_x, g_z])
+        return np.vstack([top, integ])
+    zero_in = np.zeros((m, n_in))
+    return np.block(
+        [
+            [top, bd],
+            [integ, zero_in],
+            [command_x, g_z, np.zeros((n_in, n_in))],
+        ]
+    )
 
 
-def sampled_loop(plant: control.StateSpace, gain: Any, period: float) -> control.StateSpace:
+def _checked_delay(delay_steps: Any) -> int:
+    if delay_steps not in (0, 1) or isinstance(delay_steps, bool):
+        msg = f"delay_steps must be 0 or 1 (command delay of a co-simulation), got {delay_steps!r}"
+        raise ConfigurationError(msg)
+    return int(delay_steps)
+
+
+def sampled_loop(
+    plant: control.StateSpace,
+    gain: Any,
+    period: float,
+    integral: IntegralFeedback | None = None,
+    delay_steps: int = 0,
+) -> control.StateSpace:
     """Discrete closed loop of the linearised plant under the linearised control law.
 
     The controller samples ``y = [eta, nu]`` at ``t_k`` and its command
@@ -207,7 +320,10 @@ def sampled_loop(plant: control.StateSpace, gain: Any, period: float) -> control
     exactly under that zero-order hold. Unlike the double integrator of
     :func:`ftc_component.analysis.sampled_closed_loop`, the plant's own
     damping and restoring forces act between samples (the control law cancels
-    them only at ``t_k``).
+    them only at ``t_k``). With ``integral`` the command also has its integral
+    term, by the controller's rectangle rule (one state per integrated axis);
+    with ``delay_steps = 1`` it is applied one period later (``simulate`` with
+    ``command_delay_steps=1``; one state per thruster).
 
     Parameters
     ----------
@@ -218,6 +334,10 @@ def sampled_loop(plant: control.StateSpace, gain: Any, period: float) -> control
         The control block's ``dF / dy`` (:func:`controller_gain`).
     period : float
         Control period h (s).
+    integral : IntegralFeedback, optional
+        The control block's integral term (:func:`controller_integral_gain`).
+    delay_steps : {0, 1}, optional
+        Steps of command delay.
 
     Returns
     -------
@@ -226,10 +346,17 @@ def sampled_loop(plant: control.StateSpace, gain: Any, period: float) -> control
         perturbation (N), output ``[eta, nu]``.
     """
     period = _validate_period(period)
+    delay_steps = _checked_delay(delay_steps)
     ad, bd = zoh_discretize(plant.A, plant.B, period)
     gain = np.asarray(gain, dtype=float)
     c = np.asarray(plant.C)
-    return control.ss(ad + bd @ gain @ c, bd, c, np.zeros((c.shape[0], bd.shape[1])), dt=period)
+    if not (integral and integral.axes) and not delay_steps:
+        return control.ss(ad + bd @ gain @ c, bd, c, np.zeros((c.shape[0], bd.shape[1])), dt=period)
+    a = _closed_matrix(ad, bd, c, gain, period, integral, delay_steps)
+    extra = a.shape[0] - ad.shape[0]
+    b = np.vstack([bd, np.zeros((extra, bd.shape[1]))])  # adds to the applied command
+    c_full = np.hstack([c, np.zeros((c.shape[0], extra))])
+    return control.ss(a, b, c_full, np.zeros((c.shape[0], bd.shape[1])), dt=period)
 
 
 def _mode_groups(vectors: np.ndarray) -> list[str]:
@@ -276,20 +403,29 @@ def _validate_group(group: str | None) -> str | None:
 
 
 def group_spectral_radius(
-    plant: control.StateSpace, gain: Any, period: float, group: str | None = None
+    plant: control.StateSpace,
+    gain: Any,
+    period: float,
+    group: str | None = None,
+    integral: IntegralFeedback | None = None,
+    delay_steps: int = 0,
 ) -> float:
     """Largest pole modulus of :func:`sampled_loop`, over one group's modes or all.
 
     Parameters
     ----------
-    plant, gain, period
+    plant, gain, period, integral, delay_steps
         As in :func:`sampled_loop`.
     group : {"translation", "rotation"}, optional
         Count only the modes :func:`mode_groups` assigns to this group.
     """
     period = _validate_period(period)
     group = _validate_group(group)
-    return _group_radius(_closed_matrix(plant, np.asarray(gain, dtype=float), period), group)
+    delay_steps = _checked_delay(delay_steps)
+    ad, bd = zoh_discretize(plant.A, plant.B, period)
+    gain = np.asarray(gain, dtype=float)
+    a = _closed_matrix(ad, bd, np.asarray(plant.C), gain, period, integral, delay_steps)
+    return _group_radius(a, group)
 
 
 def max_stable_period(
@@ -297,12 +433,15 @@ def max_stable_period(
     gain: Any,
     group: str | None = None,
     search_max: float = PERIOD_SEARCH_MAX_S,
+    integral: IntegralFeedback | None = None,
+    delay_steps: int = 0,
 ) -> float:
     """Largest control period (s) for which :func:`sampled_loop` is stable.
 
     The first period, growing from 1 ms by factors of 1.25, at which the
     spectral radius (of the group's modes, or of all) reaches 1, narrowed by
     bisection to a relative 1e-6. +inf when still stable at ``search_max``.
+    ``integral`` and ``delay_steps`` as in :func:`sampled_loop`.
 
     Raises
     ------
@@ -310,10 +449,13 @@ def max_stable_period(
         If the loop is unstable already at 1 ms (the continuous loop is).
     """
     group = _validate_group(group)
+    delay_steps = _checked_delay(delay_steps)
     gain = np.asarray(gain, dtype=float)
+    c = np.asarray(plant.C)
 
     def is_stable(h: float) -> bool:
-        return _group_radius(_closed_matrix(plant, gain, h), group) < 1.0
+        ad, bd = zoh_discretize(plant.A, plant.B, h)
+        return _group_radius(_closed_matrix(ad, bd, c, gain, h, integral, delay_steps), group) < 1.0
 
     h = _PERIOD_START_S
     if not is_stable(h):
@@ -332,6 +474,7 @@ def critical_model_factor(
     period: float,
     group: str | None = None,
     cap: float = DEFAULT_MODEL_FACTOR_CAP,
+    integral_of: Callable[[float], IntegralFeedback] | None = None,
 ) -> float:
     """Smallest model-error factor k >= 1 at which :func:`sampled_loop` loses stability.
 
@@ -351,6 +494,9 @@ def critical_model_factor(
         Count only this group's modes.
     cap : float, optional
         Largest factor searched (> 1.001).
+    integral_of : callable, optional
+        ``integral_of(k) -> IntegralFeedback`` of that controller, when it has
+        an integral term.
 
     Raises
     ------
@@ -364,7 +510,9 @@ def critical_model_factor(
     c = np.asarray(plant.C)
 
     def is_stable(k: float) -> bool:
-        return _group_radius(ad + bd @ np.asarray(gain_of(k)) @ c, group) < 1.0
+        integral = integral_of(k) if integral_of is not None else None
+        a = _closed_matrix(ad, bd, c, np.asarray(gain_of(k)), period, integral)
+        return _group_radius(a, group) < 1.0
 
     if not is_stable(1.0):
         msg = "the sampled loop is unstable with an exact model (k = 1): check gains and period"
@@ -383,7 +531,8 @@ class ScenarioLoop:
     """The linearised plant of a scenario and its control block, for any gains or k.
 
     The plant is linearised once at the operating point; the controller is
-    relinearised for each controller configuration asked for (cached).
+    relinearised for each controller configuration asked for (cached), its
+    integral term too when ``controller.ki`` has one.
 
     Parameters
     ----------
@@ -400,17 +549,22 @@ class ScenarioLoop:
         self.plant = plant
         self.eta0 = np.array(eta0, dtype=float)
         self._gains: dict[str, np.ndarray] = {}
+        self._integrals: dict[str, IntegralFeedback] = {}
         self._zoh: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._c = np.asarray(plant.C)
 
-    def _closed(self, variant: Scenario | None, period: float) -> np.ndarray:
+    def _closed(self, variant: Scenario | None, period: float, delay_steps: int = 0) -> np.ndarray:
         period = _validate_period(period)
+        delay_steps = _checked_delay(delay_steps)
         if period not in self._zoh:
             if len(self._zoh) >= _ZOH_CACHE_SIZE:
                 self._zoh.clear()
             self._zoh[period] = zoh_discretize(self.plant.A, self.plant.B, period)
         ad, bd = self._zoh[period]
-        return ad + bd @ self.gain(variant) @ self._c
+        integral = self.integral(variant)
+        if not integral.axes and not delay_steps:
+            return ad + bd @ self.gain(variant) @ self._c
+        return _closed_matrix(ad, bd, self._c, self.gain(variant), period, integral, delay_steps)
 
     def gain(self, variant: Scenario | None = None) -> np.ndarray:
         """The (n, 12) controller gain of ``variant`` (the scenario by default)."""
@@ -420,17 +574,46 @@ class ScenarioLoop:
             self._gains[key] = controller_gain(variant, self.eta0)[1]
         return self._gains[key]
 
-    def radius(self, variant: Scenario | None, period: float, group: str | None = None) -> float:
-        """Spectral radius of the sampled loop of ``variant`` at ``period`` (s)."""
-        return _group_radius(self._closed(variant, period), _validate_group(group))
+    def integral(self, variant: Scenario | None = None) -> IntegralFeedback:
+        """The controller's integral term of ``variant`` (:func:`controller_integral_gain`)."""
+        variant = variant or self.scenario
+        key = variant.controller.model_dump_json()
+        if key not in self._integrals:
+            self._integrals[key] = controller_integral_gain(variant, self.eta0)
+        return self._integrals[key]
+
+    def radius(
+        self,
+        variant: Scenario | None,
+        period: float,
+        group: str | None = None,
+        delay_steps: int = 0,
+    ) -> float:
+        """Spectral radius of the sampled loop of ``variant`` at ``period`` (s).
+
+        ``delay_steps = 1``: the command is applied one period late (as
+        :func:`co_sim.run.master.simulate` with ``command_delay_steps=1``).
+        """
+        return _group_radius(self._closed(variant, period, delay_steps), _validate_group(group))
 
     def loop(self, variant: Scenario | None, period: float) -> control.StateSpace:
         """:func:`sampled_loop` of ``variant`` at ``period`` (s)."""
-        return sampled_loop(self.plant, self.gain(variant), period)
+        return sampled_loop(self.plant, self.gain(variant), period, self.integral(variant))
 
-    def max_period(self, variant: Scenario | None = None, group: str | None = None) -> float:
-        """:func:`max_stable_period` of ``variant`` (s)."""
-        return max_stable_period(self.plant, self.gain(variant), group)
+    def max_period(
+        self,
+        variant: Scenario | None = None,
+        group: str | None = None,
+        delay_steps: int = 0,
+    ) -> float:
+        """:func:`max_stable_period` of ``variant`` (s), with ``delay_steps`` of command delay."""
+        return max_stable_period(
+            self.plant,
+            self.gain(variant),
+            group,
+            integral=self.integral(variant),
+            delay_steps=delay_steps,
+        )
 
     def critical_factor(
         self,
@@ -440,8 +623,19 @@ class ScenarioLoop:
     ) -> float:
         """:func:`critical_model_factor` of ``variant`` at its control period."""
         variant = variant or self.scenario
+        variants: dict[float, Scenario] = {}
+
+        def at(k: float) -> Scenario:
+            if k not in variants:
+                variants[k] = with_controller(variant, hydro_scale=k)
+            return variants[k]
 
         def gain_of(k: float) -> np.ndarray:
-            return self.gain(with_controller(variant, hydro_scale=k))
+            return self.gain(at(k))
 
-        return critical_model_factor(self.plant, gain_of, variant.control_period_s, group, cap)
+        def integral_of(k: float) -> IntegralFeedback:
+            return self.integral(at(k))
+
+        return critical_model_factor(
+            self.plant, gain_of, variant.control_period_s, group, cap, integral_of
+        )

@@ -10,8 +10,10 @@ import control
 import numpy as np
 
 from co_sim.analysis.bounds import GroupBounds
+from co_sim.analysis.confirmations import DELAY_BOUND_KIND
 from co_sim.analysis.plant_loop import (
     AXIS_GROUPS,
+    IntegralFeedback,
     ScenarioLoop,
     mode_groups,
     scenario_plant,
@@ -36,6 +38,12 @@ PLANT_LOOP_MODEL = (
     "control block; no measurement delay (as in the co-simulation)"
 )
 """What ``linearised_plant_loop`` describes, as recorded in ``analysis.json``."""
+
+PLANT_LOOP_INTEGRAL = (
+    "the control block's integral term on the axes with Ki > 0: one state per axis, "
+    "z_k = z_{k-1} + h e_k by the rectangle rule, the command taking Ki z_k"
+)
+"""How ``linearised_plant_loop`` models the integral term (recorded when there is one)."""
 
 
 def jsonable(value: Any) -> Any:
@@ -98,6 +106,7 @@ def plant_record(
     plant: str,
     fmu_path: Path | None,
     fmi_version: int | None,
+    integral: IntegralFeedback | None = None,
 ) -> dict[str, Any]:
     """The ``plant_linearization`` record: operating point, matrices, the controller's gain.
 
@@ -121,6 +130,9 @@ def plant_record(
         The plant FMU.
     fmi_version : int or None
         The FMU's FMI major version (None for the Python plant).
+    integral : IntegralFeedback, optional
+        The control block's integral term; recorded (``controller_integral_gain``,
+        ``controller_integral_axes``) when it has axes.
     """
     record = {
         "source": plant,
@@ -140,6 +152,10 @@ def plant_record(
         "controller_gain": np.asarray(gain).tolist(),
         "controller_gain_units": "N per (m, rad, m/s, rad/s) of y = [eta, nu]",
     }
+    if integral is not None and integral.axes:
+        record["controller_integral_axes"] = list(integral.axes)
+        record["controller_integral_gain"] = np.asarray(integral.gain).tolist()
+        record["controller_integral_gain_units"] = "N per (m s, rad s) of z = int(x_d - x) dt"
     if plant == "fmu":
         record["python_agreement"] = _python_agreement(scenario, eta0, thrust0, plant_ss)
     return record
@@ -150,7 +166,8 @@ def plant_loop_record(loop: ScenarioLoop, bounds: GroupBounds) -> dict[str, Any]
 
     Its poles with their axis group, spectral radius (all modes and per
     group), and the largest period and critical factor with the scenario's own
-    gains next to those per group of ``bounds``.
+    gains next to those per group of ``bounds`` (and the largest period with one
+    step of command delay, when ``bounds`` has those).
     """
     scenario = loop.scenario
     period = scenario.control_period_s
@@ -159,7 +176,7 @@ def plant_loop_record(loop: ScenarioLoop, bounds: GroupBounds) -> dict[str, Any]
     radius_all = float(np.max(np.abs(poles)))
     coupled_period = loop.max_period(with_controller(scenario, hydro_scale=1.0))
     coupled_factor = loop.critical_factor(scenario)
-    return {
+    record = {
         "period_s": period,
         "hydro_scale": scenario.controller.hydro_scale,
         "poles": complex_pairs(poles),
@@ -176,3 +193,14 @@ def plant_loop_record(loop: ScenarioLoop, bounds: GroupBounds) -> dict[str, Any]
         },
         "model": PLANT_LOOP_MODEL,
     }
+    if DELAY_BOUND_KIND in bounds.linearised_plant:
+        exact = with_controller(scenario, hydro_scale=1.0)
+        record["max_period_one_step_delay_s"] = {
+            "scenario_gains": loop.max_period(exact, delay_steps=1),
+            **bounds.linearised_plant[DELAY_BOUND_KIND],
+        }
+    integral = loop.integral(None)
+    if integral.axes:
+        record["integral_axes"] = list(integral.axes)
+        record["integral"] = PLANT_LOOP_INTEGRAL
+    return record

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from co_sim.analysis.confirmations import DELAY_BOUND_KIND
 from co_sim.analysis.plant_loop import scenario_plant
 from co_sim.scenario.spec import ODIN_VEHICLE, scenario_from_dict
 from ftc_component.parameters import AXIS_NAMES, OdinParameters
@@ -50,6 +51,11 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return lines
 
 
+def _has_integral(analysis: Mapping[str, Any]) -> bool:
+    """Whether the analysed gains have an integral term (``gains.Ki``, SPEC sec. 9)."""
+    return any(k > 0.0 for k in analysis["gains"].get("Ki", []))
+
+
 def _bound(analysis: Mapping[str, Any], kind: str, group: str, model: str) -> dict | None:
     for b in analysis["bounds"]:
         if (b["kind"], b["group"], b["model"]) == (kind, group, model):
@@ -74,6 +80,15 @@ def _summary(analysis: Mapping[str, Any]) -> list[str]:
             f"- Largest stable period, {group}: {_num(ideal['value'])} s for the double "
             f"integrator, {_num(real['value'])} s for the linearised plant."
         )
+    for group in ("translation", "rotation"):
+        ideal = _bound(analysis, DELAY_BOUND_KIND, group, "double_integrator")
+        real = _bound(analysis, DELAY_BOUND_KIND, group, "linearised_plant")
+        if ideal is not None and real is not None:
+            lines.append(
+                f"- Largest stable period with one step of command delay, {group}: "
+                f"{_num(ideal['value'])} s for the double integrator, {_num(real['value'])} s "
+                "for the linearised plant."
+            )
     for group in ("translation", "rotation"):
         cont = _bound(analysis, "critical_model_factor", group, "continuous_linearisation")
         samp = _bound(analysis, "critical_model_factor", group, "linearised_plant_sampled")
@@ -104,14 +119,17 @@ def _summary(analysis: Mapping[str, Any]) -> list[str]:
 
 def _gain_section(analysis: Mapping[str, Any]) -> list[str]:
     kp, kv = analysis["gains"]["Kp"], analysis["gains"]["Kv"]
+    integral = _has_integral(analysis)
     rows = []
     for i, axis in enumerate(AXIS_NAMES):
         step = analysis["step_response"][axis]
+        ki = [_num(analysis["gains"]["Ki"][i])] if integral else []
         rows.append(
             [
                 axis,
                 _num(kp[i]),
                 _num(kv[i]),
+                *ki,
                 _num(analysis["natural_frequency_rad_s"][axis]),
                 _num(analysis["damping"][axis]),
                 _poles(analysis["error_poles"][axis]),
@@ -124,6 +142,7 @@ def _gain_section(analysis: Mapping[str, Any]) -> list[str]:
         "axis",
         "Kp (1/s^2)",
         "Kv (1/s)",
+        *(["Ki (1/s^3)"] if integral else []),
         "wn (rad/s)",
         "zeta",
         "poles (1/s)",
@@ -131,12 +150,20 @@ def _gain_section(analysis: Mapping[str, Any]) -> list[str]:
         "settling 2 % (s)",
         "overshoot (%)",
     ]
-    return [
+    lines = [
         "## Ideal error dynamics (Eq. 13, exact model, continuous time)",
         "",
         *_table(header, rows),
         "",
     ]
+    if integral:
+        lines += [
+            "An axis with Ki > 0 integrates its error inside Eq. 16's bracket (SPEC sec. 9): "
+            "its error obeys e^(3) + Kv e^(2) + Kp e^(1) + Ki e = 0, whose three roots are its "
+            "poles (stable while Ki < Kp Kv); wn and zeta are those of Kp and Kv.",
+            "",
+        ]
+    return lines
 
 
 def _damping_time_constants(plant: OdinParameters | Vehicle) -> str:
@@ -171,10 +198,16 @@ def _sampled_section(analysis: Mapping[str, Any], plant: OdinParameters | Vehicl
         ]
         for axis in AXIS_NAMES
     ]
+    law = (
+        "the PD law (with the controller's rectangle-rule integral, z_k = z_{k-1} + h e_k, "
+        "where Ki > 0)"
+        if _has_integral(analysis)
+        else "the PD law"
+    )
     lines = [
         "## Sampled data (zero-order hold)",
         "",
-        "Double integrator `x_ddot = a` per axis under the PD law, sampled at h (SPEC sec. 6):",
+        f"Double integrator `x_ddot = a` per axis under {law}, sampled at h (SPEC sec. 6):",
         "",
         *_table(
             [
@@ -228,14 +261,41 @@ def _sampled_section(analysis: Mapping[str, Any], plant: OdinParameters | Vehicl
         + ".",
         "",
     ]
+    delayed = analysis["linearised_plant_loop"].get("max_period_one_step_delay_s")
+    if delayed is not None:
+        rows = []
+        for group in ("translation", "rotation"):
+            ideal = _bound(analysis, DELAY_BOUND_KIND, group, "double_integrator")
+            real = _bound(analysis, DELAY_BOUND_KIND, group, "linearised_plant")
+            wn = "-" if real["wn"] is None else ", ".join(_num(w, 3) for w in real["wn"])
+            rows.append([group, _num(ideal["value"]), _num(real["value"]), wn])
+        lines += [
+            "With one step of command delay (the command computed at t_k drives the plant over "
+            "[t_{k+1}, t_{k+2}), as a Jacobi master couples it):",
+            "",
+            *_table(
+                [
+                    "group",
+                    "double integrator h_max (s)",
+                    "linearised plant h_max (s)",
+                    "wn used (rad/s, x y z roll pitch yaw)",
+                ],
+                rows,
+            ),
+            "",
+            f"With the scenario's own gains: h = {_num(delayed['scenario_gains'])} s.",
+            "",
+        ]
     return lines
 
 
 def _model_error_section(analysis: Mapping[str, Any]) -> list[str]:
     me = analysis["model_error"]
+    integral = _has_integral(analysis)
     rows = []
     for axis in AXIS_NAMES:
         coeff = me["axis_coefficients"][axis]
+        ki = [_num(coeff.get("Ki_eff", 0.0))] if integral else []
         rows.append(
             [
                 axis,
@@ -243,6 +303,7 @@ def _model_error_section(analysis: Mapping[str, Any]) -> list[str]:
                 _num(analysis["critical_model_factor_closed_form"][axis]),
                 _num(coeff["Kv_eff"]),
                 _num(coeff["Kp_eff"]),
+                *ki,
             ]
         )
     k = me["hydro_scale"]
@@ -256,10 +317,21 @@ def _model_error_section(analysis: Mapping[str, Any]) -> list[str]:
                 "critical k (closed form)",
                 f"Kv_eff at k = {_num(k)} (1/s)",
                 f"Kp_eff at k = {_num(k)} (1/s^2)",
+                *([f"Ki_eff at k = {_num(k)} (1/s^3)"] if integral else []),
             ],
             rows,
         ),
         "",
+        *(
+            [
+                "With Ki > 0 an axis is lost when Routh's Kv_eff Kp_eff > Ki_eff fails: the "
+                "closed form is 1 + (Kv - Ki / Kp) / (beta - alpha Kv), below the factor "
+                "without the integral term.",
+                "",
+            ]
+            if integral
+            else []
+        ),
         f"Coupled 12-state loop: critical k = {_num(analysis['critical_model_factor_coupled'])}"
         f" (searched up to {_num(analysis['model_factor_cap'])}; inf = stable up to the cap). "
         "Sampled at the scenario's h, per group: "
@@ -291,20 +363,23 @@ def _model_error_section(analysis: Mapping[str, Any]) -> list[str]:
 
 
 def _margins_section(analysis: Mapping[str, Any]) -> list[str]:
+    integral = _has_integral(analysis)
     rows = []
     for axis in AXIS_NAMES:
         m = analysis["margins"][axis]
+        lower = [_num(m.get("lower_gain_margin", 0.0))] if integral else []
         rows.append(
             [
                 axis,
                 _num(m["gain_margin"]),
                 _num(m["gain_margin_db"], 3),
+                *lower,
                 _num(m["phase_margin_deg"], 3),
                 _num(m["crossover_rad_s"]),
                 _num(m["delay_margin_s"]),
             ]
         )
-    return [
+    lines = [
         f"## Loop margins at h = {_num(analysis['period_s'])} s (broken at the plant input)",
         "",
         *_table(
@@ -312,6 +387,7 @@ def _margins_section(analysis: Mapping[str, Any]) -> list[str]:
                 "axis",
                 "gain margin",
                 "gain margin (dB)",
+                *(["lower gain margin"] if integral else []),
                 "phase margin (deg)",
                 "crossover (rad/s)",
                 "delay margin (s)",
@@ -320,6 +396,14 @@ def _margins_section(analysis: Mapping[str, Any]) -> list[str]:
         ),
         "",
     ]
+    if integral:
+        lines += [
+            "With Ki > 0 the loop is conditionally stable: its phase starts at -270 deg, so "
+            "it stays stable only while its gain does not fall below the lower gain margin "
+            "either (Ki / (Kp Kv) in continuous time; 0: no such limit).",
+            "",
+        ]
+    return lines
 
 
 def _plant_section(analysis: Mapping[str, Any]) -> list[str]:
@@ -354,9 +438,6 @@ def _plant_section(analysis: Mapping[str, Any]) -> list[str]:
 def _confirmation_section(analysis: Mapping[str, Any]) -> list[str]:
     items = analysis["confirmations"]
     lines = ["## Confirmation by co-simulation", ""]
-    skipped = analysis.get("confirmation_skipped")
-    if skipped:
-        return lines + [f"Not run: {skipped}.", ""]
     if not items:
         return lines + ["Not run (`--no-confirm`).", ""]
     method = analysis["confirmation_method"]
@@ -429,7 +510,8 @@ def _tracking_section(analysis: Mapping[str, Any]) -> list[str]:
         f"position error RMS {_num(1e3 * tracking['position_error_rms_m'], 3)} mm, max "
         f"{_num(1e3 * tracking['position_error_max_m'], 3)} mm; attitude error RMS "
         f"{_num(tracking['attitude_error_rms_deg'], 3)} deg, max "
-        f"{_num(tracking['attitude_error_max_deg'], 3)} deg ({tracking['model']}).",
+        f"{_num(tracking['attitude_error_max_deg'], 3)} deg ({tracking['model']})."
+        + (f" Note: {tracking['integral_term']}." if tracking.get("integral_term") else ""),
         "",
     ]
 

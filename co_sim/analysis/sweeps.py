@@ -41,6 +41,7 @@ def period_sweep(
     loop: ScenarioLoop,
     variants: Mapping[str, Scenario],
     bounds_h: Sequence[float],
+    ki: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Spectral radius per axis group against the control period, exact model (k = 1).
 
@@ -55,6 +56,8 @@ def period_sweep(
         scenario itself for a group not listed).
     bounds_h : sequence of float
         The period bounds found (s); the grid spans them.
+    ki : ndarray, shape (6,), optional
+        The scenario's integral gains (1/s^3), for the double integrator; 0 by default.
 
     Returns
     -------
@@ -63,10 +66,13 @@ def period_sweep(
         (per group, the largest pole modulus at each period).
     """
     grid = _period_grid(bounds_h)
+    ki = np.zeros(len(kp)) if ki is None else np.asarray(ki, dtype=float)
     ideal = {}
     plant = {}
     for group, axes in AXIS_GROUPS.items():
-        ideal[group] = [max(sampled_spectral_radius(kp[i], kv[i], h) for i in axes) for h in grid]
+        ideal[group] = [
+            max(sampled_spectral_radius(kp[i], kv[i], h, 0, ki[i]) for i in axes) for h in grid
+        ]
         variant = variants.get(group) or loop.scenario
         config = with_controller(variant, hydro_scale=1.0)
         plant[group] = [loop.radius(config, h, group) for h in grid]
@@ -80,6 +86,7 @@ def factor_sweep(
     loop: ScenarioLoop,
     variants: Mapping[str, Scenario],
     bounds_k: Sequence[float],
+    ki: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Poles of the continuous linearised loop, and the sampled loop's radius, against k.
 
@@ -96,16 +103,19 @@ def factor_sweep(
         Per group, the isolating scenario of its linearised-plant factor bound.
     bounds_k : sequence of float
         The factor bounds found; the grid spans them.
+    ki : ndarray, shape (6,), optional
+        The scenario's integral gains (1/s^3); 0 by default.
 
     Returns
     -------
     dict
         ``hydro_scale`` (the grid), ``continuous_eigenvalues`` (12 ``[re, im]``
-        pairs per k, 1/s), ``sampled_spectral_radius`` (per group, per k).
+        pairs per k, 1/s; one more per axis with ``Ki > 0``),
+        ``sampled_spectral_radius`` (per group, per k).
     """
     scenario = loop.scenario
     ks = _factor_grid(bounds_k)
-    eig = model_error_eigenvalues(kp, kv, ks, scenario_plant(scenario), eta0)
+    eig = model_error_eigenvalues(kp, kv, ks, scenario_plant(scenario), eta0, ki=ki)
     sampled = {}
     for group in AXIS_GROUPS:
         variant = variants.get(group) or scenario

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from co_sim.cli.types import positive_float, seconds
+from co_sim.cli.types import add_ki_option, axis_values, positive_float, seconds
 from co_sim.run.names import PLANT_KINDS
 from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES
 from ftc_component.parameters import N_DOF
@@ -75,6 +75,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--kv", type=float, nargs=N_DOF, metavar="KV", help="6 velocity gains (1/s)"
     )
+    add_ki_option(parser, "overrides the scenario's controller.ki")
     parser.add_argument(
         "--operating-point",
         type=float,
@@ -87,6 +88,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="skip the confirmation co-simulations (linear analysis only)",
     )
+    parser.add_argument(
+        "--delay-bounds",
+        action="store_true",
+        help=(
+            "also find the period bounds with one step of command delay (a Jacobi master's "
+            "coupling) and confirm them by co-simulation with command_delay_steps = 1"
+        ),
+    )
 
 
 def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.ndarray]:
@@ -94,7 +103,8 @@ def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.nd
 
     ``--vehicle`` replaces the scenario's vehicle first (``Scenario.with_overrides``:
     a bad name or file raises ``ScenarioError`` naming the key, exit 2); then
-    :func:`co_sim.analysis.analyze.analysis_scenario` applies the other overrides.
+    :func:`co_sim.analysis.analyze.analysis_scenario` applies the other overrides
+    (``--ki``: one value for every axis or six, :func:`co_sim.cli.types.axis_values`).
     """
     from co_sim.analysis.analyze import analysis_scenario
     from co_sim.scenario.spec import load_scenario
@@ -103,6 +113,7 @@ def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.nd
     vehicle = getattr(args, "vehicle", None)
     if vehicle is not None:
         scenario = scenario.with_overrides(vehicle=vehicle)
+    ki = getattr(args, "ki", None)
     return analysis_scenario(
         scenario,
         kp=getattr(args, "kp", None),
@@ -110,6 +121,7 @@ def resolve_analysis_scenario(args: argparse.Namespace) -> tuple[Scenario, np.nd
         period=args.period,
         hydro_scale=args.hydro_scale,
         pose_deg=getattr(args, "operating_point", None),
+        ki=None if ki is None else axis_values(ki, "--ki"),
     )
 
 
@@ -121,8 +133,15 @@ def _fmt(value: Any, digits: int = 4) -> str:
 
 def _print_summary(analysis: dict[str, Any], out_dir: Path) -> None:
     lines = [f"{analysis['scenario']}: linear analysis at h = {analysis['period_s']} s"]
+    gains = analysis["gains"]
+    if "Ki" in gains:
+        lines.append(f"  integral gains Ki (1/s^3): {', '.join(_fmt(k) for k in gains['Ki'])}")
+        for axis, poles in analysis["error_poles"].items():
+            if len(poles) == 3:
+                text = ", ".join(f"{re:.4g}{im:+.4g}j" if im else f"{re:.4g}" for re, im in poles)
+                lines.append(f"  poles {axis:<5} {text} (1/s)")
     for b in analysis["bounds"]:
-        unit = " s" if b["kind"] == "max_period_no_delay" else ""
+        unit = " s" if b["kind"].startswith("max_period") else ""
         lines.append(
             f"  {b['kind']:<22} {b['group']:<11} {b['model']:<26} {_fmt(b['value'])}{unit}"
         )
@@ -133,8 +152,6 @@ def _print_summary(analysis: dict[str, Any], out_dir: Path) -> None:
             f"{_fmt(c['inside_value'])} {c['inside_run']['verdict']}, outside "
             f"{_fmt(c['outside_value'])} {c['outside_run']['verdict']}: {verdict}"
         )
-    if analysis.get("confirmation_skipped"):
-        lines.append(f"  {analysis['confirmation_skipped']}")
     tracking = analysis.get("tracking_prediction")
     if tracking:
         lines.append(
@@ -178,6 +195,7 @@ def run(args: argparse.Namespace) -> int:
             plant=args.plant,
             fmi_version=args.fmi_version,
             confirm_bounds=not args.no_confirm,
+            delay_bounds=getattr(args, "delay_bounds", False),
         )
         write_analysis(analysis, out_dir)
     _print_summary(analysis, out_dir)

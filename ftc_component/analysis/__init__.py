@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from .boundary import bisect_stability_boundary
 from .error_dynamics import (
+    check_integral_gains,
     error_dynamics,
     error_poles,
     natural_frequency_damping,
@@ -81,6 +82,7 @@ __all__ = [
     "DEFAULT_OPERATING_POINT",
     "DEFAULT_LINEARIZATION_STEP",
     "DEFAULT_MODEL_FACTOR_CAP",
+    "check_integral_gains",
     "error_dynamics",
     "error_poles",
     "natural_frequency_damping",

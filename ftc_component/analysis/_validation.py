@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigurationError
-from ..parameters import N_DOF
+from ..parameters import AXIS_NAMES, N_DOF
 
 __all__ = [
     "as_axis_vector",
@@ -85,14 +85,15 @@ def validate_routh(kp: np.ndarray, kv: np.ndarray, ki: np.ndarray) -> None:
     Raises
     ------
     ConfigurationError
-        Naming the axes (0..5) where ``Ki >= Kp Kv``.
+        Naming the axes (x, ..., yaw) where ``Ki >= Kp Kv``.
     """
     bad = np.flatnonzero(ki >= kp * kv)
     if bad.size:
         msg = (
-            f"Ki must be below Kp Kv on every axis (Routh's test on s^3 + Kv s^2 + Kp s + Ki), "
-            f"got Ki = {ki[bad].tolist()} >= Kp Kv = {(kp * kv)[bad].tolist()} on axes "
-            f"{bad.tolist()}: the continuous loop is unstable"
+            f"Ki must be below Kp Kv (Routh's test on s^3 + Kv s^2 + Kp s + Ki), got "
+            f"Ki = {ki[bad].tolist()} >= Kp Kv = {(kp * kv)[bad].tolist()} on "
+            f"{', '.join(AXIS_NAMES[i] for i in bad)}: the loop is unstable even in "
+            "continuous time"
         )
         raise ConfigurationError(msg)
 

@@ -9,9 +9,36 @@ import control
 import numpy as np
 
 from ..parameters import AXIS_NAMES, N_DOF
-from ._validation import validate_gains, validate_integral_gains
+from ._validation import validate_gains, validate_integral_gains, validate_routh
 
-__all__ = ["error_dynamics", "error_poles", "natural_frequency_damping", "step_response_info"]
+__all__ = [
+    "check_integral_gains",
+    "error_dynamics",
+    "error_poles",
+    "natural_frequency_damping",
+    "step_response_info",
+]
+
+
+def check_integral_gains(kp: Any, kv: Any, ki: Any) -> np.ndarray:
+    """``Ki`` (1/s^3) checked against the gains: 6 floats >= 0 with ``Ki < Kp Kv`` per axis.
+
+    Routh's test on ``s^3 + Kv s^2 + Kp s + Ki`` (``Kp, Kv > 0``): a larger ``Ki``
+    leaves the axis unstable even in continuous time. ``Ki = 0`` always passes.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+
+    Raises
+    ------
+    ConfigurationError
+        On bad values, or naming the axes where ``Ki >= Kp Kv``.
+    """
+    kp, kv = validate_gains(kp, kv)
+    ki = validate_integral_gains(ki)
+    validate_routh(kp, kv, ki)
+    return ki
 
 
 def _axis_loop(axis: str, kp: float, kv: float, ki: float) -> control.StateSpace:
