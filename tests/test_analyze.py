@@ -200,7 +200,7 @@ def test_vehicle_fmu_linearisation_equals_python_to_1e6_relative(vehicle_fmus, p
 
 
 def test_model_exchange_refuses_an_fmu_of_another_thruster_count(plant_fmu2):
-    with pytest.raises(PlantError, match="has 8 thrusters, the plant hexa has 6"):
+    with pytest.raises(PlantError, match="has 8 thrusters, the plant six_of_bluerov has 6"):
         FmuModelExchange(plant_fmu2, six_of_bluerov())
 
 
