@@ -26,6 +26,7 @@ from .errors import ConfigurationError
 from .kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
 from .parameters import N_DOF, PITCH_LIMIT_RAD, OdinParameters
 from .vehicle import Vehicle, VehicleModel
+from .vehicle.description import check_one_model
 
 __all__ = [
     "DEFAULT_WN",
@@ -431,12 +432,7 @@ class TaskSpaceController:
             self.params = self.model.params
             default_limit: float | np.ndarray = self.params.thrust_max
         else:
-            if params is not None:
-                msg = "give the controller's model as params (ODIN) or vehicle, not both"
-                raise ConfigurationError(msg)
-            if not isinstance(vehicle, Vehicle):
-                msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
-                raise ConfigurationError(msg)
+            check_one_model(params, vehicle, "the controller's model")
             self.model = VehicleModel(vehicle, hydro_scale)
             self.params = None
             default_limit = np.minimum(vehicle.max_forward, vehicle.max_reverse)

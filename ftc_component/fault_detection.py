@@ -68,7 +68,7 @@ import numpy as np
 
 from .errors import ConfigurationError
 from .parameters import FAULT_JAMMED, FAULT_LOST_PROPELLER, N_THRUSTERS, OdinParameters
-from .vehicle.description import Vehicle
+from .vehicle.description import Vehicle, check_one_model
 
 __all__ = [
     "DEFAULT_THRESHOLD",
@@ -227,12 +227,7 @@ def thruster_current_models(
         If both are given, or either is of the wrong type.
     """
     if vehicle is not None:
-        if params is not None:
-            msg = "give the thrusters as params (ODIN) or vehicle, not both"
-            raise ConfigurationError(msg)
-        if not isinstance(vehicle, Vehicle):
-            msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
-            raise ConfigurationError(msg)
+        check_one_model(params, vehicle, "the thrusters")
         return tuple(
             ThrusterCurrentModel(
                 t.max_forward, t.max_reverse, t.deadband, t.tau, t.I_idle, t.k_I, t.I_stall

@@ -12,7 +12,7 @@ from .parameters import (
     N_THRUSTERS,
     OdinParameters,
 )
-from .vehicle.description import Vehicle
+from .vehicle.description import Vehicle, check_one_model
 
 __all__ = [
     "validate_fault_modes",
@@ -96,12 +96,7 @@ def _thruster_model(
     """``(params, None)`` for ODIN (the default) or ``(None, vehicle)``; never both."""
     if vehicle is None:
         return (OdinParameters() if params is None else params), None
-    if params is not None:
-        msg = "give the thrusters as params (ODIN) or vehicle, not both"
-        raise ConfigurationError(msg)
-    if not isinstance(vehicle, Vehicle):
-        msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
-        raise ConfigurationError(msg)
+    check_one_model(params, vehicle, "the thrusters")
     return None, vehicle
 
 

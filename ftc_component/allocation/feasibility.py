@@ -146,14 +146,9 @@ def _check_vehicle(vehicle, params: OdinParameters | None) -> None:
     imports this module (its fault-set counts use the rank rule), so it is taken
     on first use, as are the other vehicle modules below.
     """
-    from ..vehicle.description import Vehicle
+    from ..vehicle.description import check_one_model
 
-    if params is not None:
-        msg = "give the thruster layout as params (ODIN) or vehicle, not both"
-        raise ConfigurationError(msg)
-    if not isinstance(vehicle, Vehicle):
-        msg = f"vehicle must be a Vehicle, got {type(vehicle).__name__}"
-        raise ConfigurationError(msg)
+    check_one_model(params, vehicle, "the thruster layout")
 
 
 def _config_matrix(params: OdinParameters | None, vehicle: Vehicle | None) -> np.ndarray:

@@ -15,6 +15,7 @@ from .description import Vehicle
 __all__ = [
     "TASK_WITHOUT_ROLL_PITCH",
     "thruster_config_matrix",
+    "check_fault_set_sizes",
     "configuration_rank",
     "tolerable_fault_sets",
     "count_fault_sets",
@@ -40,6 +41,21 @@ def configuration_rank(vehicle: Vehicle, task_axes=FULL_TASK) -> int:
     """
     matrix = thruster_config_matrix(vehicle)[list(task_axes)]
     return task_rank(matrix, np.ones(vehicle.n_thrusters))
+
+
+def check_fault_set_sizes(min_faults: int, max_faults: int, n_thrusters: int) -> None:
+    """Refuse fault-set sizes outside ``0 <= min_faults <= max_faults <= n_thrusters``.
+
+    Raises
+    ------
+    ConfigurationError
+    """
+    if not (0 <= min_faults <= max_faults <= n_thrusters):
+        msg = (
+            f"need 0 <= min_faults <= max_faults <= {n_thrusters}, "
+            f"got {min_faults}, {max_faults}"
+        )
+        raise ConfigurationError(msg)
 
 
 def tolerable_fault_sets(
@@ -80,9 +96,7 @@ def tolerable_fault_sets(
         Unless ``0 <= min_faults <= max_faults <= n``.
     """
     n = vehicle.n_thrusters
-    if not (0 <= min_faults <= max_faults <= n):
-        msg = f"need 0 <= min_faults <= max_faults <= {n}, got {min_faults}, {max_faults}"
-        raise ConfigurationError(msg)
+    check_fault_set_sizes(min_faults, max_faults, n)
     matrix = thruster_config_matrix(vehicle)[list(task_axes)]
     found = []
     for k in range(min_faults, max_faults + 1):

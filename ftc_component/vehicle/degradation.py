@@ -38,7 +38,7 @@ from ..allocation.feasibility import (
 from ..allocation.interface import validate_psi
 from ..errors import ConfigurationError, InfeasibleTaskError
 from ..parameters import AXIS_NAMES, N_DOF
-from .configuration import thruster_config_matrix
+from .configuration import check_fault_set_sizes, thruster_config_matrix
 from .description import Vehicle
 from .stability import (
     RESTORED_AXES,
@@ -269,9 +269,7 @@ def holdable_fault_sets(
         Unless ``0 <= min_faults <= max_faults <= n``.
     """
     n = vehicle.n_thrusters
-    if not (0 <= min_faults <= max_faults <= n):
-        msg = f"need 0 <= min_faults <= max_faults <= {n}, got {min_faults}, {max_faults}"
-        raise ConfigurationError(msg)
+    check_fault_set_sizes(min_faults, max_faults, n)
     steps = degradation_steps(vehicle, order)
     base = tuple(step.requested for step in steps)
     config, stiffness = _matrices(vehicle)
