@@ -79,9 +79,9 @@ def test_no_integration_after_a_saturated_step_and_a_fresh_start_on_a_new_task()
 
 
 @pytest.fixture(scope="module")
-def saturating_runs():
+def saturating_runs(plant_fmu2):
     """A 3 m step with thrusters limited to 10 N: seconds of saturation, with and without
-    anti-windup (Python plant, no noise)."""
+    anti-windup (the plant FMU, no noise)."""
     quiet = {"position_mean_m": 0.0, "position_std_m": 0.0, "attitude_mean_deg": 0.0,
              "attitude_std_deg": 0.0, "current_std_A": 0.0}  # fmt: skip
     base = builtin_scenario("case1").with_overrides(
@@ -96,7 +96,9 @@ def saturating_runs():
         controller = base.controller.model_dump(mode="json")
         controller.update(ki=[2.0, 2.0, 2.0, 0.0, 0.0, 0.0], allocator="box_qp",
                           anti_windup=anti_windup)  # fmt: skip
-        runs[anti_windup] = simulate(base.with_overrides(controller=controller), plant="python")
+        runs[anti_windup] = simulate(
+            base.with_overrides(controller=controller), fmu_path=plant_fmu2
+        )
     return runs
 
 
