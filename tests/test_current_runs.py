@@ -103,12 +103,12 @@ def test_a_constant_current_is_constant():
 
 def test_the_gauss_markov_current_is_seeded_stationary_and_limited():
     spec = CurrentSpec(
-        velocity_ned_mps=[0.2, 0.0, 0.0], std_mps=[0.05, 0.1, 0.0], time_constant_s=2.0,
+        velocity_ned_mps=[0.2, 0.0, 0.0], std_mps=[0.05, 0.1, 0.0], time_constant_s=0.2,
         limit_mps=[1.0, 0.15, 1.0],
     )  # fmt: skip
-    series = current_series(spec, 7, 0.01, 200_000)
-    assert_array_equal(series, current_series(spec, 7, 0.01, 200_000))
-    assert not np.array_equal(series, current_series(spec, 8, 0.01, 200_000))
+    series = current_series(spec, 7, 0.01, 50_000)
+    assert_array_equal(series, current_series(spec, 7, 0.01, 50_000))
+    assert not np.array_equal(series, current_series(spec, 8, 0.01, 50_000))
     assert_array_equal(series[0], [0.2, 0.0, 0.0])  # starts at the mean
     assert_allclose(series[:, 0].mean(), 0.2, atol=0.005)
     assert_allclose(series[:, 0].std(), 0.05, rtol=0.05)
@@ -116,7 +116,7 @@ def test_the_gauss_markov_current_is_seeded_stationary_and_limited():
     assert_array_equal(series[:, 2], 0.0)
     # lag-1 correlation of the exact discretisation: exp(-h / T)
     x = series[:, 0] - series[:, 0].mean()
-    assert_allclose(np.dot(x[1:], x[:-1]) / np.dot(x, x), np.exp(-0.01 / 2.0), atol=2e-3)
+    assert_allclose(np.dot(x[1:], x[:-1]) / np.dot(x, x), np.exp(-0.01 / 0.2), atol=2e-3)
 
 
 def test_the_current_leaves_the_sensor_noise_as_it_was():
