@@ -79,3 +79,14 @@ def test_fresh_dir_skips_used_directories(tmp_path, existing, expected):
     for name in existing:
         _fill(tmp_path / name, ["summary.json"])
     assert fresh_dir(tmp_path / "runs") == tmp_path / expected
+
+
+def test_several_scenarios_without_out_share_one_fresh_directory(tmp_path, monkeypatch, fmu_env):
+    from co_sim.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    argv = ["run", "case1", "case2", "--duration", "0.5", "--no-figures"]
+    assert main(argv) == 0
+    assert main(argv) == 0  # a second time: the next fresh directory, both runs in it
+    for base in ("case1-case2", "case1-case2-2"):
+        assert sorted(p.name for p in (tmp_path / "runs" / base).iterdir()) == ["case1", "case2"]

@@ -232,11 +232,12 @@ def _run_scenarios(args: argparse.Namespace, live: LiveView | None) -> int:
         raise UsageError(msg)
     results = {}
     code = 0
+    if len(scenarios) > 1:  # one directory for them all, chosen once
+        base = args.out if args.out is not None else fresh_dir(_RUNS_DIR / "-".join(names))
     for scenario in scenarios:
         if len(scenarios) == 1:
             out_dir = args.out if args.out is not None else fresh_dir(_RUNS_DIR / scenario.name)
         else:
-            base = args.out if args.out is not None else fresh_dir(_RUNS_DIR / "-".join(names))
             out_dir = base / scenario.name
         result = run_to_directory(
             scenario,
