@@ -153,14 +153,11 @@ def declared_held(base: Scenario, sets: Sequence[tuple[int, ...]]) -> dict:
     beside what the run then held, so that the declaration is confirmed or
     refuted by the runs.
     """
+    from co_sim.scenario.build import control_model
     from ftc_component.allocation import held_task_axes
     from ftc_component.errors import InfeasibleTaskError
 
-    model = (
-        {"params": base.plant_parameters()}
-        if base.is_odin
-        else {"vehicle": base.vehicle_description()}
-    )
+    model = control_model(base)
     declared: dict = {}
     for faults in sets:
         psi = np.ones(base.n_thrusters)

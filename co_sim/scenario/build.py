@@ -9,6 +9,7 @@ from ftc_component.parameters import FAULT_HEALTHY, FAULT_MODES
 
 __all__ = [
     "FaultSchedule",
+    "control_model",
     "build_controller",
     "build_trajectory",
     "build_detector",
@@ -55,7 +56,7 @@ class FaultSchedule:
         return np.where(self.fault == 0, 1.0, 0.0)
 
 
-def _model_of(scenario: Scenario) -> dict:
+def control_model(scenario: Scenario) -> dict:
     """The keyword naming the scenario's vehicle to the control block: ``params`` or ``vehicle``."""
     if scenario.is_odin:
         return {"params": scenario.plant_parameters()}
@@ -73,7 +74,7 @@ def build_controller(scenario: Scenario):
 
     spec = scenario.controller
     gains = Gains.from_natural_frequency(np.array(spec.wn), np.array(spec.zeta), np.array(spec.ki))
-    model = _model_of(scenario)
+    model = control_model(scenario)
     return TaskSpaceController(
         **model,
         gains=gains,
@@ -104,7 +105,7 @@ def build_detector(scenario: Scenario):
         return None
     from ftc_component.fault_detection import CurrentFaultDetector
 
-    model = _model_of(scenario)
+    model = control_model(scenario)
     return CurrentFaultDetector(
         **model,
         current_noise_sigma=max(scenario.noise.current_std_A, 1e-3),

@@ -10,7 +10,13 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
 from co_sim.errors import ScenarioError, VehicleError
-from co_sim.scenario.fields import STRICT, FiniteFloat, NonNegFloat, PositiveFloat
+from co_sim.scenario.fields import (
+    STRICT,
+    FiniteFloat,
+    NonNegFloat,
+    PositiveFloat,
+    format_validation_error,
+)
 from co_sim.scenario.toml_file import read_toml
 from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES, load_vehicle, vehicle_from_dict
 from ftc_component.allocation import ALLOCATOR_NAMES, DEFAULT_ALLOCATOR
@@ -410,19 +416,6 @@ def thruster_count(vehicle: str | dict[str, Any]) -> int:
     return len(thrusters)
 
 
-def _format_validation_error(exc: ValidationError, origin: str) -> str:
-    lines = []
-    for err in exc.errors():
-        loc = ".".join(str(part) for part in err["loc"]) or "(top level)"
-        text = err["msg"]
-        if err["type"] == "extra_forbidden":
-            text = "unknown key"
-        elif text.startswith("Value error, "):
-            text = text[len("Value error, ") :]
-        lines.append(f"{loc}: {text}")
-    return f"invalid scenario {origin}: " + "; ".join(lines)
-
-
 def scenario_from_dict(data: dict[str, Any], origin: str = "") -> Scenario:
     """Validate a scenario from plain data (a TOML table or a log's ``run`` record).
 
@@ -434,7 +427,7 @@ def scenario_from_dict(data: dict[str, Any], origin: str = "") -> Scenario:
     try:
         return Scenario.model_validate(data)
     except ValidationError as exc:
-        msg = _format_validation_error(exc, origin or "data")
+        msg = format_validation_error(exc, "scenario", origin or "data")
         raise ScenarioError(msg) from None
 
 

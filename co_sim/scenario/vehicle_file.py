@@ -16,7 +16,14 @@ from pydantic import (
 )
 
 from co_sim.errors import VehicleError
-from co_sim.scenario.fields import STRICT, FiniteFloat, NonNegFloat, PositiveFloat
+from co_sim.scenario.fields import (
+    STRICT,
+    FiniteFloat,
+    NonNegFloat,
+    PositiveFloat,
+    dotted_location,
+    format_validation_error,
+)
 from co_sim.scenario.toml_file import read_toml
 from ftc_component.errors import ConfigurationError
 from ftc_component.parameters import N_DOF
@@ -179,22 +186,10 @@ class VehicleSpec(BaseModel):
 
 def _location(loc: tuple) -> str:
     """``thrusters.3.direction (thruster 4)``: the dotted key, with a thruster's number."""
-    text = ".".join(str(part) for part in loc) or "(top level)"
+    text = dotted_location(loc)
     if len(loc) >= 2 and loc[0] == "thrusters" and isinstance(loc[1], int):
         text += f" (thruster {loc[1] + 1})"
     return text
-
-
-def _format_validation_error(exc: ValidationError, origin: str) -> str:
-    lines = []
-    for err in exc.errors():
-        text = err["msg"]
-        if err["type"] == "extra_forbidden":
-            text = "unknown key"
-        elif text.startswith("Value error, "):
-            text = text[len("Value error, ") :]
-        lines.append(f"{_location(err['loc'])}: {text}")
-    return f"invalid vehicle {origin}: " + "; ".join(lines)
 
 
 def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
@@ -211,7 +206,7 @@ def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
     try:
         spec = VehicleSpec.model_validate(data)
     except ValidationError as exc:
-        msg = _format_validation_error(exc, where)
+        msg = format_validation_error(exc, "vehicle", where, _location)
         raise VehicleError(msg) from None
     try:
         return spec.to_vehicle()
