@@ -24,10 +24,13 @@ from __future__ import annotations
 
 import hashlib
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from blas_kernels import kernel_env, kernel_unavailable
 from mcap.reader import make_reader
 from numpy.testing import assert_allclose
 
@@ -149,17 +152,51 @@ def step_content_digest(arrays) -> str:
     return digest.hexdigest()
 
 
-@pytest.mark.parametrize("case", sorted(STEP_CONTENT_DIGESTS))
-@pytest.mark.parametrize("plant_fmu", [2, 3], indirect=True)
-def test_without_a_current_every_step_is_as_before_currents_bit_for_bit(plant_fmu, case):
-    from co_sim.run.master import simulate
-    from co_sim.scenario.spec import builtin_scenario
+STEP_CONTENT_LINEAR_ALGEBRA = {"blas_version": "0.3.31.188.0", "blas_kernel": "SkylakeX"}
+"""The OpenBLAS (numpy 2.4.6's) and the kernel under which the digests reproduce: the
+allocator's pseudoinverse comes from LAPACK, whose last bits depend on the kernel
+(co_sim/run/provenance.py). Under the ``Haswell`` kernel, on the same release, both
+digests differ, and Case 2's true pose by at most 4.4e-16 (m and rad)."""
 
-    scenario = builtin_scenario(case)
-    assert scenario.current.is_zero and not any(scenario.controller.ki)
-    arrays = simulate(scenario, fmu_path=plant_fmu).arrays
-    assert not np.any(arrays["current_ned"])
-    assert step_content_digest(arrays) == STEP_CONTENT_DIGESTS[case]
+_CHILD_DIGESTS = """
+import json, sys
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+from test_log_digests import step_content_digest
+from co_sim.run.master import simulate
+from co_sim.scenario.spec import builtin_scenario
+out = {}
+for fmi_version, fmu in ((2, sys.argv[2]), (3, sys.argv[3])):
+    for case in ("case1", "case2"):
+        scenario = builtin_scenario(case)
+        assert scenario.current.is_zero and not any(scenario.controller.ki)
+        arrays = simulate(scenario, fmu_path=Path(fmu)).arrays
+        assert not arrays["current_ned"].any()
+        out[f"{fmi_version}-{case}"] = step_content_digest(arrays)
+print(json.dumps(out))
+"""
+
+
+def test_without_a_current_every_step_is_as_before_currents_bit_for_bit(plant_fmu2, plant_fmu3):
+    kernel = STEP_CONTENT_LINEAR_ALGEBRA["blas_kernel"]
+    reason = kernel_unavailable(kernel, STEP_CONTENT_LINEAR_ALGEBRA["blas_version"])
+    if reason is not None:
+        pytest.skip(f"the digests are those of OpenBLAS's {kernel} kernel: {reason}")
+    child = subprocess.run(
+        [sys.executable, "-c", _CHILD_DIGESTS, str(Path(__file__).parent), plant_fmu2, plant_fmu3],
+        env=kernel_env(kernel),
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    )
+    digests = json.loads(child.stdout)
+    expected = {
+        f"{version}-{case}": digest
+        for version in (2, 3)
+        for case, digest in STEP_CONTENT_DIGESTS.items()
+    }
+    assert digests == expected
 
 
 def test_the_step_content_digest_sees_one_ulp():

@@ -21,6 +21,7 @@ from co_sim.cli import main
 from co_sim.log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
 from co_sim.log.tools import first_message_difference
 from co_sim.run.master import simulate
+from co_sim.run.provenance import linear_algebra_build
 from co_sim.run.replay import replay_commands
 from co_sim.scenario.build import build_controller
 from co_sim.scenario.spec import builtin_scenario, scenario_from_dict
@@ -138,6 +139,7 @@ def test_log_info(logs, capsys):
     assert info["scenario"] == "case2"
     assert info["status"] == "completed"
     assert info["topics"]["/odin/step"] == 3000
+    assert info["linear_algebra"] == linear_algebra_build()
     assert info["duration_s"] == pytest.approx(30.0, abs=1e-9)
 
 

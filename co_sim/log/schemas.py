@@ -10,6 +10,7 @@ __all__ = [
     "RUN_RECORD",
     "RESULT_RECORD",
     "COMMAND_DELAY_KEY",
+    "LINEAR_ALGEBRA_KEY",
     "STEP_TOPIC",
     "TF_TOPIC",
     "FDI_TOPIC",
@@ -34,6 +35,9 @@ RESULT_RECORD = "result"
 COMMAND_DELAY_KEY = "command_delay_steps"
 """Key of the ``run`` record giving the control periods between a command's sample
 and the interval it drives; absent in a log run without delay."""
+LINEAR_ALGEBRA_KEY = "linear_algebra"
+"""Key of the ``run`` record naming numpy's linear-algebra build and BLAS kernel
+(``co_sim.run.provenance``); absent in logs written before it."""
 
 STEP_TOPIC = "/odin/step"
 """Every control step, one ``odin_msgs/msg/Step`` CDR message each."""

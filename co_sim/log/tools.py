@@ -18,7 +18,7 @@ from co_sim.log.reader import (
     scan_file,
 )
 from co_sim.log.scan import LogScan
-from co_sim.log.schemas import RUN_RECORD, STEP_TOPIC
+from co_sim.log.schemas import LINEAR_ALGEBRA_KEY, RUN_RECORD, STEP_TOPIC
 from co_sim.log.step_layout import layout_for
 from co_sim.log.writer import LIBRARY_NAME
 from co_sim.outputs import output_error
@@ -56,6 +56,7 @@ def log_info(path: Path) -> dict[str, Any]:
         "plant": log.run.get("plant"),
         "fmi_version": log.run.get("fmi_version"),
         "package_version": log.run.get("package_version"),
+        "linear_algebra": log.run.get(LINEAR_ALGEBRA_KEY),
         "topics": dict(sorted(log.topics.items())),
         "steps": log.n_steps,
         "duration_s": float(t[-1] - t[0] + scenario.get("control_period_s", 0.0))

@@ -15,6 +15,7 @@ from co_sim.log import RunLog, read_run_log
 from co_sim.log.tools import first_message_difference
 from co_sim.run.directory import LOG_FILE, OSP_DIR
 from co_sim.run.names import FMU_PLANT, LIBCOSIM_MASTER, NATIVE_MASTER
+from co_sim.run.provenance import LINEAR_ALGEBRA_KEY, linear_algebra_note
 from co_sim.run.result import summarize_errors
 from co_sim.scenario.build import build_controller, build_detector
 from co_sim.scenario.spec import Scenario, scenario_from_dict
@@ -86,6 +87,9 @@ def provenance_notes(log: RunLog, fmu_sha256: str | None = None) -> list[str]:
             f"log written with FMU sha256 {logged_sha[:12]}..., this FMU is "
             f"{fmu_sha256[:12]}...: a closed-loop re-run may differ"
         )
+    linear_algebra = linear_algebra_note(log.run.get(LINEAR_ALGEBRA_KEY))
+    if linear_algebra is not None:
+        notes.append(linear_algebra)
     return notes
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from co_sim import __version__
 from co_sim.log import LOG_FORMAT_VERSION, STEP_FIELDS
+from co_sim.run.provenance import LINEAR_ALGEBRA_KEY, linear_algebra_build
 from co_sim.scenario.build import FaultSchedule
 from co_sim.scenario.spec import Scenario
 from ftc_component.angles import DEG_PER_RAD, wrap_angle
@@ -35,6 +36,7 @@ def run_record(
         "plant": plant,
         "fmi_version": fmi_version,
         "fmu_sha256": fmu_sha256,
+        LINEAR_ALGEBRA_KEY: linear_algebra_build(),
     }
 
 
