@@ -23,7 +23,12 @@ from .allocation import (
 from .angles import wrap_angle
 from .dynamics import OdinModel
 from .errors import ConfigurationError
-from .kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
+from .kinematics import (
+    body_rates_from_task,
+    check_pitch,
+    kinematics_matrix,
+    kinematics_matrix_dot,
+)
 from .parameters import N_DOF, PITCH_LIMIT_RAD, OdinParameters
 from .vehicle import Vehicle, VehicleModel
 from .vehicle.description import check_one_model
@@ -601,16 +606,20 @@ class TaskSpaceController:
         b_dot_nu = kinematics_matrix_dot(eta, nu) @ nu
         cmd = np.array(_command(f, (b @ nu).tolist(), self._kp, self._kv))
         zeta = self.model.nonlinear_forces(eta, nu)
-        tau = self._mass @ np.linalg.solve(b, cmd - b_dot_nu) + zeta
+        tau = self._mass @ body_rates_from_task(eta, cmd - b_dot_nu) + zeta
         thrust = self._pinv_matrix @ tau
         limit = self.thrust_limit
         saturated = bool(np.any(np.abs(thrust) > limit))
-        mu = b @ self._minv_e
-        beta = b_dot_nu - b @ (self._mass_inv @ zeta)
+        diagnostics = partial(self._vehicle_diagnostics, b, b_dot_nu, zeta)
         if saturated and self._handles_saturation:
+            beta, mu = diagnostics()
             res = self._allocator.allocate(mu, cmd - beta, self._psi, limit, task_axes=FULL_TASK)
             return ControlOutput(res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated)
-        return ControlOutput(thrust, FULL_TASK, beta, mu, _ZERO_WRENCH, saturated)
+        return ControlOutput(thrust, FULL_TASK, None, None, _ZERO_WRENCH, saturated, diagnostics)
+
+    def _vehicle_diagnostics(self, b, b_dot_nu, zeta):
+        """``(beta, mu)`` of Eq. 10 for the generic vehicle's fast step."""
+        return b_dot_nu - b @ (self._mass_inv @ zeta), b @ self._minv_e
 
     def _step_fast(self, f: list[float]) -> ControlOutput:
         """The m = 6 fast path on the 30 floats ``[eta, nu, x_d, x_d_dot, x_d_ddot]``."""

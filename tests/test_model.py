@@ -19,6 +19,7 @@ from ftc_component.dynamics import (
 )
 from ftc_component.errors import ConfigurationError, KinematicSingularityError
 from ftc_component.kinematics import (
+    body_rates_from_task,
     euler_rate_matrix,
     kinematics_matrix,
     kinematics_matrix_dot,
@@ -196,6 +197,14 @@ def test_kinematics_dot_matches_finite_differences(eta, nu):
     assert_allclose(kinematics_matrix_dot(eta, nu), fd, rtol=0, atol=1e-7)
 
 
+@pytest.mark.parametrize(("eta", "nu"), STATES)
+def test_body_rates_from_task_inverts_the_kinematics(eta, nu):
+    b = kinematics_matrix(eta)
+    assert_allclose(body_rates_from_task(eta, b @ nu), nu, rtol=0, atol=1e-13)
+    w = np.array([0.3, -1.2, 0.7, 0.05, -0.4, 2.0])
+    assert_allclose(b @ body_rates_from_task(eta, w), w, rtol=0, atol=1e-13)
+
+
 @pytest.mark.parametrize("theta_deg", [89.5, 89.9, 90.0, -90.0, 95.0])
 def test_pitch_singularity_raises(theta_deg):
     eta = np.array([0, 0, 0, 0.1, math.radians(theta_deg), 0.2])
@@ -203,6 +212,8 @@ def test_pitch_singularity_raises(theta_deg):
         euler_rate_matrix(eta)
     with pytest.raises(KinematicSingularityError, match="Euler singularity"):
         kinematics_matrix_dot(eta, np.ones(6))
+    with pytest.raises(KinematicSingularityError, match="Euler singularity"):
+        body_rates_from_task(eta, np.ones(6))
 
 
 @pytest.mark.parametrize(("eta", "nu"), STATES)
