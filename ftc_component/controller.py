@@ -382,9 +382,10 @@ class TaskSpaceController:
         integrator then winds up while the thrusters cannot deliver).
     thrust_limit : float or array_like, shape (n,), optional
         Per-thruster limit (N) of the saturation-aware allocators;
-        ``params.thrust_max`` by default, and for a ``vehicle`` each thruster's
-        ``min(max_forward, max_reverse)`` (the allocators keep ``|F_i| <=
-        limit_i``, a symmetric box: the smaller side bounds both).
+        ``params.thrust_max`` by default, and for a ``vehicle`` its
+        :attr:`Vehicle.allocation_limit`, ``min(max_forward, max_reverse)`` of
+        each thruster (the allocators keep ``|F_i| <= limit_i``, a symmetric box:
+        the smaller side bounds both).
 
     Attributes
     ----------
@@ -435,7 +436,7 @@ class TaskSpaceController:
             check_one_model(params, vehicle, "the controller's model")
             self.model = VehicleModel(vehicle, hydro_scale)
             self.params = None
-            default_limit = np.minimum(vehicle.max_forward, vehicle.max_reverse)
+            default_limit = vehicle.allocation_limit
         self.vehicle = vehicle
         self.n_thrusters = int(self.model.thruster_config.shape[1])
         self.gains = Gains.default() if gains is None else gains

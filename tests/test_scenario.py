@@ -2,11 +2,16 @@
 
 import re
 import textwrap
+from pathlib import Path
 
+import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 from co_sim.errors import ScenarioError
+from co_sim.scenario.build import build_controller
 from co_sim.scenario.spec import builtin_scenario, load_scenario, scenario_from_dict
+from co_sim.scenario.vehicle_file import load_vehicle
 
 
 def _write(tmp_path, text):
@@ -183,3 +188,45 @@ def test_run_prints_the_notices_as_warnings(fmu_env, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "ftc-cosim run: warning: case2: faults.0: thruster 1's event at 12 s" in err
     assert "faults.1: thruster 8's event at 12 s" in err
+
+
+HEXA = Path(__file__).parent / "data" / "vehicles" / "hexa.toml"
+"""A vehicle whose forward and reverse limits differ on every thruster."""
+
+
+def _lopsided_hexa() -> dict:
+    """hexa with thruster 1's reverse side the larger (20 N forward, 30 N reverse)."""
+    table = load_vehicle(str(HEXA)).as_dict()
+    table["thrusters"][0].update(max_forward=20.0, max_reverse=30.0)
+    return table
+
+
+_ODIN_35 = builtin_scenario("case1").with_overrides(plant={"parameters": {"thrust_max": 35.0}})
+_HEXA_FORWARD = [20.0, 41.0, 42.0, 43.0, 25.0, 26.0]
+_HEXA_REVERSE = [30.0, 31.0, 32.0, 33.0, 20.0, 21.0]
+
+
+@pytest.mark.parametrize(
+    ("scenario", "reverse", "forward", "box"),
+    [
+        pytest.param(_ODIN_35, [35.0] * 8, [35.0] * 8, [35.0] * 8, id="odin-thrust_max-35"),
+        pytest.param(
+            builtin_scenario("bluerov2_case1"), [30.4] * 8, [30.4] * 8, [30.4] * 8, id="bluerov2"
+        ),
+        pytest.param(
+            builtin_scenario("case1").with_overrides(vehicle=_lopsided_hexa()),
+            _HEXA_REVERSE,
+            _HEXA_FORWARD,
+            [20.0, 31.0, 32.0, 33.0, 20.0, 21.0],
+            id="hexa-asymmetric",
+        ),
+    ],
+)
+def test_thrust_limits_of_the_plant_and_of_the_allocators(scenario, reverse, forward, box):
+    lower, upper = scenario.plant_thrust_bounds()
+    assert_allclose(lower, -np.array(reverse), rtol=0, atol=0)
+    assert_allclose(upper, forward, rtol=0, atol=0)
+    assert_allclose(scenario.default_allocation_limit(), box, rtol=0, atol=0)
+    # the controller the scenario builds keeps the same box by default
+    controller_box = np.broadcast_to(build_controller(scenario).thrust_limit, len(box))
+    assert_allclose(controller_box, box, rtol=0, atol=0)

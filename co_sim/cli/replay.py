@@ -7,8 +7,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from co_sim.cli.types import add_ki_option, axis_values
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
@@ -103,11 +101,7 @@ def _what_if(log, args: argparse.Namespace) -> int:
     result = replay_commands(log, what_if)
     n = result.steps
     t = log.steps["t"][:n]
-    if original.is_odin:
-        limit = original.plant_parameters().thrust_max
-    else:  # the controller's box: the smaller side of each thruster bounds both
-        vehicle = original.vehicle_description()
-        limit = np.minimum(vehicle.max_forward, vehicle.max_reverse)
+    limit = original.default_allocation_limit()
     comparison = {
         "log": str(args.log),
         "steps": n,

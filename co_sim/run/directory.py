@@ -245,8 +245,9 @@ def _run_into(
         arr = {key: value[: result.steps] for key, value in result.arrays.items()}
         onsets = {int(k): v for k, v in result.summary["fault_onsets_s"].items()}
         try:
-            limit = scenario.plant_parameters().thrust_max if scenario.is_odin else None
-            panels = ThrusterPanels.of_vehicle(scenario.vehicle_description(), limit)
+            panels = ThrusterPanels.of_vehicle(
+                scenario.vehicle_description(), scenario.plant_thrust_bounds()
+            )
             paths = write_run_figures(out_dir, scenario.name, arr, onsets, panels)
         except OSError as exc:  # no half-drawn figure is left; the finished log stays
             for name in FIGURE_FILES.values():

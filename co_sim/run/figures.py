@@ -124,10 +124,33 @@ class ThrusterPanels:
     max_reverse: tuple[float, ...]
 
     @classmethod
-    def of_vehicle(cls, vehicle, limit: float | None = None) -> ThrusterPanels:
-        """From a ``Vehicle``: ``vertical`` for a direction within 10 deg of body z,
-        ``horizontal`` within 10 deg of the x-y plane, else ``oblique``; ``limit``
-        replaces both limits of every thruster (ODIN's ``thrust_max``)."""
+    def of_vehicle(cls, vehicle, bounds: tuple[np.ndarray, np.ndarray]) -> ThrusterPanels:
+        """From a ``Vehicle`` and the plant's thrust bounds.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            Its thruster directions give the kinds: ``vertical`` for a direction
+            within 10 deg of body z, ``horizontal`` within 10 deg of the x-y
+            plane, else ``oblique``.
+        bounds : (ndarray (n,), ndarray (n,))
+            ``(lower, upper)`` thrust of each thruster (N), as
+            :meth:`Scenario.plant_thrust_bounds` gives them (ODIN's
+            ``+-thrust_max``, another vehicle's ``-max_reverse``, ``max_forward``).
+
+        Raises
+        ------
+        ValueError
+            If ``bounds`` do not hold one lower and one upper limit per thruster.
+        """
+        n = vehicle.n_thrusters
+        lower, upper = (np.asarray(b, dtype=float) for b in bounds)
+        if lower.shape != (n,) or upper.shape != (n,):
+            msg = (
+                f"bounds must hold {n} lower and {n} upper limits, got shapes "
+                f"{lower.shape} and {upper.shape}"
+            )
+            raise ValueError(msg)
         vertical = math.cos(math.radians(10.0))
         horizontal = math.sin(math.radians(10.0))
         kinds = []
@@ -136,10 +159,7 @@ class ThrusterPanels:
             kinds.append(
                 "vertical" if dz >= vertical else "horizontal" if dz <= horizontal else "oblique"
             )
-        n = vehicle.n_thrusters
-        forward = (limit,) * n if limit is not None else tuple(map(float, vehicle.max_forward))
-        reverse = (limit,) * n if limit is not None else tuple(map(float, vehicle.max_reverse))
-        return cls(tuple(kinds), forward, reverse)
+        return cls(tuple(kinds), tuple(map(float, upper)), tuple(map(float, -lower)))
 
 
 def plot_thruster_forces(

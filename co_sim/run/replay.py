@@ -289,7 +289,7 @@ def _position_errors(scenario: Scenario, steps: dict[str, np.ndarray], n: int) -
 def thrust_statistics(
     t: np.ndarray,
     thrust_cmd: np.ndarray,
-    limit: float,
+    limit: float | np.ndarray,
     unallocated: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Peak and RMS command per thruster, time at the limit, unallocated wrench.
@@ -298,10 +298,12 @@ def thrust_statistics(
     ----------
     t : ndarray (n,)
         Step times (s), uniformly spaced.
-    thrust_cmd : ndarray (n, 8)
+    thrust_cmd : ndarray (n, n_thrusters)
         Commanded forces (N).
-    limit : float
-        Thruster limit (N); a step "saturates" when any ``|command| >= limit``.
+    limit : float or ndarray (n_thrusters,)
+        Thruster limit (N), one for all or one each (the allocators' box,
+        :meth:`Scenario.default_allocation_limit`); a step "saturates" when any
+        ``|command_i| >= limit_i``.
     unallocated : ndarray (n, 6), optional
         Wrench the allocator could not produce (task-space acceleration units).
     """

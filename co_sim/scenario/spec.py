@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
 from co_sim.errors import ScenarioError, VehicleError
@@ -382,6 +383,30 @@ class Scenario(BaseModel):
         if self.is_odin:
             return load_vehicle(ODIN_VEHICLE)
         return vehicle_from_dict(self.vehicle, origin=f"of scenario {self.name!r}")
+
+    def plant_thrust_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` (n each, N): the plant's limits ``lower_i <= F_i <= upper_i``.
+
+        ODIN: ``-thrust_max`` and ``thrust_max`` for every thruster, with the
+        ``[plant] parameters`` overrides (SPEC sec. 2); any other vehicle:
+        ``-max_reverse`` and ``max_forward`` of each thruster (SPEC sec. 8).
+        """
+        if self.is_odin:
+            limit = np.full(self.n_thrusters, self.plant_parameters().thrust_max)
+            return -limit, limit
+        return self.vehicle_description().thrust_bounds
+
+    def default_allocation_limit(self) -> np.ndarray:
+        """The symmetric box ``|F_i| <= limit_i`` (n, N) the allocators keep by default.
+
+        ODIN: ``thrust_max`` (with the ``[plant] parameters`` overrides) for every
+        thruster; any other vehicle: its :attr:`Vehicle.allocation_limit`, the
+        smaller of each thruster's two limits. ``controller.thrust_limit_N``, when
+        set, replaces this box in the controller.
+        """
+        if self.is_odin:
+            return np.full(self.n_thrusters, self.plant_parameters().thrust_max)
+        return self.vehicle_description().allocation_limit
 
     def fault_step(self, event: FaultEvent) -> int:
         """First control step ``k`` with ``k h >= event.time_s`` (the fault acts from then)."""

@@ -246,6 +246,17 @@ class Vehicle:
         return -self.max_reverse, self.max_forward
 
     @property
+    def allocation_limit(self) -> np.ndarray:
+        """``min(max_forward_i, max_reverse_i)`` of each thruster (n, N).
+
+        The symmetric box ``|F_i| <= limit_i`` the saturation-aware allocators
+        keep: the smaller side of each thruster bounds both.
+        """
+        array = np.minimum(self.max_forward, self.max_reverse)
+        array.setflags(write=False)
+        return array
+
+    @property
     def deadband(self) -> np.ndarray:
         """Deadband of each thruster (n, N)."""
         return _thruster_array(self.thrusters, "deadband")
