@@ -1,4 +1,4 @@
-"""The paper's Fig. 6 panels: what they say of each thruster."""
+"""The paper's Fig. 6 panels: their grid and what they say of each thruster."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from co_sim.run.figures import ThrusterPanels
+from co_sim.plotting import pyplot
+from co_sim.run.figures import ThrusterPanels, thruster_axes
 from co_sim.scenario.spec import builtin_scenario
 
 HEXA = Path(__file__).parent / "data" / "vehicles" / "hexa.toml"
@@ -48,3 +49,34 @@ def test_panels_refuse_bounds_of_another_thruster_count():
     limit = np.full(6, 40.0)
     with pytest.raises(ValueError, match=r"bounds must hold 8 lower and 8 upper limits"):
         ThrusterPanels.of_vehicle(vehicle, (-limit, limit))
+
+
+@pytest.mark.parametrize("n", [5, 6, 8])
+def test_thruster_axes_fill_the_left_column_first_top_to_bottom(n):
+    plt = pyplot()
+    fig, axes = thruster_axes(plt, n)
+    try:
+        rows = -(-n // 2)
+        assert len(axes) == n
+        assert all(ax.get_visible() for ax in axes)
+        spare = [ax for ax in fig.axes if all(ax is not a for a in axes)]
+        assert len(spare) == 2 * rows - n
+        assert not any(ax.get_visible() for ax in spare)
+        boxes = [ax.get_position() for ax in axes]
+        left, right = boxes[:rows], boxes[rows:]
+        # one column each, to the left and to the right, each filled top to bottom
+        assert len({round(b.x0, 9) for b in left}) == 1
+        assert len({round(b.x0, 9) for b in right}) == 1
+        assert left[0].x0 < right[0].x0
+        for column in (left, right):
+            tops = [b.y0 for b in column]
+            assert tops == sorted(tops, reverse=True) and len(set(tops)) == len(tops)
+        # the right column's panels sit level with the left column's first rows
+        assert_allclose([b.y0 for b in right], [b.y0 for b in left[: len(right)]], atol=1e-12)
+    finally:
+        plt.close(fig)
+
+
+def test_thruster_axes_refuse_no_thrusters():
+    with pytest.raises(ValueError, match=r"at least one thruster, got 0"):
+        thruster_axes(pyplot(), 0)

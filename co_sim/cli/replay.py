@@ -133,22 +133,16 @@ def _what_if(log, args: argparse.Namespace) -> int:
 
 def _plot_what_if(path, t, original, what_if, new_name, old_name) -> None:
     from co_sim.plotting import pyplot
+    from co_sim.run.figures import thruster_axes
 
     plt = pyplot()
-    n = original.shape[1]
-    rows = -(-n // 2)  # two columns, top to bottom, as Fig. 6
-    fig, axes = plt.subplots(
-        rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
-    )
-    for i in range(n):
-        ax = axes[i % rows, i // rows]
+    fig, axes = thruster_axes(plt, original.shape[1])  # as Fig. 6
+    for i, ax in enumerate(axes):
         ax.plot(t, original[:, i], "C0", lw=0.8, label=f"logged ({old_name})")
         ax.plot(t, what_if[:, i], "C1", lw=0.8, label=f"what-if ({new_name})")
         ax.set_ylabel(f"F{i + 1} cmd (N)")
         ax.grid(True, alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
-    axes[0, 0].legend(loc="best", fontsize=8)
+    axes[0].legend(loc="best", fontsize=8)
     fig.suptitle("Thruster commands on the logged measurement stream (open loop)")
     fig.tight_layout()
     try:

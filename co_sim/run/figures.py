@@ -18,6 +18,7 @@ __all__ = [
     "plot_task_trajectories",
     "plot_task_errors",
     "ThrusterPanels",
+    "thruster_axes",
     "plot_thruster_forces",
     "write_run_figures",
 ]
@@ -162,6 +163,47 @@ class ThrusterPanels:
         return cls(tuple(kinds), tuple(map(float, upper)), tuple(map(float, -lower)))
 
 
+def thruster_axes(plt, n: int):
+    """Fig. 6's grid: one panel per thruster in two columns, filled top to bottom.
+
+    Thrusters ``1..ceil(n/2)`` fill the left column and the rest the right one
+    (ODIN: 1-4 left, 5-8 right); the panels share both axes, the bottom row is
+    labelled ``time (s)``, and for an odd ``n`` the spare panel at the bottom
+    right is hidden.
+
+    Parameters
+    ----------
+    plt : module
+        ``matplotlib.pyplot`` (:func:`co_sim.plotting.pyplot`).
+    n : int
+        Number of thrusters (>= 1).
+
+    Returns
+    -------
+    fig : Figure
+        10 in wide, 2.125 in per row.
+    axes : list of Axes
+        The ``n`` panels in thruster order.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 1``.
+    """
+    if n < 1:
+        msg = f"a thruster grid needs at least one thruster, got {n}"
+        raise ValueError(msg)
+    rows = -(-n // 2)
+    fig, grid = plt.subplots(
+        rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
+    )
+    if n % 2:
+        grid[-1, 1].set_visible(False)
+    for ax in grid[-1]:
+        ax.set_xlabel("time (s)")
+    return fig, [grid[i % rows, i // rows] for i in range(n)]
+
+
 def plot_thruster_forces(
     name: str,
     arr: Mapping[str, np.ndarray],
@@ -176,13 +218,8 @@ def plot_thruster_forces(
     """
     plt = pyplot()
     t = arr["t"]
-    n = arr["thrust"].shape[1]
-    rows = -(-n // 2)
-    fig, axes = plt.subplots(
-        rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
-    )
-    for i in range(n):
-        ax = axes[i % rows, i // rows]
+    fig, axes = thruster_axes(plt, arr["thrust"].shape[1])
+    for i, ax in enumerate(axes):
         ax.plot(t, arr["thrust"][:, i], "C0", lw=0.8, label="delivered")
         ax.plot(t, arr["thrust_cmd"][:, i], "C1", lw=0.6, alpha=0.7, label="commanded")
         kind = f"\n{thrusters.kinds[i]}" if thrusters is not None else ""
@@ -193,12 +230,8 @@ def plot_thruster_forces(
             for limit in (-thrusters.max_reverse[i], thrusters.max_forward[i]):
                 ax.axhline(limit, color="0.5", ls="--", lw=0.6)
         ax.grid(True, alpha=0.3)
-    if n % 2:
-        axes[-1, 1].set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
     handles, labels = [], []
-    for ax in axes.ravel():
+    for ax in axes:
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             if label not in labels:
                 handles.append(handle)
