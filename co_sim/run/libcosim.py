@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +41,7 @@ __all__ = [
     "split_blocks",
     "record_step",
     "restore_sys_path",
+    "system_run_context",
     "simulate_libcosim",
 ]
 
@@ -232,6 +234,39 @@ def record_step(
     return None
 
 
+def system_run_context(
+    scenario: Scenario, record: dict[str, Any], log_path: Path | None, plant_sha: str
+) -> RunContext:
+    """The context of a run whose plant is the plant FMU in a Jacobi master.
+
+    The OSP system's and an SSP package's plant is the FMI 2.0 plant FMU, and
+    every master that runs them (libcosim, ecos, fmpy's SSP master) steps Jacobi:
+    a command drives the plant one control period after its sample
+    (:data:`COMMAND_DELAY_STEPS`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario.
+    record : dict
+        The log's ``run`` record (:func:`co_sim.run.result.run_record`, plus
+        what the master adds).
+    log_path : Path, optional
+        Where to write the MCAP log (must not exist); no log when None.
+    plant_sha : str
+        SHA-256 of the plant FMU.
+    """
+    return RunContext(
+        scenario,
+        record,
+        log_path,
+        plant=FMU_PLANT,
+        fmi_version=_PLANT_FMI_VERSION,
+        fmu_sha256=plant_sha,
+        command_delay_steps=COMMAND_DELAY_STEPS,
+    )
+
+
 def simulate_libcosim(
     scenario: Scenario,
     system_dir: Path,
@@ -305,15 +340,7 @@ def simulate_libcosim(
         c_bool = variable_references(execution, ci, (("saturated", 1),))
         p_real = variable_references(execution, pi, blocks.plant_reals)
         p_int = variable_references(execution, pi, blocks.plant_integers)
-        run = RunContext(
-            scenario,
-            record,
-            log_path,
-            plant=FMU_PLANT,
-            fmi_version=_PLANT_FMI_VERSION,
-            fmu_sha256=plant_sha,
-            command_delay_steps=COMMAND_DELAY_STEPS,
-        )
+        run = system_run_context(scenario, record, log_path, plant_sha)
     except BaseException:
         execution = None
         restore_sys_path(saved_path)

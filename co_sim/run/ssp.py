@@ -28,7 +28,6 @@ from co_sim.osp.ssp import (
 )
 from co_sim.osp.ssp_read import CheckedParameterSet, check_ssp, read_ssp
 from co_sim.osp.system import CONTROLLER_NAME, PLANT_NAME
-from co_sim.run.context import RunContext
 from co_sim.run.libcosim import (
     ReadBlocks,
     last_error,
@@ -37,6 +36,7 @@ from co_sim.run.libcosim import (
     record_step,
     restore_sys_path,
     split_blocks,
+    system_run_context,
     variable_references,
 )
 from co_sim.run.names import (
@@ -508,15 +508,7 @@ def _run(
     stepper: _Stepper | None = None
     try:
         stepper = _STEPPERS[master](checked, unpacked, blocks)
-        run = RunContext(
-            scenario,
-            record,
-            log_path,
-            plant=FMU_PLANT,
-            fmi_version=_PLANT_FMI_VERSION,
-            fmu_sha256=plant_sha,
-            command_delay_steps=COMMAND_DELAY_STEPS,
-        )
+        run = system_run_context(scenario, record, log_path, plant_sha)
     except BaseException:
         if stepper is not None:
             stepper.close()
