@@ -379,3 +379,90 @@ def test_message_comparison_names_the_first_difference(logs, tmp_path):
     difference = first_message_difference(logs["case1"], edited)
     assert difference is not None
     assert re.fullmatch(r"message \d+: /odin/step at 1230000000 ns against other data", difference)
+
+
+# --- what-if gains: --gains and --zeta as --ki, one value or six ---------------------------
+@pytest.fixture(scope="module")
+def short_log(fmu_env, tmp_path_factory):
+    """A 2 s Case 2 log (200 steps): enough commands for a what-if to differ."""
+    out = tmp_path_factory.mktemp("short") / "case2"
+    assert main(["run", "case2", "--duration", "2", "--out", str(out), "--no-figures"]) == 0
+    return out / "log.mcap"
+
+
+def _what_if(log, tmp_path, *options) -> dict:
+    out = tmp_path / "what_if"
+    assert main(["replay", str(log), *options, "--out", str(out)]) == 0
+    return json.loads((out / "comparison.json").read_text())
+
+
+@pytest.mark.parametrize(
+    ("words", "wn"),
+    [
+        (["3"], [3.0] * 6),
+        (["3", "3", "3", "1", "1", "1"], [3.0, 3.0, 3.0, 1.0, 1.0, 1.0]),
+        (["3,3,3,1,1,1"], [3.0, 3.0, 3.0, 1.0, 1.0, 1.0]),  # the older spelling
+        (["3,3", "3", "1,1,1"], [3.0, 3.0, 3.0, 1.0, 1.0, 1.0]),
+    ],
+    ids=["one", "six", "commas", "mixed"],
+)
+def test_what_if_gains_take_one_value_or_six(short_log, tmp_path, words, wn):
+    comparison = _what_if(short_log, tmp_path, "--gains", *words)
+    assert comparison["original"]["controller"]["wn"] == [2.0, 2.0, 2.0, 10.0, 10.0, 10.0]
+    assert comparison["what_if"]["controller"]["wn"] == wn
+    assert comparison["what_if"]["controller"]["zeta"] == [1.0] * 6
+    # the what-if ran with those gains: its commands are not the logged ones
+    assert not np.allclose(
+        comparison["what_if"]["thrust_rms_N"], comparison["original"]["thrust_rms_N"], rtol=1e-6
+    )
+
+
+def test_what_if_gains_spelled_with_spaces_or_commas_give_one_comparison(short_log, tmp_path):
+    spaced = _what_if(short_log, tmp_path / "a", "--gains", "3", "3", "3", "1", "1", "1")
+    commas = _what_if(short_log, tmp_path / "b", "--gains", "3,3,3,1,1,1")
+    assert spaced["what_if"] == commas["what_if"]
+
+
+@pytest.mark.parametrize(
+    ("words", "differs"),
+    [(["0.9"], True), (["1"], False), (["1", "1", "1", "1", "1", "1"], False)],
+    ids=["0.9", "logged-1", "logged-six"],
+)
+def test_what_if_damping_changes_the_commands(short_log, tmp_path, words, differs):
+    comparison = _what_if(short_log, tmp_path, "--zeta", *words)
+    assert comparison["what_if"]["controller"]["zeta"] == [float(words[0])] * 6
+    what_if, logged = comparison["what_if"], comparison["original"]
+    for key in ("thrust_peak_N", "thrust_rms_N"):
+        # the logged zeta reproduces the logged commands; 0.9 does not
+        assert np.allclose(what_if[key], logged[key], rtol=1e-12, atol=0) is not differs
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--gains", "0"], "argument --gains: --gains must be finite and > 0, got 0"),
+        (["--gains", "x"], "argument --gains: 'x' is not a number"),
+        (["--gains", "2,x"], "argument --gains: 'x' is not a number"),
+        (["--gains", "2,,2"], "argument --gains: '2,,2' has an empty value between commas"),
+        (["--zeta", "inf"], "argument --zeta: --zeta must be finite and > 0, got inf"),
+        (["--zeta", "-1"], "argument --zeta: --zeta must be finite and > 0, got -1"),
+        (
+            ["--gains", "1", "2"],
+            "replay: error: --gains takes one value or six (x, y, z, roll, pitch, yaw), got 2",
+        ),
+        (
+            ["--zeta", "1,1,1", "1"],
+            "replay: error: --zeta takes one value or six (x, y, z, roll, pitch, yaw), got 4",
+        ),
+    ],
+)
+def test_bad_what_if_gains_exit_2_naming_the_option(short_log, tmp_path, capsys, options, message):
+    out = tmp_path / "what_if"
+    capsys.readouterr()
+    try:
+        code = main(["replay", str(short_log), *options, "--out", str(out)])
+    except SystemExit as exc:  # refused while parsing
+        code = exc.code
+    assert code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from co_sim.cli.types import add_ki_option, axis_values
+from co_sim.cli.types import add_axis_option, add_ki_option, axis_values
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
 from co_sim.outputs import output_error, write_file
@@ -22,18 +22,6 @@ _COMPARISON_FIGURE = "comparison_thrust.png"
 _CLOSED_LOOP_FILE = "closed_loop.json"
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        msg = f"{text!r} is not a comma-separated list of numbers"
-        raise argparse.ArgumentTypeError(msg) from None
-    if len(values) not in (1, 6) or not all(v > 0 for v in values):
-        msg = f"{text!r}: give 1 or 6 positive values"
-        raise argparse.ArgumentTypeError(msg)
-    return values * 6 if len(values) == 1 else values
-
-
 def configure(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``ftc-cosim replay``."""
     parser.add_argument("log", type=Path, metavar="LOG")
@@ -45,13 +33,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
         choices=ALLOCATOR_NAMES,
         help="what-if: another allocator on the logged measurements (open loop)",
     )
-    parser.add_argument(
+    add_axis_option(
+        parser,
         "--gains",
-        type=_floats,
         metavar="WN",
-        help="what-if: natural frequencies (rad/s), 1 or 6 comma-separated values",
+        help="what-if: natural frequencies (rad/s), > 0: one for all axes or six "
+        "(x, y, z, roll, pitch, yaw)",
     )
-    parser.add_argument("--zeta", type=_floats, help="what-if: damping ratios, 1 or 6 values")
+    add_axis_option(
+        parser,
+        "--zeta",
+        metavar="Z",
+        help="what-if: damping ratios, > 0: one for all axes or six",
+    )
     add_ki_option(parser, "what-if, open loop, or with --closed-loop re-simulated")
     parser.add_argument(
         "--closed-loop",
@@ -92,9 +86,9 @@ def _what_if(log, args: argparse.Namespace) -> int:
     if args.allocator:
         controller["allocator"] = args.allocator
     if args.gains:
-        controller["wn"] = args.gains
+        controller["wn"] = axis_values(args.gains, "--gains")
     if args.zeta:
-        controller["zeta"] = args.zeta
+        controller["zeta"] = axis_values(args.zeta, "--zeta")
     if args.ki is not None:
         controller["ki"] = axis_values(args.ki, "--ki")
     what_if = original.with_overrides(controller=controller)

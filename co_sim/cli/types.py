@@ -13,6 +13,8 @@ __all__ = [
     "positive_float",
     "seconds",
     "add_vehicle_option",
+    "axis_value_list",
+    "add_axis_option",
     "add_ki_option",
     "axis_values",
 ]
@@ -83,28 +85,78 @@ def add_vehicle_option(parser: argparse.ArgumentParser, effect: str) -> None:
     )
 
 
-def add_ki_option(parser: argparse.ArgumentParser, effect: str) -> None:
-    """``--ki K [K ...]``: integral gains (1/s^3), one for every axis or six (SPEC sec. 9)."""
+def axis_value_list(option: str, *, allow_zero: bool = False) -> Callable[[str], list[float]]:
+    """An argparse type: one command-line word of axis values, commas also separating them.
+
+    ``"2"`` gives ``[2.0]`` and ``"2,2,2,1,1,1"`` six values (the older spelling
+    of ``replay --gains``); each value must be finite and > 0, or >= 0 with
+    ``allow_zero``. ``option`` names the option in messages.
+    """
+    bound = ">= 0" if allow_zero else "> 0"
+
+    def parse(text: str) -> list[float]:
+        values = []
+        for word in text.split(","):
+            try:
+                value = float(word)
+            except ValueError:
+                if word.strip():
+                    msg = f"{word.strip()!r} is not a number"
+                else:
+                    msg = f"{text!r} has an empty value between commas"
+                raise argparse.ArgumentTypeError(msg) from None
+            if not (math.isfinite(value) and (value >= 0.0 if allow_zero else value > 0.0)):
+                msg = f"{option} must be finite and {bound}, got {word.strip()}"
+                raise argparse.ArgumentTypeError(msg)
+            values.append(value)
+        return values
+
+    return parse
+
+
+class _Flattened(argparse.Action):
+    """Store the values of every word of a ``nargs="+"`` option as one flat list."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        setattr(namespace, self.dest, [v for word in values for v in word])
+
+
+def add_axis_option(
+    parser: argparse.ArgumentParser,
+    option: str,
+    *,
+    metavar: str,
+    help: str,
+    allow_zero: bool = False,
+) -> None:
+    """``OPTION V [V ...]``: one value per task axis, one for all axes or six.
+
+    The values are space-separated words (commas also separate them inside a
+    word); each is finite and > 0 (>= 0 with ``allow_zero``), checked when
+    parsing. The option's value is the flat list of floats; :func:`axis_values`
+    turns it into the six axis values (x, y, z, roll, pitch, yaw) and refuses
+    another count.
+    """
     parser.add_argument(
-        "--ki",
+        option,
         nargs="+",
-        type=_nonnegative_gain,
-        metavar="KI",
-        help="integral gains (1/s^3): one for all axes or six (x, y, z, roll, pitch, yaw); "
-        f"0 is the paper's law ({effect})",
+        type=axis_value_list(option, allow_zero=allow_zero),
+        action=_Flattened,
+        metavar=metavar,
+        help=help,
     )
 
 
-def _nonnegative_gain(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        msg = f"{text!r} is not a number"
-        raise argparse.ArgumentTypeError(msg) from None
-    if not (math.isfinite(value) and value >= 0.0):
-        msg = f"--ki must be finite and >= 0, got {text}"
-        raise argparse.ArgumentTypeError(msg)
-    return value
+def add_ki_option(parser: argparse.ArgumentParser, effect: str) -> None:
+    """``--ki K [K ...]``: integral gains (1/s^3), one for every axis or six (SPEC sec. 9)."""
+    add_axis_option(
+        parser,
+        "--ki",
+        metavar="KI",
+        help="integral gains (1/s^3): one for all axes or six (x, y, z, roll, pitch, yaw); "
+        f"0 is the paper's law ({effect})",
+        allow_zero=True,
+    )
 
 
 def axis_values(values: list[float], option: str) -> list[float]:
