@@ -7,9 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from co_sim.cli.types import add_ki_option, axis_values
+from co_sim.cli.types import add_axis_option, add_ki_option, axis_values
 from co_sim.errors import UsageError
 from co_sim.log import read_run_log
 from co_sim.outputs import output_error, write_file
@@ -24,18 +22,6 @@ _COMPARISON_FIGURE = "comparison_thrust.png"
 _CLOSED_LOOP_FILE = "closed_loop.json"
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        msg = f"{text!r} is not a comma-separated list of numbers"
-        raise argparse.ArgumentTypeError(msg) from None
-    if len(values) not in (1, 6) or not all(v > 0 for v in values):
-        msg = f"{text!r}: give 1 or 6 positive values"
-        raise argparse.ArgumentTypeError(msg)
-    return values * 6 if len(values) == 1 else values
-
-
 def configure(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``ftc-cosim replay``."""
     parser.add_argument("log", type=Path, metavar="LOG")
@@ -47,13 +33,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
         choices=ALLOCATOR_NAMES,
         help="what-if: another allocator on the logged measurements (open loop)",
     )
-    parser.add_argument(
+    add_axis_option(
+        parser,
         "--gains",
-        type=_floats,
         metavar="WN",
-        help="what-if: natural frequencies (rad/s), 1 or 6 comma-separated values",
+        help="what-if: natural frequencies (rad/s), > 0: one for all axes or six "
+        "(x, y, z, roll, pitch, yaw)",
     )
-    parser.add_argument("--zeta", type=_floats, help="what-if: damping ratios, 1 or 6 values")
+    add_axis_option(
+        parser,
+        "--zeta",
+        metavar="Z",
+        help="what-if: damping ratios, > 0: one for all axes or six",
+    )
     add_ki_option(parser, "what-if, open loop, or with --closed-loop re-simulated")
     parser.add_argument(
         "--closed-loop",
@@ -94,20 +86,16 @@ def _what_if(log, args: argparse.Namespace) -> int:
     if args.allocator:
         controller["allocator"] = args.allocator
     if args.gains:
-        controller["wn"] = args.gains
+        controller["wn"] = axis_values(args.gains, "--gains")
     if args.zeta:
-        controller["zeta"] = args.zeta
+        controller["zeta"] = axis_values(args.zeta, "--zeta")
     if args.ki is not None:
         controller["ki"] = axis_values(args.ki, "--ki")
     what_if = original.with_overrides(controller=controller)
     result = replay_commands(log, what_if)
     n = result.steps
     t = log.steps["t"][:n]
-    if original.is_odin:
-        limit = original.plant_parameters().thrust_max
-    else:  # the controller's box: the smaller side of each thruster bounds both
-        vehicle = original.vehicle_description()
-        limit = np.minimum(vehicle.max_forward, vehicle.max_reverse)
+    limit = original.default_allocation_limit()
     comparison = {
         "log": str(args.log),
         "steps": n,
@@ -139,22 +127,16 @@ def _what_if(log, args: argparse.Namespace) -> int:
 
 def _plot_what_if(path, t, original, what_if, new_name, old_name) -> None:
     from co_sim.plotting import pyplot
+    from co_sim.run.figures import thruster_axes
 
     plt = pyplot()
-    n = original.shape[1]
-    rows = -(-n // 2)  # two columns, top to bottom, as Fig. 6
-    fig, axes = plt.subplots(
-        rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
-    )
-    for i in range(n):
-        ax = axes[i % rows, i // rows]
+    fig, axes = thruster_axes(plt, original.shape[1])  # as Fig. 6
+    for i, ax in enumerate(axes):
         ax.plot(t, original[:, i], "C0", lw=0.8, label=f"logged ({old_name})")
         ax.plot(t, what_if[:, i], "C1", lw=0.8, label=f"what-if ({new_name})")
         ax.set_ylabel(f"F{i + 1} cmd (N)")
         ax.grid(True, alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time (s)")
-    axes[0, 0].legend(loc="best", fontsize=8)
+    axes[0].legend(loc="best", fontsize=8)
     fig.suptitle("Thruster commands on the logged measurement stream (open loop)")
     fig.tight_layout()
     try:
