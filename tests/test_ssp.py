@@ -18,7 +18,6 @@ from co_sim.log import read_run_log
 from co_sim.osp.controller_fmu import block_scenario, controller_parameters
 from co_sim.osp.errors import MissingExtraError, OspError
 from co_sim.osp.ssp import (
-    COMMAND_DELAY_STEPS,
     CONTROLLER_SOURCE,
     ECOS_SCENARIO_ANNOTATION_TYPE,
     PLANT_SOURCE,
@@ -30,6 +29,7 @@ from co_sim.osp.ssp import (
 )
 from co_sim.osp.ssp_read import check_ssp, read_parameter_values, read_ssp
 from co_sim.osp.system import (
+    COMMAND_DELAY_STEPS,
     CONTROLLER_NAME,
     PLANT_NAME,
     fault_events,

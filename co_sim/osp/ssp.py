@@ -24,9 +24,11 @@ from co_sim.osp.controller_fmu import (
 from co_sim.osp.errors import OspError
 from co_sim.osp.formats import SSP_SUFFIX
 from co_sim.osp.system import (
+    COMMAND_DELAY_STEPS,
     CONTROLLER_FILE,
     CONTROLLER_NAME,
     PLANT_FILE,
+    PLANT_FMI_VERSION,
     PLANT_NAME,
     check_no_current,
     check_plant_fmu,
@@ -53,7 +55,6 @@ __all__ = [
     "RESOURCES_DIR",
     "PLANT_SOURCE",
     "CONTROLLER_SOURCE",
-    "COMMAND_DELAY_STEPS",
     "SspError",
     "FmuPort",
     "FmuInterface",
@@ -104,11 +105,6 @@ CONTROLLER_SOURCE = f"{RESOURCES_DIR}/{CONTROLLER_FILE}"
 _SSV_FILE = "{component}.ssv"
 _FAULTS_FILE = "faults.json"
 _SCENARIO_FILE = "scenario.json"
-
-COMMAND_DELAY_STEPS = 1
-"""The controller parameter set's ``command_delay_steps``: every SSP master this
-package is run in (libcosim, Ecos, fmpy.ssp) steps both FMUs on the inputs of the
-step's start (Jacobi), so a command reaches the plant one period after its sample."""
 
 _SYSTEM_NAME = "odin_ftc_loop"
 _PARAMETER_SET_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
@@ -682,7 +678,7 @@ def export_ssp(
     if plant_fmu is None:
         from co_sim.fmu.build import scenario_fmu
 
-        plant_fmu = scenario_fmu(scenarios[0], 2)
+        plant_fmu = scenario_fmu(scenarios[0], PLANT_FMI_VERSION)
     check_plant_fmu(f"SSP package {str(output)!r}", Path(plant_fmu), scenarios[0])
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="odin-ssp-") as tmp:

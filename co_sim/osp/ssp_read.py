@@ -13,7 +13,6 @@ from lxml import etree
 
 from co_sim.osp.controller_fmu import COMMAND_DELAY, controller_parameters
 from co_sim.osp.ssp import (
-    COMMAND_DELAY_STEPS,
     ODIN_ANNOTATION_TYPE,
     ODIN_SSP_NAMESPACE,
     SSC_NAMESPACE,
@@ -26,6 +25,7 @@ from co_sim.osp.ssp import (
     validate_ssp_xml,
 )
 from co_sim.osp.system import (
+    COMMAND_DELAY_STEPS,
     CONTROLLER_NAME,
     PLANT_NAME,
     Connection,

@@ -29,6 +29,8 @@ from ftc_component.parameters import FAULT_MODES, N_DOF, N_THRUSTERS
 
 __all__ = [
     "OSP_NAMESPACE",
+    "COMMAND_DELAY_STEPS",
+    "PLANT_FMI_VERSION",
     "check_no_current",
     "PLANT_NAME",
     "CONTROLLER_NAME",
@@ -50,6 +52,17 @@ __all__ = [
     "read_system",
     "check_system",
 ]
+
+PLANT_FMI_VERSION = 2
+"""The FMI version of the plant FMU in an OSP system and an SSP package (libcosim,
+Ecos and fmpy's SSP master all import FMI 2.0)."""
+
+COMMAND_DELAY_STEPS = 1
+"""Control periods from a command's sample to the interval it drives in an OSP system
+or SSP package: every master that runs them (libcosim, Ecos, fmpy.ssp) steps both FMUs
+on the inputs of the step's start (Jacobi), so the command computed from the sample at
+``t_k`` reaches the plant for ``[t_{k+1}, t_{k+2})``, and the plant's first interval has
+the controller's start outputs (zero thrust)."""
 
 OSP_NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 """XML namespace of ``OspSystemStructure.xml`` (libcosim's schema, version 0.1)."""
@@ -324,7 +337,7 @@ def export_system(
     if plant_fmu is None:
         from co_sim.fmu.build import scenario_fmu
 
-        plant_fmu = scenario_fmu(scenario, 2)
+        plant_fmu = scenario_fmu(scenario, PLANT_FMI_VERSION)
     check_plant_fmu(f"system of scenario {scenario.name!r}", Path(plant_fmu), scenario)
     out_dir.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(plant_fmu, out_dir / PLANT_FILE)

@@ -18,8 +18,10 @@ from co_sim.log import COMMAND_DELAY_KEY
 from co_sim.osp.controller_fmu import COMMAND_DELAY, recent_messages
 from co_sim.osp.errors import MissingExtraError, OspError, require_extra
 from co_sim.osp.system import (
+    COMMAND_DELAY_STEPS,
     CONTROLLER_NAME,
     FAULTS_FILE,
+    PLANT_FMI_VERSION,
     PLANT_NAME,
     SYSTEM_FILE,
     check_system,
@@ -32,7 +34,6 @@ from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import N_DOF
 
 __all__ = [
-    "COMMAND_DELAY_STEPS",
     "ReadBlocks",
     "read_blocks",
     "load_libcosim",
@@ -41,20 +42,13 @@ __all__ = [
     "split_blocks",
     "record_step",
     "restore_sys_path",
+    "system_run_record",
     "system_run_context",
     "simulate_libcosim",
 ]
 
-COMMAND_DELAY_STEPS = 1
-"""libcosim's fixed-step algorithm is Jacobi: every simulator steps ``[t_k, t_{k+1})``
-on inputs transferred at ``t_k``, so the command the controller computes from the
-sample at ``t_k`` reaches the plant for ``[t_{k+1}, t_{k+2})``; the plant's first
-interval has the controller's start outputs (zero thrust)."""
-
-_PLANT_FMI_VERSION = 2
-"""The OSP system's plant FMU is the FMI 2.0 one (libcosim runs FMI 2.0)."""
-
 _LOG_LEVEL_SET = False
+
 
 @dataclass(frozen=True)
 class ReadBlocks:
@@ -234,6 +228,19 @@ def record_step(
     return None
 
 
+def system_run_record(scenario: Scenario, plant_sha: str, **extra: Any) -> dict[str, Any]:
+    """The ``run`` record of a run whose plant is the plant FMU in a Jacobi master.
+
+    :func:`co_sim.run.result.run_record` for the FMI 2.0 plant FMU with SHA-256
+    ``plant_sha``, its command delay (:data:`COMMAND_DELAY_STEPS`), then ``extra``
+    (the master's name, the controller FMU's SHA-256, the SSP package's).
+    """
+    record = run_record(scenario, FMU_PLANT, PLANT_FMI_VERSION, plant_sha)
+    record[COMMAND_DELAY_KEY] = COMMAND_DELAY_STEPS
+    record.update(extra)
+    return record
+
+
 def system_run_context(
     scenario: Scenario, record: dict[str, Any], log_path: Path | None, plant_sha: str
 ) -> RunContext:
@@ -261,7 +268,7 @@ def system_run_context(
         record,
         log_path,
         plant=FMU_PLANT,
-        fmi_version=_PLANT_FMI_VERSION,
+        fmi_version=PLANT_FMI_VERSION,
         fmu_sha256=plant_sha,
         command_delay_steps=COMMAND_DELAY_STEPS,
     )
@@ -325,10 +332,9 @@ def simulate_libcosim(
     n_steps = scenario.steps
     plant_sha = file_sha256(desc.sources[PLANT_NAME])
     controller_sha = file_sha256(desc.sources[CONTROLLER_NAME])
-    record = run_record(scenario, FMU_PLANT, _PLANT_FMI_VERSION, plant_sha)
-    record["master"] = LIBCOSIM_MASTER
-    record[COMMAND_DELAY_KEY] = COMMAND_DELAY_STEPS
-    record["controller_fmu_sha256"] = controller_sha
+    record = system_run_record(
+        scenario, plant_sha, master=LIBCOSIM_MASTER, controller_fmu_sha256=controller_sha
+    )
     saved_path = list(sys.path)
     try:
         execution, observer, _manager = _open_execution(system_file, system_dir / FAULTS_FILE)

@@ -19,7 +19,6 @@ from co_sim.hashing import file_sha256
 from co_sim.osp.controller_fmu import recent_messages
 from co_sim.osp.errors import MissingExtraError, OspError, require_extra
 from co_sim.osp.ssp import (
-    COMMAND_DELAY_STEPS,
     CONTROLLER_SOURCE,
     PLANT_SOURCE,
     RESOURCES_DIR,
@@ -37,17 +36,17 @@ from co_sim.run.libcosim import (
     restore_sys_path,
     split_blocks,
     system_run_context,
+    system_run_record,
     variable_references,
 )
 from co_sim.run.names import (
     DEFAULT_SSP_MASTER,
     ECOS_MASTER,
     FMPY_MASTER,
-    FMU_PLANT,
     LIBCOSIM_MASTER,
     SSP_MASTERS,
 )
-from co_sim.run.result import RunResult, run_record
+from co_sim.run.result import RunResult
 from co_sim.scenario.spec import Scenario
 from ftc_component.parameters import N_DOF
 
@@ -66,7 +65,6 @@ TBB_LIBRARY = "libtbb.so.12"
 the ``tbb`` wheel installs it into ``lib`` under ``sys.prefix`` (or the user base), where
 :func:`load_ecos` finds it."""
 
-_PLANT_FMI_VERSION = 2
 """A package's plant FMU is the FMI 2.0 one (the version every SSP master here runs)."""
 
 
@@ -495,14 +493,13 @@ def _run(
     n_steps = scenario.steps
     blocks = read_blocks(scenario.n_thrusters)
     plant_sha = file_sha256(unpacked / PLANT_SOURCE)
-    record = run_record(scenario, FMU_PLANT, _PLANT_FMI_VERSION, plant_sha)
     extra = {
         "master": master,
         "ssp_parameter_set": checked.variant.parameter_set,
         "ssp_sha256": file_sha256(checked.description.path),
         "controller_fmu_sha256": file_sha256(unpacked / CONTROLLER_SOURCE),
     }
-    record.update(command_delay_steps=COMMAND_DELAY_STEPS, **extra)
+    record = system_run_record(scenario, plant_sha, **extra)
     saved_path = list(sys.path)
     recent_messages(CONTROLLER_NAME)  # forget messages of an earlier instance
     stepper: _Stepper | None = None
