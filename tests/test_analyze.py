@@ -676,6 +676,32 @@ def test_analysis_scenario_rejects_bad_overrides(overrides, match):
         analysis_scenario(builtin_scenario("case1"), **overrides)
 
 
+@pytest.mark.parametrize(
+    ("name", "plant", "vehicle_thrust_n", "thrusters"),
+    [
+        ("case1", {"parameters": {"thrust_max": 0.5}}, None, "[5, 6, 7, 8]"),
+        ("bluerov2_case1", None, 0.2, "[5, 6, 7, 8]"),
+    ],
+)
+def test_a_hold_thrust_at_a_limit_is_refused_naming_the_thrusters(
+    fmu_env, name, plant, vehicle_thrust_n, thrusters
+):
+    # The hold thrust at level is 0.519 N (ODIN) and 0.245 N (BlueROV2) on the
+    # vertical thrusters 5-8; a limit below it leaves no derivative to linearise.
+    scenario = builtin_scenario(name)
+    if plant is not None:
+        scenario = scenario.with_overrides(plant=plant)
+    if vehicle_thrust_n is not None:
+        vehicle = dict(scenario.vehicle)
+        vehicle["thrusters"] = [
+            {**t, "max_forward": vehicle_thrust_n, "deadband": 0.0} for t in vehicle["thrusters"]
+        ]
+        scenario = scenario.with_overrides(vehicle=vehicle)
+    match = f"reaches the limits of {scenario.vehicle_name}'s thrusters {thrusters}"
+    with pytest.raises(UsageError, match=re.escape(match)):
+        analyze_scenario(scenario)
+
+
 @pytest.mark.parametrize(("name", "k"), [("case1", 1.0), ("case2", 1.25)])
 def test_analysis_scenario_keeps_the_scenarios_model_factor(name, k):
     scenario, eta0 = analysis_scenario(builtin_scenario(name))

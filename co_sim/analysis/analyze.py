@@ -172,25 +172,18 @@ def _hold_thrust_and_gain(scenario: Scenario, eta0: np.ndarray) -> tuple[np.ndar
     deadband, within one linearisation step of the deadband's edge.
     """
     thrust0, gain = controller_gain(scenario, eta0)
-    if scenario.is_odin:
-        thrust_max = scenario.plant_parameters().thrust_max
-        if np.any(np.abs(thrust0) >= thrust_max):
-            msg = (
-                f"the hold thrust {np.round(thrust0, 3).tolist()} N reaches thrust_max "
-                f"{thrust_max} N: the plant cannot be linearised there"
-            )
-            raise UsageError(msg)
-        return thrust0, gain
-    vehicle = scenario.vehicle_description()
-    lower, upper = vehicle.thrust_bounds
+    lower, upper = scenario.plant_thrust_bounds()
     at_limit = np.flatnonzero((thrust0 <= lower) | (thrust0 >= upper))
     if at_limit.size:
         msg = (
             f"the hold thrust {np.round(thrust0, 3).tolist()} N reaches the limits of "
-            f"{vehicle.name}'s thrusters {(at_limit + 1).tolist()}: the plant cannot be "
-            "linearised there"
+            f"{scenario.vehicle_name}'s thrusters {(at_limit + 1).tolist()}: the plant cannot "
+            "be linearised there"
         )
         raise UsageError(msg)
+    if scenario.is_odin:  # no deadband in ODIN's thruster model (SPEC sec. 2)
+        return thrust0, gain
+    vehicle = scenario.vehicle_description()
     step = la.DEFAULT_LINEARIZATION_STEP * np.maximum(1.0, np.abs(thrust0))
     edge = np.flatnonzero(
         (vehicle.deadband > 0.0) & (np.abs(np.abs(thrust0) - vehicle.deadband) <= step)
