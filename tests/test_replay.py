@@ -468,3 +468,54 @@ def test_bad_what_if_gains_exit_2_naming_the_option(short_log, tmp_path, capsys,
     assert code == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "options",
+    [["--gains", "3", "3", "3", "10", "10", "10"], ["--allocator", "box_qp"]],
+    ids=["gains", "allocator"],
+)
+def test_closed_loop_what_if_re_simulates_the_changed_scenario(short_log, tmp_path, options):
+    out = tmp_path / "closed"
+    # a what-if differs by design: exit 0 once it ran every step
+    assert main(["replay", str(short_log), "--closed-loop", *options, "--out", str(out)]) == 0
+    report = json.loads((out / "closed_loop.json").read_text())
+    assert report["what_if"] is True and report["steps_new"] == report["steps_old"] == 200
+    rerun = read_run_log(out / "log.mcap").run["scenario"]["controller"]
+    if options[0] == "--gains":
+        assert rerun["wn"] == [3.0, 3.0, 3.0, 10.0, 10.0, 10.0]
+        assert report["position_error"]["new"] != report["position_error"]["old"]
+    else:
+        assert rerun["allocator"] == "box_qp"
+
+
+def test_what_if_statistics_use_the_controllers_own_limit(fmu_env, tmp_path):
+    # Case 2 on the box-constrained allocator held to 12 N: the logged commands stay
+    # within it and reach it; against ODIN's 40 N they would never be "at the limit".
+    scenario = builtin_scenario("case2")
+    controller = {
+        **scenario.controller.model_dump(mode="json"),
+        "allocator": "box_qp",
+        "thrust_limit_N": 12.0,
+    }
+    scenario = scenario.with_overrides(controller=controller, duration_s=3.0)
+    log = tmp_path / "log.mcap"
+    simulate(scenario, fmu_path=None, plant="python", log_path=log)
+    comparison = _what_if(log, tmp_path, "--zeta", "1")
+    logged = comparison["original"]
+    assert max(logged["thrust_peak_N"]) == pytest.approx(12.0, rel=1e-9)
+    assert logged["saturation_time_s"] > 0.0
+    assert comparison["what_if"]["saturation_time_s"] == logged["saturation_time_s"]
+
+
+def test_what_if_on_a_log_without_steps_reports_none(fmu_env, tmp_path, capsys):
+    log = tmp_path / "log.mcap"
+    simulate(builtin_scenario("case1"), plant="python", fmu_path=None, log_path=log,
+             stop=lambda k, t: True)  # fmt: skip
+    assert read_run_log(log).n_steps == 0
+    comparison = _what_if(log, tmp_path, "--gains", "3")
+    assert comparison["steps"] == 0
+    for side in ("original", "what_if"):
+        assert comparison[side]["thrust_peak_N"] is None
+        assert comparison[side]["saturation_time_s"] == 0.0
+    assert "Traceback" not in capsys.readouterr().err

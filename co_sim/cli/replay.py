@@ -31,7 +31,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--allocator",
         choices=ALLOCATOR_NAMES,
-        help="what-if: another allocator on the logged measurements (open loop)",
+        help="what-if: another allocator (open loop on the logged measurements, or with "
+        "--closed-loop re-simulated, as every what-if option)",
     )
     add_axis_option(
         parser,
@@ -51,7 +52,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--closed-loop",
         action="store_true",
         help="re-simulate the whole scenario from the log's metadata, by the master and "
-        "with the coupling that wrote it, and compare the logs",
+        "with the coupling that wrote it, and compare the logs (with what-if options: "
+        "the changed scenario, compared by its position errors)",
     )
     parser.add_argument("--out", type=Path, metavar="DIR", help="where what-if outputs go")
 
@@ -80,7 +82,10 @@ def _out_dir(args: argparse.Namespace, default_name: str) -> Path:
     return out
 
 
-def _what_if(log, args: argparse.Namespace) -> int:
+def _what_if_scenario(log, args: argparse.Namespace):
+    """The log's scenario with the what-if options applied; None when none is given."""
+    if not (args.allocator or args.gains or args.zeta or args.ki is not None):
+        return None
     original = log_scenario(log)
     controller = original.controller.model_dump(mode="json")
     if args.allocator:
@@ -91,11 +96,15 @@ def _what_if(log, args: argparse.Namespace) -> int:
         controller["zeta"] = axis_values(args.zeta, "--zeta")
     if args.ki is not None:
         controller["ki"] = axis_values(args.ki, "--ki")
-    what_if = original.with_overrides(controller=controller)
+    return original.with_overrides(controller=controller)
+
+
+def _what_if(log, args: argparse.Namespace, what_if) -> int:
+    original = log_scenario(log)
+    controller = what_if.controller.model_dump(mode="json")
     result = replay_commands(log, what_if)
     n = result.steps
     t = log.steps["t"][:n]
-    limit = original.default_allocation_limit()
     comparison = {
         "log": str(args.log),
         "steps": n,
@@ -103,12 +112,17 @@ def _what_if(log, args: argparse.Namespace) -> int:
         "original": {
             "controller": original.controller.model_dump(mode="json"),
             **thrust_statistics(
-                t, log.steps["thrust_cmd"][:n], limit, log.steps["unallocated"][:n]
+                t,
+                log.steps["thrust_cmd"][:n],
+                original.allocation_limit(),
+                log.steps["unallocated"][:n],
             ),
         },
         "what_if": {
             "controller": controller,
-            **thrust_statistics(t, result.thrust_cmd[:n], limit, result.unallocated[:n]),
+            **thrust_statistics(
+                t, result.thrust_cmd[:n], what_if.allocation_limit(), result.unallocated[:n]
+            ),
         },
     }
     out = _out_dir(args, "what_if")
@@ -162,12 +176,7 @@ def _closed_loop(log, args: argparse.Namespace) -> int:
     out = _out_dir(args, "closed_loop")
     for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
         print(f"note: {note}", file=sys.stderr)
-    what_if = None
-    if args.ki is not None:
-        original = log_scenario(log)
-        controller = original.controller.model_dump(mode="json")
-        controller["ki"] = axis_values(args.ki, "--ki")
-        what_if = original.with_overrides(controller=controller)
+    what_if = _what_if_scenario(log, args)
     report = rerun_closed_loop(args.log, log, out, fmu_path, what_if)
     write_file(out / _CLOSED_LOOP_FILE, json.dumps(report, indent=2) + "\n")
     print(json.dumps(report, indent=2))
@@ -183,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"note: {note}", file=sys.stderr)
     if args.closed_loop:
         return _closed_loop(log, args)
-    if args.allocator or args.gains or args.zeta or args.ki is not None:
-        return _what_if(log, args)
+    what_if = _what_if_scenario(log, args)
+    if what_if is not None:
+        return _what_if(log, args, what_if)
     return _verify(log)

@@ -312,6 +312,15 @@ def thrust_statistics(
         Wrench the allocator could not produce (task-space acceleration units).
     """
     n = len(t)
+    if n == 0:  # a log that ended before its first step
+        empty: dict[str, Any] = {
+            "thrust_peak_N": None,
+            "thrust_rms_N": None,
+            "saturation_time_s": 0.0,
+        }
+        if unallocated is not None:
+            empty.update(unallocated_rms=None, unallocated_max=None)
+        return empty
     period = float(t[1] - t[0]) if n > 1 else 0.0
     at_limit = np.any(np.abs(thrust_cmd) >= limit * (1.0 - 1e-12), axis=1)
     stats: dict[str, Any] = {

@@ -396,6 +396,14 @@ class Scenario(BaseModel):
             return -limit, limit
         return self.vehicle_description().thrust_bounds
 
+    def allocation_limit(self) -> np.ndarray:
+        """The box ``|F_i| <= limit_i`` (n, N) the scenario's controller keeps:
+        ``controller.thrust_limit_N`` for every thruster when set, else
+        :meth:`default_allocation_limit`."""
+        if self.controller.thrust_limit_N is not None:
+            return np.full(self.n_thrusters, float(self.controller.thrust_limit_N))
+        return self.default_allocation_limit()
+
     def default_allocation_limit(self) -> np.ndarray:
         """The symmetric box ``|F_i| <= limit_i`` (n, N) the allocators keep by default.
 
