@@ -109,7 +109,9 @@ def test_command_line(argv, expected):
 # --- every benchmark runs -------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["campaign", "control", "fault_detection", "fmu", "osp"])
+@pytest.mark.parametrize(
+    "name", ["campaign", "control", "fault_detection", "fmu", "osp", "startup"]
+)
 def test_every_benchmark_has_a_command(name, capsys):
     module = importlib.import_module(f"co_sim.bench.{name}")
     with pytest.raises(SystemExit) as exc:
@@ -188,3 +190,48 @@ def _canned_figures() -> dict:
         "real_time_factor_1ms": 12.0,
         "replay": {"run_s": 0.5, "replay_verify_s": 0.5, "ratio": 1.0},
     }
+
+
+# --- start-up ------------------------------------------------------------------------
+def test_own_import_times_sum_each_packages_modules():
+    from co_sim.bench.startup import own_import_times
+
+    output = "\n".join(
+        [
+            "import time: self [us] | cumulative | imported package",
+            "import time:       100 |        100 |     numpy._core",
+            "import time:        50 |        150 |   numpy",
+            "import time:        20 |        170 | co_sim.run",
+            "some other line",
+        ]
+    )
+    assert_allclose(
+        [own_import_times(output)[k] for k in ("numpy", "co_sim")], [150e-6, 20e-6], rtol=1e-12
+    )
+
+
+def test_startup_benchmark_times_both_commands(fmu_env):
+    from co_sim.bench.startup import COMMANDS, bench_startup
+
+    result = bench_startup(rounds=1)
+    assert set(result["this"]) == set(COMMANDS)
+    for stats in result["this"].values():
+        assert stats["n"] == 1 and 0.0 < stats["median_s"] < 60.0
+    # a run does more than print the help: imports, the FMU, 3000 steps, the log
+    assert result["this"]["run_case2"]["median_s"] > result["this"]["help"]["median_s"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--rounds", "0"], "--rounds must be >= 1, got 0"),
+        (["--against", "/"], "is not a checkout"),
+    ],
+)
+def test_startup_benchmark_refuses_bad_options(argv, message, capsys):
+    from co_sim.bench.startup import main as startup_main
+
+    with pytest.raises(SystemExit) as exc:
+        startup_main(argv)
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
