@@ -11,6 +11,8 @@ __all__ = [
     "N_DOF",
     "N_THRUSTERS",
     "AXIS_NAMES",
+    "BODY_AXIS_NAMES",
+    "RESTORED_AXES",
     "PITCH_LIMIT_DEG",
     "PITCH_LIMIT_RAD",
     "FAULT_HEALTHY",
@@ -27,6 +29,14 @@ N_DOF = 6
 
 AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
 """Names of the task axes 0..5 in every output: NED position and roll, pitch, yaw."""
+
+BODY_AXIS_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+"""Names of the body-frame degrees of freedom 0..5 (``nu``'s components), in outputs."""
+
+RESTORED_AXES = (3, 4)
+"""The task axes ``g(eta)`` restores, roll and pitch (:data:`AXIS_NAMES`): the only axes
+whose release needs a stability check. Translations and yaw have no restoring term (a
+pole at 0)."""
 
 N_THRUSTERS = 8
 """Thrusters 1-4 horizontal, 5-8 vertical; 1 and 8 share a bracket."""

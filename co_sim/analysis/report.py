@@ -11,7 +11,7 @@ import numpy as np
 from co_sim.analysis.confirmations import DELAY_BOUND_KIND
 from co_sim.analysis.plant_loop import scenario_plant
 from co_sim.scenario.spec import ODIN_VEHICLE, scenario_from_dict
-from ftc_component.parameters import AXIS_NAMES, OdinParameters
+from ftc_component.parameters import AXIS_NAMES, BODY_AXIS_NAMES, OdinParameters
 from ftc_component.vehicle import Vehicle
 from ftc_component.vehicle.model import mass_matrix
 
@@ -178,10 +178,9 @@ def _damping_time_constants(plant: OdinParameters | Vehicle) -> str:
     mass = np.diag(mass_matrix(plant))
     with np.errstate(divide="ignore"):
         taus = np.where(plant.D_lin > 0.0, mass / plant.D_lin, np.inf)
-    body_axes = ("surge", "sway", "heave", "roll", "pitch", "yaw")
     listed = ", ".join(
         f"{axis} {'inf' if not np.isfinite(t) else f'{t:.3g}'}"
-        for axis, t in zip(body_axes, taus, strict=True)
+        for axis, t in zip(BODY_AXIS_NAMES, taus, strict=True)
     )
     return f"time constants M_jj / D_lin_j = {listed} s (inf: no linear damping)"
 

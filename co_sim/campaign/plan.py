@@ -139,8 +139,8 @@ def fault_sets(
     ]
 
 
-SURVIVAL_AXES = ("x", "y", "z", "yaw")
-"""The task axes survival measures (position and yaw error): a fault set is declared
+SURVIVAL_AXES = tuple(AXIS_NAMES[i] for i in (0, 1, 2, 5))
+"""The task axes survival measures (position and yaw error: x, y, z, yaw): a fault set is declared
 holdable when the degradation rule keeps all of them."""
 
 

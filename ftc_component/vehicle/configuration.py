@@ -9,7 +9,7 @@ import numpy as np
 
 from ..allocation.feasibility import FULL_TASK, task_rank
 from ..errors import ConfigurationError
-from ..parameters import AXIS_NAMES
+from ..parameters import RESTORED_AXES
 from .description import Vehicle
 
 __all__ = [
@@ -21,7 +21,7 @@ __all__ = [
     "count_fault_sets",
 ]
 
-TASK_WITHOUT_ROLL_PITCH = tuple(a for a in FULL_TASK if AXIS_NAMES[a] not in ("roll", "pitch"))
+TASK_WITHOUT_ROLL_PITCH = tuple(a for a in FULL_TASK if a not in RESTORED_AXES)
 """The task axes x, y, z and yaw: the six with roll and pitch dropped."""
 
 

@@ -38,13 +38,12 @@ import numpy as np
 
 from ..allocation.interface import validate_psi
 from ..errors import ConfigurationError
-from ..parameters import AXIS_NAMES, N_DOF
+from ..parameters import AXIS_NAMES, N_DOF, RESTORED_AXES
 from .configuration import thruster_config_matrix
 from .description import Vehicle
 from .model import mass_matrix, restoring_forces
 
 __all__ = [
-    "RESTORED_AXES",
     "PASSIVE_STABILITY_MARGIN",
     "MAX_TILT_LOAD",
     "PassiveStability",
@@ -54,10 +53,6 @@ __all__ = [
     "passively_upright",
     "static_tilt",
 ]
-
-RESTORED_AXES = tuple(a for a, name in enumerate(AXIS_NAMES) if name in ("roll", "pitch"))
-"""The task axes ``g(eta)`` restores, roll and pitch (3, 4): the only axes whose release
-needs a stability check. Translations and yaw have no restoring term (a pole at 0)."""
 
 PASSIVE_STABILITY_MARGIN = 1e-6
 """Smallest ``-Re(s) / max|s|`` (dimensionless) every pole ``s`` of the freed axes must exceed.
