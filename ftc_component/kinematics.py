@@ -88,25 +88,26 @@ def body_rates_from_task(eta: np.ndarray, w: np.ndarray) -> np.ndarray:
     ``J1`` is a rotation, so its inverse is its transpose; ``J2^-1 = [[1, 0, -s_theta],
     [0, c_phi, s_phi c_theta], [0, -s_phi, c_phi c_theta]]``. For a task-space vector
     ``w`` (m/s or m/s^2 in NED, rad/s or rad/s^2 in Euler rates) it gives the body
-    vector (the same units in the body frame). No LAPACK solve: the same bits on every
-    BLAS kernel, and about a tenth of the time of ``numpy.linalg.solve`` on ``B``.
+    vector (the same units in the body frame). No LAPACK solve, so the same bits on
+    every BLAS kernel (co_sim/run/provenance.py).
 
     Raises
     ------
     KinematicSingularityError
         At the pitch singularity (see :func:`check_pitch`).
     """
-    phi, theta = float(eta[3]), float(eta[4])
+    phi, theta, psi = float(eta[3]), float(eta[4]), float(eta[5])
     check_pitch(theta)
-    w0, w1, w2, w3, w4, w5 = (float(v) for v in w)
-    j1 = rotation_matrix(eta)
+    w0, w1, w2, w3, w4, w5 = w.tolist() if isinstance(w, np.ndarray) else map(float, w)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    # J1^T w: the columns of J1 (rotation_matrix) dotted with w's position part.
     return np.array(
         [
-            j1[0, 0] * w0 + j1[1, 0] * w1 + j1[2, 0] * w2,
-            j1[0, 1] * w0 + j1[1, 1] * w1 + j1[2, 1] * w2,
-            j1[0, 2] * w0 + j1[1, 2] * w1 + j1[2, 2] * w2,
+            cp * ct * w0 + sp * ct * w1 - st * w2,
+            (-sp * cf + cp * st * sf) * w0 + (cp * cf + sp * st * sf) * w1 + ct * sf * w2,
+            (sp * sf + cp * cf * st) * w0 + (-cp * sf + sp * cf * st) * w1 + ct * cf * w2,
             w3 - st * w5,
             cf * w4 + sf * ct * w5,
             -sf * w4 + cf * ct * w5,
