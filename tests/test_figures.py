@@ -73,6 +73,12 @@ def test_thruster_axes_fill_the_left_column_first_top_to_bottom(n):
             assert tops == sorted(tops, reverse=True) and len(set(tops)) == len(tops)
         # the right column's panels sit level with the left column's first rows
         assert_allclose([b.y0 for b in right], [b.y0 for b in left[: len(right)]], atol=1e-12)
+        # each column's last panel carries the time axis: its label and its tick labels
+        fig.canvas.draw()
+        for i, ax in enumerate(axes):
+            last = i in (rows - 1, n - 1)
+            assert (ax.get_xlabel() == "time (s)") is last
+            assert any(label.get_visible() for label in ax.get_xticklabels()) is last
     finally:
         plt.close(fig)
 

@@ -167,9 +167,9 @@ def thruster_axes(plt, n: int):
     """Fig. 6's grid: one panel per thruster in two columns, filled top to bottom.
 
     Thrusters ``1..ceil(n/2)`` fill the left column and the rest the right one
-    (ODIN: 1-4 left, 5-8 right); the panels share both axes, the bottom row is
-    labelled ``time (s)``, and for an odd ``n`` the spare panel at the bottom
-    right is hidden.
+    (ODIN: 1-4 left, 5-8 right); the panels share both axes, each column's last
+    panel is labelled ``time (s)`` with its tick labels, and for an odd ``n`` the
+    spare panel at the bottom right is hidden.
 
     Parameters
     ----------
@@ -197,9 +197,13 @@ def thruster_axes(plt, n: int):
     fig, grid = plt.subplots(
         rows, 2, figsize=(10, 2.125 * rows), sharex=True, sharey=True, squeeze=False
     )
+    bottoms = [grid[-1, 0], grid[-1, 1]]
     if n % 2:
         grid[-1, 1].set_visible(False)
-    for ax in grid[-1]:
+        if rows > 1:  # the right column ends a row higher: it gets the time axis there
+            bottoms[1] = grid[-2, 1]
+            bottoms[1].tick_params(labelbottom=True)
+    for ax in bottoms:
         ax.set_xlabel("time (s)")
     return fig, [grid[i % rows, i // rows] for i in range(n)]
 
