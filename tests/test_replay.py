@@ -141,6 +141,10 @@ def test_log_info(logs, capsys):
     assert info["topics"]["/odin/step"] == 3000
     assert info["linear_algebra"] == linear_algebra_build()
     assert info["duration_s"] == pytest.approx(30.0, abs=1e-9)
+    assert main(["log", "info", str(logs["case2"])]) == 0
+    text = capsys.readouterr().out
+    build = linear_algebra_build()
+    assert f"with numpy {build['numpy']} on {build['blas']}" in text
 
 
 def test_export_columns_and_exact_values(logs, tmp_path):

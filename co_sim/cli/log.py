@@ -61,6 +61,13 @@ def run(args: argparse.Namespace) -> int:
                 f"plant {info['plant']}, status {info['status']}"
             )
             print(f"  {info['steps']} steps, {info['duration_s']:.3f} s simulated")
+            build = info["linear_algebra"]
+            written = f"  written by package {info['package_version']}"
+            if isinstance(build, dict):
+                from co_sim.run.provenance import describe_linear_algebra
+
+                written += f" with {describe_linear_algebra(build)}"
+            print(written)
             for topic, count in info["topics"].items():
                 print(f"  {topic}: {count} messages")
             recovery = info["recovery"]

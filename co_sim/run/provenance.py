@@ -21,7 +21,12 @@ import numpy as np
 
 from co_sim.log.schemas import LINEAR_ALGEBRA_KEY
 
-__all__ = ["LINEAR_ALGEBRA_KEY", "linear_algebra_build", "linear_algebra_note"]
+__all__ = [
+    "LINEAR_ALGEBRA_KEY",
+    "linear_algebra_build",
+    "describe_linear_algebra",
+    "linear_algebra_note",
+]
 
 
 def _numpy_blas(libraries: list[dict[str, Any]]) -> dict[str, Any] | None:
@@ -65,7 +70,8 @@ def linear_algebra_build() -> dict[str, str | None]:
     }
 
 
-def _describe(build: dict[str, Any]) -> str:
+def describe_linear_algebra(build: dict[str, Any]) -> str:
+    """``numpy 2.4.6 on openblas 0.3.31 (kernel Haswell)``: a build in words."""
     text = f"numpy {build.get('numpy')}"
     if build.get("blas"):
         text += f" on {build['blas']} {build.get('blas_version') or ''}".rstrip()
@@ -92,8 +98,9 @@ def linear_algebra_note(logged: Any, here: dict[str, Any] | None = None) -> str 
     if all(logged.get(key) == here.get(key) for key in keys):
         return None
     note = (
-        f"log written with {_describe(logged)}, replaying with {_describe(here)}: LAPACK's "
-        "results (the allocator's pseudoinverse) can differ in the last bits between "
+        f"log written with {describe_linear_algebra(logged)}, replaying with "
+        f"{describe_linear_algebra(here)}: LAPACK's results (the allocator's pseudoinverse) "
+        "can differ in the last bits between "
         "builds and kernels, so a bit-for-bit comparison can fail"
     )
     same_library = all(logged.get(key) == here.get(key) for key in keys[:3])
