@@ -6,7 +6,20 @@ from pathlib import Path
 
 import pytest
 
+from co_sim.campaign.executors import available_cpus
 from co_sim.fmu.build import ensure_fmu
+
+MAX_TEST_WORKERS = 8
+"""The most pytest-xdist workers ``-n auto`` starts: each builds its own FMU cache and
+holds a few hundred MB, so a large machine gains little from more."""
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """``-n auto``: the CPUs this process may run on (logical ones, its affinity mask),
+    at most :data:`MAX_TEST_WORKERS`. xdist's own rule counts physical cores when
+    psutil is installed (dask brings it), which gives one worker on a VM whose two
+    CPUs are the threads of one core."""
+    return min(available_cpus(), MAX_TEST_WORKERS)
 
 
 @pytest.fixture(scope="session", autouse=True)
