@@ -135,11 +135,28 @@ STEP_CONTENT_FIELDS = (
 """Every step field of log format 1: all but ``current_ned``, which format 2 added."""
 
 STEP_CONTENT_DIGESTS = {
-    "case1": "dfa1084b3b4599ede55a305789559e40e723fcd1947b85598e94f0363dda2751",
-    "case2": "ea6bea1d17db0d22067d47f0c52c23221adb4632d7f2ce1b347f67a13dfcf469",
+    "SkylakeX": {
+        "case1": "dfa1084b3b4599ede55a305789559e40e723fcd1947b85598e94f0363dda2751",
+        "case2": "ea6bea1d17db0d22067d47f0c52c23221adb4632d7f2ce1b347f67a13dfcf469",
+    },
+    "Haswell": {
+        "case1": "33239896de2193e909ad5930914a8ec5d8cc3a56b144ebc5ef9172f645800668",
+        "case2": "16bfb8db3059af2de4d0140144e2c46e0e50b95e3422d2a6c597cdb9e3357a02",
+    },
 }
-"""SHA-256 over each field's name and its values (little-endian float64 or int64), in
-:data:`STEP_CONTENT_FIELDS` order; the same for FMI 2 and FMI 3."""
+"""Per OpenBLAS kernel: SHA-256 over each field's name and its values (little-endian
+float64 or int64), in :data:`STEP_CONTENT_FIELDS` order; the same for FMI 2 and FMI 3.
+
+The allocator's pseudoinverse comes from LAPACK, whose last bits depend on the kernel
+OpenBLAS runs (co_sim/run/provenance.py): the two kernels' runs differ by at most
+4.4e-16 in Case 2's true pose (m and rad). The ``SkylakeX`` digests are those recorded
+at d37f968; the ``Haswell`` ones were computed from a checkout of d37f968 itself under
+``OPENBLAS_CORETYPE=Haswell`` (on an AMD EPYC, where that checkout also reproduced the
+``SkylakeX`` digests under ``OPENBLAS_CORETYPE=SkylakeX``)."""
+
+STEP_CONTENT_BLAS_VERSION = "0.3.31.188.0"
+"""The OpenBLAS release (numpy 2.4.6's) of the digests: another release's kernels need
+not give the same bits."""
 
 
 def step_content_digest(arrays) -> str:
@@ -151,12 +168,6 @@ def step_content_digest(arrays) -> str:
         digest.update(values.tobytes())
     return digest.hexdigest()
 
-
-STEP_CONTENT_LINEAR_ALGEBRA = {"blas_version": "0.3.31.188.0", "blas_kernel": "SkylakeX"}
-"""The OpenBLAS (numpy 2.4.6's) and the kernel under which the digests reproduce: the
-allocator's pseudoinverse comes from LAPACK, whose last bits depend on the kernel
-(co_sim/run/provenance.py). Under the ``Haswell`` kernel, on the same release, both
-digests differ, and Case 2's true pose by at most 4.4e-16 (m and rad)."""
 
 _CHILD_DIGESTS = """
 import json, sys
@@ -177,9 +188,11 @@ print(json.dumps(out))
 """
 
 
-def test_without_a_current_every_step_is_as_before_currents_bit_for_bit(plant_fmu2, plant_fmu3):
-    kernel = STEP_CONTENT_LINEAR_ALGEBRA["blas_kernel"]
-    reason = kernel_unavailable(kernel, STEP_CONTENT_LINEAR_ALGEBRA["blas_version"])
+@pytest.mark.parametrize("kernel", sorted(STEP_CONTENT_DIGESTS))
+def test_without_a_current_every_step_is_as_before_currents_bit_for_bit(
+    plant_fmu2, plant_fmu3, kernel
+):
+    reason = kernel_unavailable(kernel, STEP_CONTENT_BLAS_VERSION)
     if reason is not None:
         pytest.skip(f"the digests are those of OpenBLAS's {kernel} kernel: {reason}")
     child = subprocess.run(
@@ -194,7 +207,7 @@ def test_without_a_current_every_step_is_as_before_currents_bit_for_bit(plant_fm
     expected = {
         f"{version}-{case}": digest
         for version in (2, 3)
-        for case, digest in STEP_CONTENT_DIGESTS.items()
+        for case, digest in STEP_CONTENT_DIGESTS[kernel].items()
     }
     assert digests == expected
 
