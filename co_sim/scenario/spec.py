@@ -405,16 +405,16 @@ class Scenario(BaseModel):
         return self.default_allocation_limit()
 
     def default_allocation_limit(self) -> np.ndarray:
-        """The symmetric box ``|F_i| <= limit_i`` (n, N) the allocators keep by default.
+        """The symmetric box ``|F_i| <= limit_i`` (n, N) the allocators keep by default:
+        the smaller side of each thruster's :meth:`plant_thrust_bounds`.
 
         ODIN: ``thrust_max`` (with the ``[plant] parameters`` overrides) for every
         thruster; any other vehicle: its :attr:`Vehicle.allocation_limit`, the
         smaller of each thruster's two limits. ``controller.thrust_limit_N``, when
         set, replaces this box in the controller.
         """
-        if self.is_odin:
-            return np.full(self.n_thrusters, self.plant_parameters().thrust_max)
-        return self.vehicle_description().allocation_limit
+        lower, upper = self.plant_thrust_bounds()
+        return np.minimum(-lower, upper)
 
     def fault_step(self, event: FaultEvent) -> int:
         """First control step ``k`` with ``k h >= event.time_s`` (the fault acts from then)."""
