@@ -100,8 +100,8 @@ def linear_algebra_note(logged: Any, here: dict[str, Any] | None = None) -> str 
     note = (
         f"log written with {describe_linear_algebra(logged)}, replaying with "
         f"{describe_linear_algebra(here)}: LAPACK's results (the allocator's pseudoinverse) "
-        "can differ in the last bits between "
-        "builds and kernels, so a bit-for-bit comparison can fail"
+        "can differ in the last bits between builds and kernels, so a bit-for-bit comparison "
+        "can fail"
     )
     same_library = all(logged.get(key) == here.get(key) for key in keys[:3])
     if same_library and here.get("blas") == "openblas" and logged.get("blas_kernel"):

@@ -306,7 +306,7 @@ def thrust_statistics(
         Commanded forces (N).
     limit : float or ndarray (n_thrusters,)
         Thruster limit (N), one for all or one each (the allocators' box,
-        :meth:`Scenario.default_allocation_limit`); a step "saturates" when any
+        :meth:`Scenario.allocation_limit`); a step "saturates" when any
         ``|command_i| >= limit_i``.
     unallocated : ndarray (n, 6), optional
         Wrench the allocator could not produce (task-space acceleration units).

@@ -65,8 +65,6 @@ TBB_LIBRARY = "libtbb.so.12"
 the ``tbb`` wheel installs it into ``lib`` under ``sys.prefix`` (or the user base), where
 :func:`load_ecos` finds it."""
 
-"""A package's plant FMU is the FMI 2.0 one (the version every SSP master here runs)."""
-
 
 def _step_reads(blocks: ReadBlocks) -> tuple[tuple[str, str, tuple], ...]:
     """What each step reads, ``(component, type, blocks)`` in the order
