@@ -82,8 +82,9 @@ def _out_dir(args: argparse.Namespace, default_name: str) -> Path:
     return out
 
 
-def _what_if_scenario(log, args: argparse.Namespace):
-    """The log's scenario with the what-if options applied; None when none is given."""
+def _what_if_scenarios(log, args: argparse.Namespace):
+    """``(original, what_if)``: the log's scenario, and it with the what-if options
+    applied; None when no what-if option is given."""
     if not (args.allocator or args.gains or args.zeta or args.ki is not None):
         return None
     original = log_scenario(log)
@@ -96,11 +97,10 @@ def _what_if_scenario(log, args: argparse.Namespace):
         controller["zeta"] = axis_values(args.zeta, "--zeta")
     if args.ki is not None:
         controller["ki"] = axis_values(args.ki, "--ki")
-    return original.with_overrides(controller=controller)
+    return original, original.with_overrides(controller=controller)
 
 
-def _what_if(log, args: argparse.Namespace, what_if) -> int:
-    original = log_scenario(log)
+def _what_if(log, args: argparse.Namespace, original, what_if) -> int:
     controller = what_if.controller.model_dump(mode="json")
     result = replay_commands(log, what_if)
     n = result.steps
@@ -176,7 +176,8 @@ def _closed_loop(log, args: argparse.Namespace) -> int:
     out = _out_dir(args, "closed_loop")
     for note in provenance_notes(log, file_sha256(fmu_path) if fmu_path else None):
         print(f"note: {note}", file=sys.stderr)
-    what_if = _what_if_scenario(log, args)
+    scenarios = _what_if_scenarios(log, args)
+    what_if = None if scenarios is None else scenarios[1]
     report = rerun_closed_loop(args.log, log, out, fmu_path, what_if)
     write_file(out / _CLOSED_LOOP_FILE, json.dumps(report, indent=2) + "\n")
     print(json.dumps(report, indent=2))
@@ -192,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"note: {note}", file=sys.stderr)
     if args.closed_loop:
         return _closed_loop(log, args)
-    what_if = _what_if_scenario(log, args)
-    if what_if is not None:
-        return _what_if(log, args, what_if)
+    scenarios = _what_if_scenarios(log, args)
+    if scenarios is not None:
+        return _what_if(log, args, *scenarios)
     return _verify(log)
