@@ -64,8 +64,11 @@ def _env(tree: Path | None) -> dict[str, str]:
     return env
 
 
-def _run_once(args: list[str], tree: Path | None, scratch: Path, *, flags=()) -> float:
-    """Wall time (s) of one fresh interpreter running the CLI with ``args``."""
+def _run_cli(
+    args: list[str], tree: Path | None, scratch: Path, flags: tuple[str, ...] = ()
+) -> tuple[float, str]:
+    """One fresh interpreter (with ``flags``) running the CLI with ``args``: its wall
+    time (s) and its stderr. ``{out}`` in ``args`` becomes a fresh directory."""
     out = Path(tempfile.mkdtemp(dir=scratch))
     argv = [a.replace("{out}", str(out / "run")) for a in args]
     start = time.perf_counter()
@@ -81,7 +84,7 @@ def _run_once(args: list[str], tree: Path | None, scratch: Path, *, flags=()) ->
     if done.returncode != 0:
         msg = f"ftc-cosim {' '.join(argv)} exited {done.returncode}: {done.stderr.strip()[-500:]}"
         raise RuntimeError(msg)
-    return elapsed
+    return elapsed, done.stderr
 
 
 def bench_startup(rounds: int = 7, against: Path | None = None) -> dict[str, Any]:
@@ -110,11 +113,11 @@ def bench_startup(rounds: int = 7, against: Path | None = None) -> dict[str, Any
     with tempfile.TemporaryDirectory(prefix="odin-startup-") as scratch:
         for tree in trees.values():  # warm-up: bytecode, FMU cache
             for args in COMMANDS.values():
-                _run_once(args, tree, Path(scratch))
+                _run_cli(args, tree, Path(scratch))
         for _ in range(rounds):
             for label, tree in trees.items():
                 for name, args in COMMANDS.items():
-                    samples[label][name].append(_run_once(args, tree, Path(scratch)))
+                    samples[label][name].append(_run_cli(args, tree, Path(scratch))[0])
     result: dict[str, Any] = {
         label: {name: spread(values, suffix="_s") for name, values in per.items()}
         for label, per in samples.items()
@@ -132,18 +135,8 @@ def import_times(top: int = 8) -> dict[str, float]:
     its own overhead; the ``top`` largest, largest first.
     """
     with tempfile.TemporaryDirectory(prefix="odin-importtime-") as scratch:
-        out = Path(scratch) / "out"
-        out.mkdir()
-        argv = [a.replace("{out}", str(out / "run")) for a in COMMANDS["run_case2"]]
-        done = subprocess.run(
-            [sys.executable, "-X", "importtime", "-c", _ENTRY, *argv],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-            timeout=600,
-            check=True,
-        )
-    ranked = sorted(own_import_times(done.stderr).items(), key=lambda item: -item[1])[:top]
+        _, stderr = _run_cli(COMMANDS["run_case2"], None, Path(scratch), ("-X", "importtime"))
+    ranked = sorted(own_import_times(stderr).items(), key=lambda item: -item[1])[:top]
     return {name: round(seconds, 4) for name, seconds in ranked}
 
 
