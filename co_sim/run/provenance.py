@@ -14,6 +14,7 @@ another build says so before it compares (:func:`linear_algebra_note`).
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +50,9 @@ def _numpy_blas(libraries: list[dict[str, Any]]) -> dict[str, Any] | None:
 def linear_algebra_build() -> dict[str, str | None]:
     """numpy's version and its BLAS library: name, version and the kernel chosen here.
 
+    Read once per process (OpenBLAS picks its kernel when it is loaded; reading the
+    loaded libraries takes about 0.5 ms), a new dict each call.
+
     Returns
     -------
     dict
@@ -57,6 +61,11 @@ def linear_algebra_build() -> dict[str, str | None]:
         (OpenBLAS's ``architecture``, e.g. ``Haswell``; None where the library does not
         say).
     """
+    return dict(_read_build())
+
+
+@functools.cache
+def _read_build() -> dict[str, str | None]:
     # threadpoolctl reads each loaded BLAS library's own report (OpenBLAS's core name,
     # MKL's version) through its C API; importing it costs about 2 ms.
     from threadpoolctl import threadpool_info
