@@ -19,15 +19,12 @@ from co_sim.log import RunLog
 from co_sim.log.dive_import import THRUST_MODEL, is_imported_dive
 from co_sim.outputs import output_error, write_file
 from co_sim.scenario.vehicle_file import BUILTIN_VEHICLES, load_vehicle, vehicle_from_dict
-from ftc_component.allocation.box_qp import allocate_box_qp
 from ftc_component.analysis.fault_what_if import (
     FaultWhatIf,
-    axis_scales,
-    demanded_wrench,
     fault_what_if,
 )
 from ftc_component.axes import AXIS_NAMES
-from ftc_component.vehicle import Vehicle, thruster_config_matrix
+from ftc_component.vehicle import Vehicle
 
 __all__ = [
     "CSV_FILE",
@@ -35,7 +32,6 @@ __all__ = [
     "LoggedThrusts",
     "logged_thrusts",
     "run_fault_what_if",
-    "attainable_timeline",
     "table_lines",
     "csv_text",
     "plot_timeline",
@@ -125,8 +121,8 @@ def logged_thrusts(log: RunLog) -> LoggedThrusts:
 def run_fault_what_if(
     logged: LoggedThrusts, max_faults: int, allocators
 ) -> tuple[FaultWhatIf, dict[tuple[int, ...], np.ndarray]]:
-    """:func:`~ftc_component.analysis.fault_what_if.fault_what_if` on ``logged``, and
-    :func:`attainable_timeline`, whose shares are checked against its rows.
+    """:func:`~ftc_component.analysis.fault_what_if.fault_what_if` on ``logged``, and its
+    per-instant attainability per fault set (1-based thrusters), for the timeline.
 
     Raises
     ------
@@ -144,50 +140,7 @@ def run_fault_what_if(
         max_faults=max_faults,
         allocators=tuple(allocators),
     )
-    sets = list(dict.fromkeys(r.failed for r in result.rows))
-    timeline = attainable_timeline(logged.vehicle, logged.thrusts, sets, result.rtol)
-    for r in result.rows:
-        share = float(np.mean(timeline[r.failed]))
-        if share != r.attainable_share:  # one rule, two callers: a bug if they differ
-            msg = (
-                f"internal: the timeline of fault set {list(r.failed)} gives an attainable "
-                f"share of {share}, the what-if {r.attainable_share}"
-            )
-            raise LogError(msg)
-    return result, timeline
-
-
-def attainable_timeline(
-    vehicle: Vehicle, thrusts: np.ndarray, sets, rtol: float
-) -> dict[tuple[int, ...], np.ndarray]:
-    """Per fault set (1-based thrusters), whether each instant's demand is attainable.
-
-    The rule of :func:`~ftc_component.analysis.fault_what_if.fault_what_if` (the
-    box-constrained allocation on all six axes meets the demand to ``rtol`` of each
-    axis's authority), per instant, for the figure.
-    """
-    config = thruster_config_matrix(vehicle)
-    limit = np.asarray(vehicle.allocation_limit, dtype=float)
-    tol = rtol * axis_scales(config, limit)
-    demands, inverse = np.unique(demanded_wrench(config, thrusts), axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    out = {}
-    for failed in sets:
-        psi = np.ones(vehicle.n_thrusters)
-        psi[[i - 1 for i in failed]] = 0.0
-        flags = np.array(
-            [
-                bool(
-                    np.all(
-                        np.abs(tau - config @ allocate_box_qp(config, tau, psi, limit).thrust)
-                        <= tol
-                    )
-                )
-                for tau in demands
-            ]
-        )
-        out[tuple(failed)] = flags[inverse]
-    return out
+    return result, result.attainable
 
 
 def _set_name(failed) -> str:

@@ -125,6 +125,9 @@ class FaultWhatIf:
         The allocators tried.
     rtol : float
         The attainability tolerance (:data:`ATTAINABLE_RTOL` by default).
+    attainable : dict of tuple of int to ndarray of bool
+        Per fault set (1-based thrusters, sorted; ``()`` for none), whether each instant's
+        demand is attainable: the flags behind ``attainable_share``, shape (n_instants,).
     """
 
     rows: tuple[FaultSetOutcome, ...]
@@ -132,6 +135,7 @@ class FaultWhatIf:
     max_faults: int
     allocators: tuple[str, ...]
     rtol: float
+    attainable: dict[tuple[int, ...], np.ndarray]
 
     columns = FaultSetOutcome._fields
     """The table's column names, the fields of :class:`FaultSetOutcome`."""
@@ -247,6 +251,7 @@ def fault_what_if(
     inverse = inverse.reshape(-1)
     count = forces.shape[0]
     rows = []
+    attainable_by_set = {}
     for combo in sets:
         psi = np.ones(n)
         psi[list(combo)] = 0.0
@@ -261,6 +266,8 @@ def fault_what_if(
                 for tau in demands
             ]
         )[inverse]
+        attainable.setflags(write=False)
+        attainable_by_set[tuple(i + 1 for i in combo)] = attainable
         first = _first(attainable)
         for name, method in zip(chosen, methods, strict=True):
             if held is None:
@@ -309,4 +316,5 @@ def fault_what_if(
         max_faults=max_faults,
         allocators=chosen,
         rtol=rtol,
+        attainable=attainable_by_set,
     )

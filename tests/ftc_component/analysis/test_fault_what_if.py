@@ -65,7 +65,10 @@ def test_attainable_shares_equal_an_independent_bounded_least_squares_check(heav
         assert row.attainable_share == pytest.approx(np.mean(check), abs=1e-15), row.failed
         misses = np.flatnonzero(~check)
         assert row.first_unattainable == (int(misses[0]) if misses.size else None)
+        # the per-instant flags the timeline draws are the same check, instant by instant
+        assert np.array_equal(result.attainable[row.failed], check), row.failed
         shares.add(row.attainable_share)
+    assert set(result.attainable) == {row.failed for row in result.rows}
     assert len(shares) > 2  # the dive tells the sets apart (not all 0 or 1)
 
 
