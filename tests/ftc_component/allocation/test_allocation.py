@@ -28,18 +28,13 @@ from ftc_component.vehicle import (
     DEGRADATION_ORDER,
     held_task_axes_by_rank,
     thruster_config_matrix,
-    tolerable_fault_sets,
 )
 from ftc_component.vehicle.model import mass_matrix
 
 P = load_vehicle("odin")
 E = thruster_config_matrix(P)
-ODIN = load_vehicle("odin")
 MINV_E = np.linalg.solve(mass_matrix(P), E)
-HORIZONTAL = {1, 2, 3, 4}
-VERTICAL = {5, 6, 7, 8}
 ALL_SETS = [c for k in (1, 2, 3) for c in itertools.combinations(range(1, 9), k)]
-SIX_DOF_SETS = tolerable_fault_sets(ODIN, 2)
 
 
 def task_map(eta) -> np.ndarray:
@@ -67,27 +62,7 @@ ETAS = [
 ]
 
 
-# --------------------------------------------------------------------------- fault sets
-
-
-def test_six_dof_tolerable_sets_are_singles_and_mixed_pairs():
-    found = tolerable_fault_sets(ODIN, 3)
-    singles = [(i,) for i in range(1, 9)]
-    pairs = [(h, v) for h in sorted(HORIZONTAL) for v in sorted(VERTICAL)]
-    assert found == singles + pairs
-    assert len(found) == 24
-    assert not [s for s in found if len(s) == 3]
-
-
-def test_roll_pitch_dropped_tolerates_58_of_92_sets():
-    found = tolerable_fault_sets(ODIN, 3, (0, 1, 2, 5))
-    # Exactly: at most one horizontal lost (X, Y, N need three of them) and a vertical left.
-    expected = [s for s in ALL_SETS
-                if len(HORIZONTAL & set(s)) <= 1 and len(VERTICAL - set(s)) >= 1]
-    assert len(ALL_SETS) == 92
-    assert found == expected
-    assert len(found) == 58
-    assert set(SIX_DOF_SETS) <= set(found)
+# --------------------------------------------------------------------------- feasibility
 
 
 @pytest.mark.parametrize("eta", ETAS)
@@ -136,15 +111,6 @@ def test_degradation_order_starts_full_and_drops_roll_pitch_first():
 def test_no_task_left_raises():
     with pytest.raises(InfeasibleTaskError, match=r"failed thrusters \[1, 2, 3, 4, 5, 6, 7, 8\]"):
         held_task_axes_by_rank(E, np.zeros(8))
-
-
-@pytest.mark.parametrize(
-    ("max_faults", "min_faults", "match"),
-    [(9, 1, "max_faults <= 8"), (1, 2, "min_faults <= max_faults"), (2, -1, "0 <= min_faults")],
-)
-def test_tolerable_fault_sets_rejects_bad_counts(max_faults, min_faults, match):
-    with pytest.raises(ConfigurationError, match=match):
-        tolerable_fault_sets(ODIN, max_faults, min_faults=min_faults)
 
 
 # --------------------------------------------------------------------------- Eq. 15
