@@ -1,9 +1,10 @@
-"""MCAP run logs: the step layout, the channels' schemas, the Foxglove scene, writer and reader.
+"""MCAP run logs, ROS 2 bags: step layout, schemas, Foxglove scene, writer and reader.
 
 One module per topic:
 
 - :mod:`.step_layout`: the per-step record, its fields, CDR bytes and numpy layouts;
-- :mod:`.schemas`: metadata record names, topics, schema names and schemas;
+- :mod:`.schemas`: metadata record names, topics, schema names and ROS 2 schemas;
+- :mod:`.ros2`: the channels' CDR messages encoded and decoded (older JSON ones read);
 - :mod:`.chunks`: the MCAP writer that builds each chunk at once;
 - :mod:`.writer`: the run log writer, one ``log.mcap`` per run;
 - :mod:`.scan`: reading an MCAP log record by record, every CRC and index checked;
@@ -20,7 +21,6 @@ from co_sim.log.schemas import (
     COMMAND_DELAY_KEY,
     FDI_SCHEMA,
     FDI_TOPIC,
-    FRAME_TRANSFORM_SCHEMA,
     LINEAR_ALGEBRA_KEY,
     RESULT_RECORD,
     RUN_RECORD,
@@ -29,6 +29,7 @@ from co_sim.log.schemas import (
     STEP_SCHEMA,
     STEP_SCHEMA_NAME,
     STEP_TOPIC,
+    TF_SCHEMA,
     TF_TOPIC,
 )
 from co_sim.log.step_layout import (
@@ -57,7 +58,7 @@ __all__ = [
     "SCENE_TOPIC",
     "STEP_SCHEMA_NAME",
     "STEP_SCHEMA",
-    "FRAME_TRANSFORM_SCHEMA",
+    "TF_SCHEMA",
     "FDI_SCHEMA",
     "SCENE_UPDATE_SCHEMA",
     "STEP_FIELDS",

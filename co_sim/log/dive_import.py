@@ -9,9 +9,10 @@ it and only the fault what-if reads it:
   in the log's own samples, not resampled: ``log_time`` is the log's time (integer ns)
   since :attr:`DiveImport.time_origin_us`, the earliest instant written, and ``t`` the
   same in seconds;
-- ``thrust_cmd`` and ``thrust``: each thruster's force from its output by the stated
-  thrust model (:data:`THRUST_MODEL`, the linear map of
-  :func:`~ftc_component.thrusters.linear_thrusts`);
+- ``thrust_cmd``, ``command`` and ``thrust``: each thruster's force from its output by
+  the stated thrust model (:data:`THRUST_MODEL`, the linear map of
+  :func:`~ftc_component.thrusters.linear_thrusts`): no curve, so the command is the
+  thrust, as for an ideal vehicle;
 - ``eta_true`` and ``eta_meas``: NaN for x and y (an ArduSub log has no position), the
   log's depth and attitude, each its latest sample at or before the instant (NaN
   before the first); ``psi`` 1 and ``fault`` 0 (no fault is known); ``saturated`` when
@@ -43,7 +44,8 @@ from co_sim.log.ardusub import (
     read_dive_log,
     thruster_outputs,
 )
-from co_sim.log.scene import hull_radius, pose_transform, scene_update, thruster_positions
+from co_sim.log.scene import hull_radius, scene_update, thruster_positions
+from co_sim.log.schemas import SCENE_TOPIC
 from co_sim.log.step_layout import layout_for
 from co_sim.log.writer import RunLogWriter
 from co_sim.outputs import os_error_text, output_error, part_path
@@ -205,56 +207,13 @@ def _records(layout, t_s, u, thrusts, depth, attitude):
     records["eta_true"] = eta
     records["eta_meas"] = eta
     records["thrust_cmd"] = thrusts
+    records["command"] = thrusts  # the linear map's vehicle is ideal: command = thrust
     records["thrust"] = thrusts
     records["psi"] = 1.0
     records["fault"] = 0
     records["held_dofs"] = 0
     records["saturated"] = np.any(np.abs(u) >= 1.0, axis=1)
     return records
-
-
-class _DiveLogWriter(RunLogWriter):
-    """A :class:`RunLogWriter` whose steps are on a dive's own times, not ``k * period``."""
-
-    def _start(self) -> None:
-        super()._start()
-        schema = self._writer.register_schema(BATTERY_SCHEMA_NAME, "ros2msg", _BATTERY_SCHEMA)
-        self._battery_channel = self._writer.register_channel(BATTERY_TOPIC, "cdr", schema)
-
-    def write_dive(self, records, times_ns, scene: bytes, battery) -> None:
-        """All steps at ``times_ns``, the scene before the first, the battery between."""
-        w = self._writer
-        n = len(records)
-        group = times_ns // _CHUNK_NS
-        starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
-        bounds = list(zip(starts, [*starts[1:], n], strict=True))
-        b_times, b_values = battery
-        b_group = np.clip(np.searchsorted(times_ns[starts], b_times, side="right") - 1, 0, None)
-        last_tf = None
-        messages = self.layout.messages(records)
-        poses = np.nan_to_num(records["eta_true"], nan=0.0).tolist()
-        for g, (a, b) in enumerate(bounds):
-            inserts = [(0, 0, self._scene_channel, 0, scene)] if a == 0 else []
-            for k in range(a, b):
-                t = int(times_ns[k])
-                if last_tf is None or t - last_tf >= _TF_PERIOD_NS:
-                    inserts.append((k - a + 1, 1, self._tf_channel, t, pose_transform(t, poses[k])))
-                    last_tf = t
-            block_times = times_ns[a:b]
-            for j in np.flatnonzero(b_group == g):
-                position = int(np.searchsorted(block_times, b_times[j], side="right"))
-                payload = _BATTERY.pack(_CDR_LE_HEADER, *b_values[j])
-                inserts.append((position, 2, self._battery_channel, int(b_times[j]), payload))
-            inserts.sort(key=lambda e: (e[0], e[1]))
-            w.add_message_block(
-                self._step_channel,
-                block_times,
-                np.arange(a, b, dtype=np.uint64),
-                messages[a:b],
-                [(p, ch, t, data) for p, _, ch, t, data in inserts],
-            )
-            w.flush()
-            self.steps_written = self.steps_on_disk = b
 
 
 def _battery(log: DiveLog) -> tuple[np.ndarray, np.ndarray]:
@@ -430,10 +389,23 @@ def import_dive(
         thruster_positions(thruster_config_matrix(vehicle)),
         hull_radius(vehicle),
     )
-    writer = _DiveLogWriter(part, run, period_ns, layout=layout)
+    battery = [
+        (int(t), BATTERY_TOPIC, _BATTERY.pack(_CDR_LE_HEADER, *values))
+        for t, values in zip(b_times_ns.tolist(), b_values.tolist(), strict=True)
+    ]
+    writer = RunLogWriter(
+        part,
+        run,
+        period_ns,
+        tf_period_ns=_TF_PERIOD_NS,
+        layout=layout,
+        extra_channels={BATTERY_TOPIC: (BATTERY_SCHEMA_NAME, _BATTERY_SCHEMA)},
+    )
     writer.open()
     try:
-        writer.write_dive(records, times_ns, scene, (b_times_ns, b_values))
+        writer.write_timed_steps(
+            records, times_ns, [(0, SCENE_TOPIC, scene), *battery], chunk_ns=_CHUNK_NS
+        )
         result = {
             "status": "imported",
             "steps": len(records),
@@ -441,9 +413,7 @@ def import_dive(
         }
         writer.close(result)
     except BaseException as exc:
-        writer._abandon()
-        with suppress(OSError):
-            part.unlink()
+        writer.discard()
         if isinstance(exc, OSError):
             msg = f"cannot write {str(out)!r}: {os_error_text(exc)}"
             raise LogError(msg) from None

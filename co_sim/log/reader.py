@@ -17,7 +17,12 @@ from mcap.records import Message
 from co_sim.errors import LogError, ScenarioError
 from co_sim.inputs import open_regular
 from co_sim.log.scan import MCAP_MAGIC, LogScan, scan_log
-from co_sim.log.schemas import COMMAND_DELAY_KEY, RESULT_RECORD, RUN_RECORD, STEP_TOPIC
+from co_sim.log.schemas import (
+    COMMAND_DELAY_KEY,
+    RESULT_RECORD,
+    RUN_RECORD,
+    STEP_TOPIC,
+)
 from co_sim.log.step_layout import READABLE_LOG_VERSIONS, layout_for
 from co_sim.scenario.spec import DEFAULT_VEHICLE, thruster_count
 
@@ -30,7 +35,11 @@ __all__ = [
     "checked_scan",
     "run_log_from_scan",
     "in_time_order",
+    "ROS2_BAG_VERSION",
 ]
+
+ROS2_BAG_VERSION = 3
+"""The first log format version written as a ROS 2 bag (header profile ``ros2``)."""
 
 _PROBLEMS_SHOWN = 3
 """How many of a damaged log's problems its error message lists."""
@@ -189,7 +198,9 @@ def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
     ------
     LogError
         If the log has no ``run`` record, is of another log format version, or
-        holds a step message of another size.
+        holds a step message of another size. (The header's profile is not held
+        to the version: no CRC covers it, and a log copied by a tool that drops it
+        still holds its records; ``log recover`` writes it back.)
     """
     run = result = None
     for _offset, _length, record in scan.metadata:
@@ -222,7 +233,9 @@ def run_log_from_scan(path: Path, scan: LogScan) -> RunLog:
         column = records[name]
         steps[name] = column.astype(np.int64 if ros_type == "uint8" else column.dtype)
     for name, _, count in layout_for(layout.n_thrusters).fields:
-        if name not in steps:  # a field of a later version: what it means when absent, 0
+        if name == "command" and name not in steps:  # before version 3 every vehicle was
+            steps[name] = steps["thrust_cmd"].copy()  # ideal: its command, the thrust
+        elif name not in steps:  # a field of a later version: what it means when absent, 0
             steps[name] = np.zeros((len(records), count) if count > 1 else len(records))
     return RunLog(run=run, result=result, steps=steps, topics=topics)
 

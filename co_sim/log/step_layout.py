@@ -33,6 +33,7 @@ __all__ = [
     "ETA_NU_MEAS",
     "CONTROLLER_INPUTS",
     "THRUST_CMD",
+    "COMMAND",
     "THRUST_CURRENT",
     "CURRENT",
     "CURRENT_MEAS",
@@ -44,14 +45,18 @@ __all__ = [
     "decode_step",
 ]
 
-LOG_FORMAT_VERSION = 2
+LOG_FORMAT_VERSION = 3
 """Version of the log layout. 2 adds ``current_ned`` (the ocean current the plant saw)
-to the step message; logs of :data:`READABLE_LOG_VERSIONS` are read."""
+to the step message; 3 adds ``command`` (the controller's per-thruster command) and
+writes the log as a ROS 2 bag (header profile ``ros2``, every channel CDR; 1 and 2 have
+JSON ``/tf``, ``/odin/scene`` and ``/odin/fdi``). Logs of :data:`READABLE_LOG_VERSIONS`
+are read."""
 
-READABLE_LOG_VERSIONS = (1, 2)
-"""Log format versions this package reads (a version-1 log had no current: 0)."""
+READABLE_LOG_VERSIONS = (1, 2, 3)
+"""Log format versions this package reads (a version-1 log had no current: 0; a log
+before version 3 has no ``command``: its vehicles were all ideal, so ``thrust_cmd``)."""
 
-_ADDED_IN = {"current_ned": 2}
+_ADDED_IN = {"current_ned": 2, "command": 3}
 """Step fields by the log format version that added them."""
 
 # The step message is a ROS 2 message (schema encoding ``ros2msg``, message
@@ -65,7 +70,7 @@ def step_fields(
 ) -> tuple[tuple[str, str, int], ...]:
     """The step message's fields for a vehicle of ``n_thrusters`` (ODIN: 8, :data:`STEP_FIELDS`).
 
-    The per-thruster fields (``thrust_cmd``, ``thrust``, ``current``,
+    The per-thruster fields (``thrust_cmd``, ``command``, ``thrust``, ``current``,
     ``current_meas``, ``psi``, ``fault``) hold ``n_thrusters`` values each;
     ``version`` (one of :data:`READABLE_LOG_VERSIONS`) leaves out the fields added
     after it.
@@ -100,6 +105,7 @@ _FIELD_TEMPLATE: tuple[tuple[str, str, int], ...] = (
     ("x_d_dot", "float64", 6),
     ("x_d_ddot", "float64", 6),
     ("thrust_cmd", "float64", _PER_THRUSTER),
+    ("command", "float64", _PER_THRUSTER),
     ("thrust", "float64", _PER_THRUSTER),
     ("current", "float64", _PER_THRUSTER),
     ("current_meas", "float64", _PER_THRUSTER),
@@ -138,8 +144,8 @@ _SIZES = {"uint64": 8, "float64": 8, "uint8": 1, "bool": 1}
 
 # The loop's record: the message's fields 4 bytes in (so the float64 block starts
 # on an 8-byte boundary) and the row padded to a multiple of 8 bytes. In the packed
-# 739-byte layout every row but the first is misaligned, and numpy's arithmetic on
-# misaligned float64 slices takes about 2.5x as long (measured: an in-place add of
+# layout (827 bytes for ODIN) every row but the first is misaligned, and numpy's
+# arithmetic on misaligned float64 slices takes about 2.5x as long (measured: an in-place add of
 # 12 values, 1.14 us against 0.45 us).
 _RECORD_OFFSET = 4
 
@@ -289,6 +295,8 @@ class StepLayout:
     eta_true, eta_nu_true, eta_nu_meas, controller_inputs, thrust_cmd,
     thrust_current, current, current_meas, unallocated : slice
         The float-block slices the masters read and write.
+    command : slice or None
+        The controller's command per thruster (None before version 3).
     """
 
     def __init__(self, n_thrusters: int, version: int = LOG_FORMAT_VERSION):
@@ -308,6 +316,7 @@ class StepLayout:
         self.eta_nu_meas = spans["eta_nu_meas"]
         self.controller_inputs = spans["controller_inputs"]
         self.thrust_cmd = self.float_slices["thrust_cmd"]
+        self.command = self.float_slices.get("command")  # None before version 3
         self.thrust_current = spans["thrust_current"]
         self.current = self.float_slices["current"]
         self.current_meas = self.float_slices["current_meas"]
@@ -355,6 +364,8 @@ class StepLayout:
                 fields[name] = np.array(chunk, dtype=float)
             else:
                 fields[name] = np.array(chunk, dtype=np.int64)
+        if "command" not in fields:  # before version 3: every vehicle was ideal
+            fields["command"] = fields["thrust_cmd"].copy()
         return StepRecord(**fields)
 
 
@@ -395,6 +406,8 @@ CONTROLLER_INPUTS = DEFAULT_LAYOUT.controller_inputs
 """:data:`CONTROLLER_INPUT_FIELDS` in the float block: ``step_packed``'s (30,) input."""
 THRUST_CMD = DEFAULT_LAYOUT.thrust_cmd
 """Commanded thrust (N) in the default vehicle's float block."""
+COMMAND = DEFAULT_LAYOUT.command
+"""The controller's command per thruster in the default vehicle's float block."""
 THRUST_CURRENT = DEFAULT_LAYOUT.thrust_current
 """Delivered thrust (N) then drawn motor current (A) in the default vehicle's float block."""
 CURRENT = DEFAULT_LAYOUT.current
@@ -419,7 +432,7 @@ def step_messages(records: np.ndarray) -> np.ndarray:
 class StepRecord:
     """One control step as logged (arrays as numpy; see :data:`STEP_FIELDS`).
 
-    ``eta_true``/``nu_true`` are the true state at ``t``; ``thrust_cmd`` is computed
+    ``eta_true``/``nu_true`` are the true state at ``t``; ``thrust_cmd`` (N) is computed
     at ``t`` and applied over ``[t, t+h)`` (over ``[t+h, t+2h)`` in a log whose
     ``run`` record has ``command_delay_steps: 1``, the coupling of a Jacobi master
     such as libcosim); ``thrust`` and ``current`` are what the plant delivered and
@@ -447,6 +460,11 @@ class StepRecord:
     saturated: bool
     current_ned: np.ndarray = field(default_factory=lambda: np.zeros(3))
     """The ocean current the plant saw (NED, m/s); 0 in a version-1 log, which has none."""
+    command: np.ndarray | None = None
+    """The controller's command per thruster, what the plant's input receives: the
+    believed curve's command (``us`` for a T200) for a vehicle whose thrusters have
+    curves, ``thrust_cmd`` itself (N) for an ideal one; a log before version 3 has
+    none, and reads as ``thrust_cmd``."""
 
 
 def encode_step(*values: Any) -> bytes:

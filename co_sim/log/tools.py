@@ -12,14 +12,16 @@ from typing import Any
 from co_sim.errors import LogError
 from co_sim.log.chunks import BlockChunkWriter
 from co_sim.log.reader import (
+    ROS2_BAG_VERSION,
     checked_scan,
     in_time_order,
     open_log,
     run_log_from_scan,
     scan_file,
 )
+from co_sim.log.ros2 import decode_message
 from co_sim.log.scan import LogScan
-from co_sim.log.schemas import LINEAR_ALGEBRA_KEY, RUN_RECORD, STEP_TOPIC
+from co_sim.log.schemas import LINEAR_ALGEBRA_KEY, ROS2_PROFILE, RUN_RECORD, STEP_TOPIC
 from co_sim.log.step_layout import layout_for
 from co_sim.log.writer import LIBRARY_NAME
 from co_sim.outputs import json_text, output_error
@@ -80,9 +82,9 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
     The source is read as :func:`co_sim.log.scan.scan_log` reads it: every
     chunk whose CRC holds is kept, every other one is dropped, and a file that
     ends early (the tail a crash or ``kill -9`` left) loses only that tail.
-    Schemas, channels, the metadata records and the kept chunks' messages are
-    rewritten, one LZ4 chunk per kept chunk, with a summary and index, plus a
-    :data:`RECOVERY_RECORD` record.
+    The header's profile (``ros2`` for a log of format version 3 on), schemas, channels, the
+    metadata records and the kept chunks' messages are rewritten, one LZ4 chunk
+    per kept chunk, with a summary and index, plus a :data:`RECOVERY_RECORD` record.
     The source is never changed.
 
     Returns
@@ -137,10 +139,23 @@ def recover_log(path: Path, out: Path) -> dict[str, Any]:
     return info
 
 
+def _profile_of(metadata: list) -> str:
+    """The header profile of a log with these metadata records: ``ros2`` from format
+    version 3 on (a ROS 2 bag), else none; the source's own header is not trusted (no
+    CRC covers it)."""
+    run = next(m for m in metadata if m.name == RUN_RECORD)
+    try:
+        version = json.loads(run.metadata.get("log_format_version", "null"))
+    except ValueError:
+        version = None
+    bag = isinstance(version, int) and version >= ROS2_BAG_VERSION
+    return ROS2_PROFILE if bag else ""
+
+
 def _write_recovered(f, scan: LogScan, metadata: list, info: dict[str, Any]) -> None:
     """Write the recovered log into the open file ``f``: one chunk per intact source chunk."""
     writer = BlockChunkWriter(f)
-    writer.start(profile="", library=LIBRARY_NAME)
+    writer.start(profile=_profile_of(metadata), library=LIBRARY_NAME)
     schema_ids = {
         sid: writer.register_schema(s.name, s.encoding, s.data)
         for sid, s in sorted(scan.schemas.items())
@@ -171,10 +186,13 @@ def topic_file_name(topic: str) -> str:
     return topic.strip("/").replace("/", "_") + ".csv"
 
 
-def _flatten(prefix: str, value: Any, row: dict[str, Any]) -> None:
-    if isinstance(value, dict):
-        for key, sub in value.items():
-            _flatten(f"{prefix}.{key}" if prefix else key, sub, row)
+def _flatten(prefix: str, value: Any, row: dict[str, Any], sequences: bool = False) -> None:
+    """``value``'s fields into ``row``, nested names joined by dots; with ``sequences``
+    a list's elements too, by their index from 0 (``transforms.0.header.frame_id``)."""
+    if isinstance(value, dict) or (sequences and isinstance(value, list)):
+        items = value.items() if isinstance(value, dict) else enumerate(value)
+        for key, sub in items:
+            _flatten(f"{prefix}.{key}" if prefix else str(key), sub, row, sequences)
     else:
         row[prefix] = value
 
@@ -182,11 +200,16 @@ def _flatten(prefix: str, value: Any, row: dict[str, Any]) -> None:
 def export_csv(path: Path, out_dir: Path) -> list[Path]:
     """Write one CSV per topic into ``out_dir``; columns named after the fields.
 
-    Array fields become one column per element, 1-based like the FMU's names
-    (``eta_true_1`` .. ``eta_true_6``); JSON messages are flattened with dots
-    (``translation.x``). Floats are written with ``repr`` so they read back
-    exactly. Existing CSV files are never overwritten; a CSV that cannot be
-    written whole is removed.
+    The step's array fields become one column per element, 1-based like the
+    FMU's names (``eta_true_1`` .. ``eta_true_6``). Every other channel's
+    messages (``/tf``, ``/odin/scene``, ``/odin/fdi``, an imported dive's
+    ``/ardusub/battery``) are decoded by their schema and flattened with dots,
+    a sequence's elements by their index from 0
+    (``transforms.0.transform.translation.x``); the JSON channels of a log
+    before format version 3 as they were (``translation.x``, a list in one
+    cell). Floats are written with ``repr`` so they read back exactly. Existing
+    CSV files are never overwritten; a CSV that cannot be written whole is
+    removed.
 
     Raises
     ------
@@ -197,7 +220,8 @@ def export_csv(path: Path, out_dir: Path) -> list[Path]:
     """
     path, out_dir = Path(path), Path(out_dir)
     scan = checked_scan(path)
-    layout = layout_for(run_log_from_scan(path, scan).n_thrusters)  # checks run record, version
+    log = run_log_from_scan(path, scan)  # checks the run record and the version
+    layout = layout_for(log.n_thrusters, log.run["log_format_version"])  # the log's fields
     step_columns = []
     for name, _, count in layout.fields:
         step_columns += [name] if count == 1 else [f"{name}_{i}" for i in range(1, count + 1)]
@@ -213,10 +237,10 @@ def export_csv(path: Path, out_dir: Path) -> list[Path]:
                 else:
                     for i, v in enumerate(value, start=1):
                         row[f"{name}_{i}"] = v.item()
-        elif channel.message_encoding == "json":
-            _flatten("", json.loads(message.data), row)
         else:
-            continue
+            schema = scan.schemas.get(channel.schema_id)
+            cdr = channel.message_encoding != "json"
+            _flatten("", decode_message(schema, channel, message.data), row, sequences=cdr)
         rows.setdefault(channel.topic, []).append(row)
     targets = {topic: out_dir / topic_file_name(topic) for topic in rows}
     existing = [str(p) for p in targets.values() if p.exists()]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from contextlib import suppress
 from pathlib import Path
 from typing import IO, Any
@@ -11,26 +12,29 @@ import numpy as np
 
 from co_sim.errors import LogError
 from co_sim.log.chunks import BlockChunkWriter
-from co_sim.log.scene import pose_transform, scene_update, world_to_ned_transform
+from co_sim.log.ros2 import encode
+from co_sim.log.scene import mission_scene, pose_transform, scene_update, world_to_ned_transform
 from co_sim.log.schemas import (
+    CDR_ENCODING,
     FDI_SCHEMA,
     FDI_SCHEMA_NAME,
     FDI_TOPIC,
-    FRAME_TRANSFORM_SCHEMA,
-    FRAME_TRANSFORM_SCHEMA_NAME,
     RESULT_RECORD,
+    ROS2_PROFILE,
+    ROS2_SCHEMA_ENCODING,
     RUN_RECORD,
     SCENE_TOPIC,
     SCENE_UPDATE_SCHEMA,
     SCENE_UPDATE_SCHEMA_NAME,
     STEP_SCHEMA_NAME,
     STEP_TOPIC,
+    TF_SCHEMA,
+    TF_SCHEMA_NAME,
     TF_TOPIC,
-    json_schema_bytes,
     step_schema_of,
 )
 from co_sim.log.step_layout import DEFAULT_LAYOUT, StepLayout
-from co_sim.outputs import OutputError, json_text, os_error_text, output_error
+from co_sim.outputs import OutputError, os_error_text, output_error
 
 __all__ = ["RunLogWriter", "LIBRARY_NAME"]
 
@@ -48,8 +52,13 @@ def _metadata(values: dict[str, Any]) -> dict[str, str]:
 
 
 class RunLogWriter:
-    """Writes one run's ``log.mcap``.
+    """Writes one run's ``log.mcap``, a ROS 2 bag (SPEC sec. 12).
 
+    The header's profile is ``ros2`` and every channel is ``cdr`` with a ``ros2msg``
+    schema: ``/odin/step`` (``odin_msgs/msg/Step``), ``/tf``
+    (``tf2_msgs/msg/TFMessage``), ``/odin/scene`` (``foxglove_msgs/msg/SceneUpdate``),
+    ``/odin/fdi`` (``odin_msgs/msg/FdiEvent``) and any ``extra_channels``; the ``run``
+    and ``result`` records are MCAP metadata records (which rosbag2 readers skip).
     Schemas and channels are registered once in :meth:`open`; every message's
     ``log_time`` is simulation time in integer nanoseconds (``k * period_ns``), so
     two runs with one seed give byte-identical files. Steps are taken as rows of
@@ -79,6 +88,10 @@ class RunLogWriter:
         The step message's layout (``co_sim.log.step_layout.layout_for``): the
         vehicle's thruster count and the log format version; ODIN's by default.
         The ``run`` record's ``log_format_version`` is set to the layout's.
+    extra_channels : mapping of str to (str, bytes), optional
+        More channels, ``topic: (ROS 2 type name, ros2msg schema text)``, registered
+        after the run's own (an imported dive's ``/ardusub/battery``); their messages
+        go in with :meth:`write_timed_steps`.
     """
 
     def __init__(
@@ -88,16 +101,20 @@ class RunLogWriter:
         period_ns: int,
         tf_period_ns: int = 50_000_000,
         layout: StepLayout = DEFAULT_LAYOUT,
+        extra_channels: Mapping[str, tuple[str, bytes]] | None = None,
     ):
         self.path = Path(path)
         self.layout = layout
         self.period_ns = int(period_ns)
         self.flush_every = max(1, round(1_000_000_000 / self.period_ns))
         self.tf_every = max(1, round(tf_period_ns / self.period_ns))
+        self.tf_period_ns = int(tf_period_ns)
         self._file: IO[bytes] | None = None
         self._writer: BlockChunkWriter | None = None
         self._run_record = {**run_record, "log_format_version": layout.version}
         self._events: list[tuple[int, int, bytes]] = []  # (step, channel, data)
+        self._extra_channels = dict(extra_channels or {})
+        self.channels: dict[str, int] = {}  # topic -> channel id, filled by open()
         self.steps_written = 0
         self.steps_on_disk = 0  # steps of the chunks written out whole
 
@@ -127,28 +144,30 @@ class RunLogWriter:
             raise
         return self
 
+    def _channel(self, topic: str, schema_name: str, schema: bytes) -> int:
+        w = self._writer
+        schema_id = w.register_schema(schema_name, ROS2_SCHEMA_ENCODING, schema)
+        self.channels[topic] = w.register_channel(topic, CDR_ENCODING, schema_id)
+        return self.channels[topic]
+
     def _start(self) -> None:
         """Write the header, schemas, channels, ``run`` record and the world frame."""
         # BlockChunkWriter compresses every chunk with LZ4: a second's chunk takes
         # ~0.03 ms against zstd's ~0.2 ms (measured), a step's worth of time per
-        # simulated second; Foxglove reads both.
+        # simulated second; Foxglove and rosbag2 read both.
         w = BlockChunkWriter(self._file)
         self._writer = w
-        w.start(profile="", library=LIBRARY_NAME)
-        step_schema_id = w.register_schema(
-            STEP_SCHEMA_NAME, "ros2msg", step_schema_of(self.layout.fields)
+        w.start(profile=ROS2_PROFILE, library=LIBRARY_NAME)
+        self._step_channel = self._channel(
+            STEP_TOPIC, STEP_SCHEMA_NAME, step_schema_of(self.layout.fields)
         )
-        tf_schema = w.register_schema(
-            FRAME_TRANSFORM_SCHEMA_NAME, "jsonschema", json_schema_bytes(FRAME_TRANSFORM_SCHEMA)
+        self._tf_channel = self._channel(TF_TOPIC, TF_SCHEMA_NAME, TF_SCHEMA)
+        self._fdi_channel = self._channel(FDI_TOPIC, FDI_SCHEMA_NAME, FDI_SCHEMA)
+        self._scene_channel = self._channel(
+            SCENE_TOPIC, SCENE_UPDATE_SCHEMA_NAME, SCENE_UPDATE_SCHEMA
         )
-        fdi_schema = w.register_schema(FDI_SCHEMA_NAME, "jsonschema", json_schema_bytes(FDI_SCHEMA))
-        self._step_channel = w.register_channel(STEP_TOPIC, "cdr", step_schema_id)
-        self._tf_channel = w.register_channel(TF_TOPIC, "json", tf_schema)
-        self._fdi_channel = w.register_channel(FDI_TOPIC, "json", fdi_schema)
-        scene_schema = w.register_schema(
-            SCENE_UPDATE_SCHEMA_NAME, "jsonschema", json_schema_bytes(SCENE_UPDATE_SCHEMA)
-        )
-        self._scene_channel = w.register_channel(SCENE_TOPIC, "json", scene_schema)
+        for topic, (schema_name, schema) in self._extra_channels.items():
+            self._channel(topic, schema_name, schema)
         w.add_metadata(RUN_RECORD, _metadata(self._run_record))
         w.add_message(self._tf_channel, 0, world_to_ned_transform())
 
@@ -168,6 +187,13 @@ class RunLogWriter:
         if self.steps_on_disk == 0:
             with suppress(OSError):
                 self.path.unlink()
+
+    def discard(self) -> None:
+        """Close the file unfinished and remove it, whatever reached it (a log written
+        from outside a run, such as an import, that failed part-way)."""
+        self._abandon()
+        with suppress(OSError):
+            self.path.unlink()
 
     def _failed(self, exc: OSError) -> OutputError:
         """Abandon the file after a failed write; the error saying what is left of it."""
@@ -239,6 +265,12 @@ class RunLogWriter:
         tf = [(pos, 0, j, insert) for j, insert in enumerate(inserts) for pos in [insert[0]]]
         return [insert for *_, insert in sorted(tf + events)]
 
+    def queued(self, topic: str) -> list[tuple[int, bytes]]:
+        """The messages of ``topic`` queued for steps not logged yet: ``(step, data)``
+        in step order (a live view serves the scene drawn before it attached)."""
+        channel = self.channels[topic]
+        return [(k, data) for k, ch, data in self._events if ch == channel]
+
     def _add_event(self, k: int, channel: int, data: bytes) -> None:
         if k < self.steps_written:
             msg = f"an event at step {k} comes after step {self.steps_written - 1} was logged"
@@ -263,13 +295,112 @@ class RunLogWriter:
         data = scene_update(k * self.period_ns, fault, efficiency, thruster_xyz, hull_radius)
         self._add_event(k, self._scene_channel, data)
 
+    def write_mission(
+        self, k: int, path_xyz: np.ndarray, waypoints_xyz: np.ndarray | None = None
+    ) -> None:
+        """Draw a mission for Foxglove's 3D panel: its path (the sampled reference
+        position, m, NED) as a line strip and its waypoints as cubes, in the ``ned``
+        frame (:func:`co_sim.log.scene.mission_scene`); call it once, before step ``k``
+        (the first) is logged."""
+        data = mission_scene(k * self.period_ns, path_xyz, waypoints_xyz)
+        self._add_event(k, self._scene_channel, data)
+
     def write_fdi_event(self, k: int, thruster: int, mode: int, kind: str) -> None:
         """Log a fault-detection event (declared fault, or observability change)
-        of step ``k``, before that step is logged."""
+        of step ``k``, before that step is logged (an ``odin_msgs/msg/FdiEvent``)."""
         t_ns = k * self.period_ns
         msg = {"t": t_ns / 1e9, "thruster": int(thruster), "mode": int(mode), "kind": kind}
-        data = json_text(msg, separators=(",", ":"), sort_keys=True).encode()
-        self._add_event(k, self._fdi_channel, data)
+        self._add_event(k, self._fdi_channel, encode(FDI_SCHEMA_NAME, FDI_SCHEMA, msg))
+
+    def write_timed_steps(
+        self,
+        records: np.ndarray,
+        times_ns: np.ndarray,
+        messages: Sequence[tuple[int, str, bytes]] = (),
+        *,
+        chunk_ns: int = 1_000_000_000,
+    ) -> None:
+        """Log steps that come from outside a run, each at a time of its own.
+
+        For a log whose steps are not ``k * period_ns`` (an imported dive, on its
+        own samples). Writes all ``records`` with their ``/tf`` pose at most every
+        ``tf_period_ns`` (NaN coordinates drawn as 0: the 3D view needs a pose), and
+        ``messages`` on the other channels, one chunk per ``chunk_ns`` of the steps'
+        times. A message goes after every step earlier than it and before the steps
+        at its time or later (a run's events go before their step); within a chunk
+        the messages are in time order. Call it once, on a writer that has logged
+        nothing, then :meth:`close` without ``records``.
+
+        Parameters
+        ----------
+        records : numpy.ndarray of the layout's ``record_dtype``
+            The steps, row ``k`` logged with sequence number ``k``.
+        times_ns : array of int, shape (n,)
+            Each step's log time (ns), non-decreasing.
+        messages : sequence of (int, str, bytes)
+            ``(log_time_ns, topic, CDR data)`` of other registered channels (the
+            scene, an extra channel); those before the first step go before it.
+
+        Raises
+        ------
+        LogError
+            When steps were already logged, the times decrease, or a topic is not
+            registered.
+        OSError
+            If the file cannot be written: the caller removes it (:meth:`discard`),
+            no ``log recover`` being meant for a log that is not a run's.
+        """
+        times = np.asarray(times_ns, dtype=np.uint64)
+        n = len(records)
+        if self.steps_written or len(times) != n or np.any(np.diff(times.astype(np.int64)) < 0):
+            msg = (
+                "write_timed_steps takes every step once, on a fresh log, with one "
+                "non-decreasing time each"
+            )
+            raise LogError(msg)
+        unknown = sorted({topic for _, topic, _ in messages} - set(self.channels))
+        if unknown:
+            msg = f"no channel is registered for topics {unknown}"
+            raise LogError(msg)
+        if n == 0:
+            return
+        w = self._writer
+        group = times // np.uint64(chunk_ns)
+        starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+        bounds = list(zip(starts.tolist(), [*starts[1:].tolist(), n], strict=True))
+        # each message's chunk and place: before the first step at or after its time
+        placed = sorted(
+            (int(np.searchsorted(times, np.uint64(t), side="left")), int(t), i, topic, data)
+            for i, (t, topic, data) in enumerate(messages)
+        )
+        tf_period = self.tf_period_ns
+        poses = np.nan_to_num(records["eta_true"], nan=0.0).tolist()
+        payloads = self.layout.messages(records)
+        last_tf = None
+        j = 0
+        for a, b in bounds:
+            inserts = []  # (position, order, channel, time, data)
+            while j < len(placed) and (placed[j][0] < b or b == n):
+                k, t, i, topic, data = placed[j]
+                inserts.append((max(k, a) - a, 0, i, self.channels[topic], t, data))
+                j += 1
+            for k in range(a, b):
+                t = int(times[k])
+                if last_tf is None or t - last_tf >= tf_period:
+                    inserts.append(
+                        (k - a + 1, -1, k, self._tf_channel, t, pose_transform(t, poses[k]))
+                    )
+                    last_tf = t
+            inserts.sort(key=lambda e: e[:3])
+            w.add_message_block(
+                self._step_channel,
+                times[a:b],
+                np.arange(a, b, dtype=np.uint64),
+                payloads[a:b],
+                [(p, ch, t, data) for p, _, _, ch, t, data in inserts],
+            )
+            w.flush()
+            self.steps_written = self.steps_on_disk = b
 
     def close(
         self,

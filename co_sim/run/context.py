@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from time import perf_counter
@@ -13,7 +14,10 @@ from co_sim.errors import UsageError
 from co_sim.fmu.plant import FmuPlant, PythonPlant
 from co_sim.hashing import file_sha256
 from co_sim.log import COMMAND_DELAY_KEY, RunLogWriter, hull_radius
+from co_sim.log.scene import MAX_PATH_POINTS
 from co_sim.log.step_layout import layout_for
+from co_sim.outputs import json_text
+from co_sim.run.mission_report import MISSION_KEY, mission_report
 from co_sim.run.names import FMU_PLANT, PLANT_KINDS, PYTHON_PLANT
 from co_sim.run.result import RunResult, run_record, run_summary, step_arrays, summarize_errors
 from co_sim.scenario.build import (
@@ -39,9 +43,9 @@ __all__ = [
 MAX_RECORD_BYTES = 4 * 2**30
 """Most bytes of step records one run holds in memory (4 GiB).
 
-A run keeps one record per step, whose size grows with the thruster count (768 bytes
-for ODIN's 8, about 41 kB for 1000): ``co_sim.scenario.spec.MAX_STEPS`` records of 8
-thrusters fit (3.8 GB), and a run of many thrusters is refused before anything is
+A run keeps one record per step, whose size grows with the thruster count (832 bytes
+for ODIN's 8, about 49 kB for 1000): ``co_sim.scenario.spec.MAX_STEPS`` records of 8
+thrusters fit (3.9 GiB), and a run of many thrusters is refused before anything is
 allocated instead of running the machine out of memory.
 """
 
@@ -113,12 +117,11 @@ def open_plant(scenario: Scenario, plant: str, fmu_path: Path | None, eta0, nu0)
     if plant not in PLANT_KINDS:
         msg = f"plant must be one of {PLANT_KINDS}, got {plant!r}"
         raise UsageError(msg)
-    if plant == PYTHON_PLANT:
-        step = scenario.plant.internal_step_s
-        return PythonPlant(scenario.vehicle_description(), eta0, nu0, step)
     vehicle = scenario.vehicle_description()
-    plant = FmuPlant(fmu_path, vehicle, eta0, nu0, scenario.plant.internal_step_s)
-    return plant
+    step, scale = scenario.plant.internal_step_s, scenario.plant.thrust_scale
+    if plant == PYTHON_PLANT:
+        return PythonPlant(vehicle, eta0, nu0, step, thrust_scale=scale)
+    return FmuPlant(fmu_path, vehicle, eta0, nu0, step, thrust_scale=scale)
 
 
 class RunContext:
@@ -126,9 +129,11 @@ class RunContext:
 
     Built before the loop: the fault schedule, the Foxglove scene's thruster
     positions, the step records (one row per step, the bytes of the logged
-    message) and the log writer, opened with the ``run`` record. After the loop,
-    :meth:`finish` (call it in a ``finally``) takes the arrays and statistics of
-    the completed steps and closes the log with the ``result`` record, and
+    message) and the log writer, opened with the ``run`` record; a mission's path
+    and waypoints are drawn into the log's scene for its first step. After the
+    loop, :meth:`finish` (call it in a ``finally``) takes the arrays and statistics
+    of the completed steps and closes the log with the ``result`` record (with a
+    mission's block, as ``summary.json`` has it), and
     :meth:`result` gives the :class:`~co_sim.run.result.RunResult` with the
     ``summary.json`` content.
 
@@ -182,12 +187,24 @@ class RunContext:
         self.stats: dict[str, Any] = {}
         self.status: str | None = None  # the final status, set by finish()
         self.log = (
-            RunLogWriter(
-                log_path, record, scenario.period_ns, layout=self.layout
-            ).open()
+            RunLogWriter(log_path, record, scenario.period_ns, layout=self.layout).open()
             if log_path
             else None
         )
+        self.mission = None  # the built trajectory of a mission, else None
+        if scenario.trajectory.is_mission:
+            self.mission = getattr(self, "trajectory", None) or build_trajectory(scenario)
+            if self.log is not None:
+                self._draw_mission()
+
+    def _draw_mission(self) -> None:
+        """The mission's path (the reference position ``x_d[:3]`` sampled at up to
+        :data:`~co_sim.log.scene.MAX_PATH_POINTS` of the run's steps, the last
+        included) and its waypoints, drawn once, with the first step."""
+        steps = self.scenario.steps
+        picked = np.unique(np.linspace(0, steps - 1, min(steps, MAX_PATH_POINTS)).round())
+        x_d = self.mission.sample(picked * self.scenario.control_period_s)[0]
+        self.log.write_mission(0, x_d[:, :3], np.asarray(self.mission.waypoints, dtype=float))
 
     def finish(self, status: str, done: int) -> float:
         """Take the arrays and statistics of steps ``0 .. done - 1`` and close the log.
@@ -204,19 +221,32 @@ class RunContext:
         """
         self.arrays = step_arrays(self.records[:done])
         with np.errstate(over="ignore", invalid="ignore"):  # refused just below
-            self.stats = summarize_errors(self.scenario, self.arrays, done)
+            self.stats = summarize_errors(
+                self.scenario, self.arrays, done, command_delay_steps=self.command_delay_steps
+            )
         self.status = status = refuse_non_finite(status, self.stats)
         if self.log is None:
             return 0.0
-        start = perf_counter()
         result = {
             "status": status,
             "steps": done,
             **self.stats,
             "fault_detected_at_s": self.detected_at,
         }
+        if self.mission is not None:  # judged before the log's clock: not loop work
+            result[MISSION_KEY] = self._mission_block(done)
+        start = perf_counter()
         self.log.close(result, records=self.records, stop=done)
         return perf_counter() - start
+
+    def _mission_block(self, done: int) -> dict[str, Any] | None:
+        """The mission block of ``summary.json`` for the first ``done`` steps, as it
+        reads back from JSON (a number that is not finite as None); also kept in
+        :attr:`summary_extra`."""
+        block = mission_report(self.scenario, self.arrays, done, self.mission)
+        block = json.loads(json_text(block))
+        self.summary_extra[MISSION_KEY] = block
+        return block
 
     def result(self, status: str, done: int, wall: float) -> RunResult:
         """The run's outcome after :meth:`finish`: arrays, statistics and summary.

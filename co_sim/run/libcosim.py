@@ -220,6 +220,9 @@ def record_step(
     row["nu_true"] = c["nu"]
     for name in ("eta_meas", "nu_meas", "x_d", "x_d_dot", "x_d_ddot", "thrust_cmd"):
         row[name] = c[name]
+    # the command the plant FMU's thrust_cmd inputs receive: the thrust itself, for the
+    # ideal vehicles the controller FMU and the OSP and SSP systems drive
+    row["command"] = c["thrust_cmd"]
     row["thrust"] = p["thrust"]
     row["current"] = p["current"]
     for name in ("current_meas", "psi", "unallocated"):

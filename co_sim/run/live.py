@@ -13,16 +13,17 @@ import numpy as np
 from co_sim.errors import UsageError
 from co_sim.log.scene import pose_transform, scene_update, world_to_ned_transform
 from co_sim.log.schemas import (
-    FRAME_TRANSFORM_SCHEMA,
-    FRAME_TRANSFORM_SCHEMA_NAME,
+    CDR_ENCODING,
+    ROS2_SCHEMA_ENCODING,
     SCENE_TOPIC,
     SCENE_UPDATE_SCHEMA,
     SCENE_UPDATE_SCHEMA_NAME,
     STEP_SCHEMA,
     STEP_SCHEMA_NAME,
     STEP_TOPIC,
+    TF_SCHEMA,
+    TF_SCHEMA_NAME,
     TF_TOPIC,
-    json_schema_bytes,
 )
 from co_sim.log.step_layout import step_messages
 from co_sim.log.writer import RunLogWriter
@@ -55,19 +56,12 @@ _SERVER_NAME = "ftc-cosim"
 # The channels' schemas and message encodings, as RunLogWriter registers them
 # (tests/co_sim/run/test_live.py holds the advertised channels against a log's).
 _CHANNELS = {
-    STEP_TOPIC: (STEP_SCHEMA_NAME, "ros2msg", STEP_SCHEMA, "cdr"),
-    TF_TOPIC: (
-        FRAME_TRANSFORM_SCHEMA_NAME,
-        "jsonschema",
-        json_schema_bytes(FRAME_TRANSFORM_SCHEMA),
-        "json",
-    ),
-    SCENE_TOPIC: (
-        SCENE_UPDATE_SCHEMA_NAME,
-        "jsonschema",
-        json_schema_bytes(SCENE_UPDATE_SCHEMA),
-        "json",
-    ),
+    topic: (name, ROS2_SCHEMA_ENCODING, schema, CDR_ENCODING)
+    for topic, name, schema in (
+        (STEP_TOPIC, STEP_SCHEMA_NAME, STEP_SCHEMA),
+        (TF_TOPIC, TF_SCHEMA_NAME, TF_SCHEMA),
+        (SCENE_TOPIC, SCENE_UPDATE_SCHEMA_NAME, SCENE_UPDATE_SCHEMA),
+    )
 }
 _BACKLOG_MESSAGES = 8192
 """Messages queued per client before the oldest is dropped: about 70 simulated
@@ -235,7 +229,8 @@ class LiveView:
         """Serve what ``log`` logs from now on: the run's one hook, before its loop.
 
         Serves the fixed ``world -> ned`` transform (the log's first ``/tf``
-        message) and starts the pacing clock.
+        message), queues the scene updates ``log`` holds for its next steps (a
+        mission's path, drawn before the view attached) and starts the pacing clock.
 
         Returns
         -------
@@ -254,6 +249,8 @@ class LiveView:
         self._scenes, self._served = [], None
         self._period_ns, self._tf_every = log.period_ns, log.tf_every
         self._next_step = log.steps_written
+        for k, data in log.queued(SCENE_TOPIC):
+            self._add_scene(k, data)
         self._start = time.perf_counter()
         self._channels[TF_TOPIC].log(world_to_ned_transform(), log_time=0)
         return _LiveLog(self, log)

@@ -85,7 +85,11 @@ def _flip_positions(short_log: dict) -> dict[int, str]:
             where.setdefault(p, part)
 
     mark(range(8), "magic")
-    mark(range(8, 8 + 9 + 8), "header")  # opcode, length, both strings' lengths
+    # opcode, length, both strings' lengths: the profile ("ros2", a ROS 2 bag since
+    # format 3) sits between them; its text, like the library's, no check covers
+    mark(range(8, 8 + 9 + 4), "header")
+    library = 8 + 9 + 4 + len("ros2")
+    mark(range(library, library + 4), "header")
     for record in summary.metadata_indexes:
         o = record.offset
         mark(range(o, o + 9 + 4 + len(record.name) + 8), f"metadata {record.name}")  # framing

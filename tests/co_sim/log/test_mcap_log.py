@@ -30,7 +30,7 @@ from co_sim.log import (
     read_run_log,
     step_messages,
 )
-from co_sim.log.foxglove_layout import FOXGLOVE_LAYOUT
+from co_sim.log.foxglove_layout import FOXGLOVE_LAYOUT, PLAN_3D_PANEL, PLAN_PLOT_PANEL
 from co_sim.log.scene import _quaternion_zyx
 from co_sim.log.step_layout import CONTROLLER_INPUTS, FLOAT_BLOCK_OFFSET, FLOAT_SLICES
 from co_sim.outputs import OutputError
@@ -153,16 +153,23 @@ def test_writer_never_overwrites(tmp_path):
     assert path.read_text() == "precious"
 
 
-def test_tf_messages_are_valid_json_frame_transforms(tmp_path):
+def _tf_messages(path):
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return [(m.data, d) for _, _, m, d in reader.iter_decoded_messages(topics=[TF_TOPIC])]
+
+
+def test_tf_messages_are_ros2_transforms(tmp_path):
     path = tmp_path / "log.mcap"
     _write_log(path, n=20)
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        msgs = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=[TF_TOPIC])]
-    assert msgs[0]["parent_frame_id"] == "world"
-    assert msgs[1]["child_frame_id"] == "odin"
-    q = msgs[1]["rotation"]
-    assert abs(sum(v * v for v in q.values()) - 1.0) < 1e-12
+    msgs = [decoded for _, decoded in _tf_messages(path)]
+    (first,), (second,) = msgs[0].transforms, msgs[1].transforms
+    assert (first.header.frame_id, first.child_frame_id) == ("world", "ned")
+    assert (second.header.frame_id, second.child_frame_id) == ("ned", "odin")
+    q = second.transform.rotation
+    assert abs(q.x**2 + q.y**2 + q.z**2 + q.w**2 - 1.0) < 1e-12
 
 
 @pytest.mark.parametrize(
@@ -188,10 +195,14 @@ def test_reader_rejects_bad_files(tmp_path, content, match):
         [-123.456789012345, 1e-300, -0.0, -3.0, 1.5, -2.5],
     ],
 )
-def test_formatted_tf_reads_back_as_exactly_the_pose(tmp_path, eta):
-    """The hand-formatted /tf pose is a foxglove.FrameTransform in JSON (the fields
-    json.dumps would write, in its order) whose numbers are exactly the pose (an
-    integral value such as 0.0 is written as the JSON number 0)."""
+def test_packed_tf_is_the_encoders_bytes_and_exactly_the_pose(tmp_path, eta):
+    """The /tf pose packed in its fixed layout is, byte for byte, what
+    mcap-ros2-support's encoder writes for tf2_msgs/msg/TFMessage from the log's own
+    schema text, and decodes to exactly the pose written."""
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    from co_sim.log.schemas import TF_SCHEMA, TF_SCHEMA_NAME
+
     path = tmp_path / "log.mcap"
     log = RunLogWriter(path, {}, 10_000_000).open()
     records = _records(np.random.default_rng(0), 6)
@@ -200,21 +211,28 @@ def test_formatted_tf_reads_back_as_exactly_the_pose(tmp_path, eta):
         log.write_steps(records, 6)
     finally:
         log.close()
-    with open(path, "rb") as f:
-        msgs = [m.data for _, _, m in make_reader(f).iter_messages(topics=[TF_TOPIC])]
-    decoded = json.loads(msgs[2])  # world -> ned, then the poses of steps 0 and 5
+    data, decoded = _tf_messages(path)[2]  # world -> ned, then the poses of steps 0 and 5
+    quaternion = _quaternion_zyx(*eta[3:])
     expected = {
-        "timestamp": {"sec": 0, "nsec": 50_000_000},
-        "parent_frame_id": "ned",
-        "child_frame_id": "odin",
-        "translation": dict(zip("xyz", eta[:3], strict=True)),
-        "rotation": dict(zip("xyzw", _quaternion_zyx(*eta[3:]), strict=True)),
+        "transforms": [
+            {
+                "header": {"stamp": {"sec": 0, "nanosec": 50_000_000}, "frame_id": "ned"},
+                "child_frame_id": "odin",
+                "transform": {
+                    "translation": dict(zip("xyz", eta[:3], strict=True)),
+                    "rotation": dict(zip("xyzw", quaternion, strict=True)),
+                },
+            }
+        ]
     }
-    assert decoded == expected  # exactly the pose: 17 significant digits read back exact
-    # the fields in json.dumps's order
-    assert list(decoded) == list(expected)
-    for key in ("timestamp", "translation", "rotation"):
-        assert list(decoded[key]) == list(expected[key])
+    encode = serialize_dynamic(TF_SCHEMA_NAME, TF_SCHEMA.decode())[TF_SCHEMA_NAME]
+    assert data == encode(expected)
+    (tf,) = decoded.transforms
+    got = [getattr(tf.transform.translation, a) for a in "xyz"]
+    got += [getattr(tf.transform.rotation, a) for a in "xyzw"]
+    assert got == [*eta[:3], *quaternion]  # bit for bit, the signed zero included
+    assert [np.signbit(v) for v in got] == [np.signbit(v) for v in [*eta[:3], *quaternion]]
+    assert (tf.header.stamp.sec, tf.header.stamp.nanosec) == (0, 50_000_000)
 
 
 def _swap(fields, a, b):
@@ -261,15 +279,19 @@ def test_step_layout_check_gives_the_slices_the_master_uses():
     spans = check_step_layout(STEP_FIELDS)
     assert spans["controller_inputs"] == CONTROLLER_INPUTS == slice(13, 43)
     assert spans["eta_nu_true"] == slice(1, 13)
-    assert spans["thrust_current"] == slice(51, 67)
+    # format 3 puts the command (8 values) between thrust_cmd and thrust: 51..67 before
+    assert spans["thrust_current"] == slice(59, 75)
+    assert spans["command"] == slice(51, 59)
     # the slices address the fields in a record's float block
     rec = new_step_records(2, 8)
     rec["x_d"] = np.arange(6.0)
     rec["current"] = -np.arange(8.0)
+    rec["command"] = 1500.0 + np.arange(8.0)
     row = rec.view(np.uint8).reshape(2, -1)[1, FLOAT_BLOCK_OFFSET:].view("<f8")
     assert_array_equal(row[FLOAT_SLICES["x_d"]], np.arange(6.0))
     assert_array_equal(row[CONTROLLER_INPUTS][12:18], np.arange(6.0))
     assert_array_equal(row[spans["thrust_current"]][8:], -np.arange(8.0))
+    assert_array_equal(row[spans["command"]], 1500.0 + np.arange(8.0))
 
 
 def test_a_bad_layout_fails_at_import_even_under_python_O(tmp_path):
@@ -311,5 +333,34 @@ def test_the_foxglove_layout_has_a_series_per_thruster(tmp_path, source, series)
         paths = [p["value"] for p in panels[panel]["paths"]]
         assert len(paths) == series and paths[-1].endswith(f"[{series - 1}]")
     assert panels["Plot!thrust"]["paths"][-1]["label"] == f"F{series}"
-    if series == 8:  # ODIN's count: the shipped file as it is
-        assert out.read_bytes() == FOXGLOVE_LAYOUT.read_bytes()
+    shipped = json.loads(FOXGLOVE_LAYOUT.read_text())["configById"]
+    if series == 8:  # ODIN's count: the shipped file's panels as they are, the plan added
+        assert {k: v for k, v in panels.items() if k in shipped} == shipped
+    assert set(panels) == set(shipped) | {PLAN_3D_PANEL, PLAN_PLOT_PANEL}
+
+
+def _panels_in(tree) -> list[str]:
+    if isinstance(tree, str):
+        return [tree]
+    return _panels_in(tree["first"]) + _panels_in(tree["second"])
+
+
+@pytest.mark.parametrize("source", [[], ["--vehicle", str(HEXA)]])
+def test_the_foxglove_layout_has_a_plan_view(tmp_path, source):
+    """A 3D panel looking straight down (orthographic) at the world frame with the scene
+    (a mission's path and waypoints), and the track as north against east, both placed
+    in the layout's tree beside every panel it had."""
+    out = tmp_path / "layout.json"
+    assert main(["log", "layout", "-o", str(out), *source]) == 0
+    layout = json.loads(out.read_text())
+    placed = _panels_in(layout["layout"])
+    assert sorted(placed) == sorted(layout["configById"])
+    assert {PLAN_3D_PANEL, PLAN_PLOT_PANEL} <= set(placed)
+    plan = layout["configById"][PLAN_3D_PANEL]
+    assert plan["cameraState"]["phi"] == 0 and plan["cameraState"]["perspective"] is False
+    assert plan["followTf"] == "world" and plan["followMode"] == "follow-none"
+    assert plan["topics"]["/odin/scene"]["visible"] is True
+    track = layout["configById"][PLAN_PLOT_PANEL]
+    assert track["xAxisVal"] == "custom"
+    assert track["xAxisPath"]["value"] == "/odin/step.eta_true[1]"  # east across
+    assert [p["value"] for p in track["paths"]] == ["/odin/step.eta_true[0]"]  # north up

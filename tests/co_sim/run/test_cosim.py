@@ -16,6 +16,7 @@ from scipy.integrate import solve_ivp
 
 from co_sim.cli import main
 from co_sim.log import STEP_TOPIC, read_run_log
+from co_sim.log.ros2 import decode_message
 from co_sim.log.schemas import SCENE_TOPIC
 from co_sim.run.master import simulate
 from co_sim.scenario.spec import builtin_scenario
@@ -317,8 +318,8 @@ def test_a_bluerov_log_replays_without_its_vehicle_file(case_runs, name, capsys)
 @pytest.mark.parametrize("name", ["case1", "bluerov2_case1"])
 def test_a_log_draws_its_own_vehicles_thrusters(case_runs, name):
     with open(case_runs[name][2] / "log.mcap", "rb") as f:
-        _, _, message = next(make_reader(f).iter_messages(topics=[SCENE_TOPIC]))
-    (entity,) = json.loads(message.data)["entities"]
+        schema, channel, message = next(make_reader(f).iter_messages(topics=[SCENE_TOPIC]))
+    (entity,) = decode_message(schema, channel, message.data)["entities"]
     hull, *thrusters = entity["spheres"]
     vehicle = load_vehicle(RUNS[name][0])
     # the hull is the sphere of the displaced volume; each thruster where the file puts it

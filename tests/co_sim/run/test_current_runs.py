@@ -73,7 +73,7 @@ def test_the_default_integral_gains_remove_it_within_the_limits(current_runs):
 def test_the_log_holds_the_current_and_replays(current_runs, capsys):
     log_path = current_runs / "ki" / "log.mcap"
     log = read_run_log(log_path)
-    assert log.run["log_format_version"] == LOG_FORMAT_VERSION == 2
+    assert log.run["log_format_version"] == LOG_FORMAT_VERSION == 3
     assert_array_equal(log.steps["current_ned"], np.tile(CASE_CURRENT_NED_MPS, (log.n_steps, 1)))
     assert main(["replay", str(log_path), "--verify"]) == 0
     assert "reproduced bit for bit" in capsys.readouterr().out

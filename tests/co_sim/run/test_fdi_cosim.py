@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -98,10 +96,12 @@ def test_case2_detector_current_noise_and_fdi_events(case2_detector):
     assert log.topics[FDI_TOPIC] == 2
     from mcap.reader import make_reader
 
+    from co_sim.log.ros2 import decode_message
+
     with open(log_path, "rb") as f:
         events = [
-            json.loads(message.data)
-            for _, channel, message in make_reader(f).iter_messages(topics=[FDI_TOPIC])
+            decode_message(schema, channel, message.data)
+            for schema, channel, message in make_reader(f).iter_messages(topics=[FDI_TOPIC])
         ]
     detected = result.summary["fault_detected_at_s"]
     by_thruster = {e["thruster"]: e for e in events}

@@ -19,6 +19,7 @@ from numpy.testing import assert_allclose
 
 from co_sim.cli import main
 from co_sim.log import STEP_FIELDS, STEP_TOPIC, decode_step, encode_step, read_run_log
+from co_sim.log.ros2 import decode_message
 from co_sim.log.tools import first_message_difference
 from co_sim.run.master import simulate
 from co_sim.run.provenance import linear_algebra_build
@@ -248,8 +249,8 @@ def test_scene_update_marks_faulty_thrusters(logs):
     with open(logs["case2"], "rb") as f:
         reader = make_reader(f)
         scenes = [
-            (m.log_time, json.loads(m.data))
-            for _, _, m in reader.iter_messages(topics=["/odin/scene"])
+            (m.log_time, decode_message(s, c, m.data))
+            for s, c, m in reader.iter_messages(topics=["/odin/scene"])
         ]
     assert [t for t, _ in scenes] == [0, 12_000_000_000]
     red = {"r": 0.9, "g": 0.1, "b": 0.1, "a": 1.0}
