@@ -39,8 +39,8 @@ FMI_VERSIONS = (2, 3)
 CACHE_ENV_VAR = "ODIN_FTC_CACHE_DIR"
 """Environment variable naming the FMU cache directory (overrides the default)."""
 
-_HEADERS = ("config.h", "model.h", "variables.h", "fmu.h")
-_COMMON_SOURCES = ("model.c", "variables.c", "fmu.c")
+_HEADERS = ("config.h", "model.h", "thruster_curve.h", "variables.h", "fmu.h")
+_COMMON_SOURCES = ("model.c", "thruster_curve.c", "variables.c", "fmu.c")
 
 # Where each file lives in fmu_src/: the vehicle model's equations and its variable
 # table in model/ (with the model descriptions), the model-agnostic FMI 2/3 layer in

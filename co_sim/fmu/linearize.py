@@ -24,10 +24,11 @@ from ftc_component.analysis import (
     linearize,
     plant_state0,
 )
+from ftc_component.analysis.plant import PLANT_INPUTS, hover_commands
 from ftc_component.axes import N_DOF
 from ftc_component.errors import ConfigurationError
 from ftc_component.kinematics import check_pitch
-from ftc_component.vehicle import Vehicle
+from ftc_component.vehicle import Vehicle, curve_commands
 
 __all__ = ["FmuModelExchange", "linearize_fmu"]
 
@@ -40,10 +41,11 @@ def _vector(value: Any, size: int, name: str, unit: str) -> np.ndarray:
     return arr
 
 
-def _fmu_thruster_count(md) -> int:
-    """How many ``thrust_cmd[i]`` inputs the model description declares."""
+def _fmu_thruster_count(md, base: str) -> int:
+    """How many ``base[i]`` inputs (``thrust_cmd`` or ``command``) the model description
+    declares."""
     return sum(
-        1 for v in md.modelVariables if v.causality == "input" and v.name.startswith("thrust_cmd[")
+        1 for v in md.modelVariables if v.causality == "input" and v.name.startswith(f"{base}[")
     )
 
 
@@ -79,10 +81,12 @@ class FmuModelExchange:
         number of thrusters than ``vehicle``.
     """
 
-    def __init__(self, fmu_path: Path, vehicle: Vehicle):
+    def __init__(self, fmu_path: Path, vehicle: Vehicle, thrust_scale: float = 1.0):
         self.fmu_path = Path(fmu_path)
         self.vehicle = checked_vehicle(vehicle)
         self.n_thrusters = self.vehicle.n_thrusters
+        self._input_base = fv.thruster_input_base(self.vehicle)
+        self._thrust_scale = float(thrust_scale)
         lay = fv.layout(self.n_thrusters)
         self.n_states = lay.n_states
         self._thrust_cmd_vrs = list(lay.block("thrust_cmd"))
@@ -95,7 +99,7 @@ class FmuModelExchange:
                 msg = f"FMU {str(self.fmu_path)!r} has no Model Exchange interface"
                 raise PlantError(msg)
             self.fmi_version = int(md.fmiVersion[0])
-            found = _fmu_thruster_count(md)
+            found = _fmu_thruster_count(md, self._input_base)
             if found != self.n_thrusters:
                 msg = (
                     f"FMU {str(self.fmu_path)!r} has {found} thrusters, the plant "
@@ -120,6 +124,15 @@ class FmuModelExchange:
         by_name = {v.name: v.valueReference for v in md.modelVariables}
         vrs = [by_name[name] for name in physical]
         values = list(physical.values())
+        if fv.THRUST_SCALE in by_name:
+            vrs.append(by_name[fv.THRUST_SCALE])
+            values.append(self._thrust_scale)
+        elif self._thrust_scale != 1.0:
+            msg = (
+                f"FMU {str(self.fmu_path)!r} has no thrust_scale (its vehicle has no thruster "
+                f"curves), so it cannot take {self._thrust_scale!r}"
+            )
+            raise PlantError(msg)
         kwargs = {
             "guid": md.guid,
             "unzipDirectory": self._unzipdir,
@@ -164,7 +177,7 @@ class FmuModelExchange:
             ``[eta, nu]`` (NED m, rad; body m/s, rad/s), optionally followed by
             the n thruster efforts (N); missing lag states are set to 0.
         thrust_cmd : ndarray, shape (n,)
-            Commanded thruster forces (N).
+            The thruster inputs: commanded forces (N), or a curve vehicle's ESC commands.
 
         Returns
         -------
@@ -211,6 +224,9 @@ def linearize_fmu(
     thrust0: Any,
     vehicle: Vehicle,
     step: float = DEFAULT_LINEARIZATION_STEP,
+    *,
+    thrust_scale: float = 1.0,
+    inputs: str = "thrust",
 ) -> control.StateSpace:
     """Linearise the plant FMU (healthy thrusters) at an operating point.
 
@@ -242,12 +258,21 @@ def linearize_fmu(
         The plant, whose parameters are set in the FMU.
     step : float, optional
         Relative central-difference step.
+    thrust_scale : float, optional
+        A curve vehicle's plant factor on every curve's thrust (the FMU's ``thrust_scale``).
+    inputs : {"thrust", "command"}, optional
+        For a curve vehicle (whose FMU takes ESC commands): differentiate with respect to
+        the thrust demanded of each thruster (N), turned into the FMU's command by the
+        inverse of the vehicle's curves (``"thrust"``, the default, as the Python plant's
+        :func:`ftc_component.analysis.linearize_python_plant`), or with respect to the
+        commands themselves at the hover commands (``"command"``: the curves' local
+        slopes there). An ideal vehicle's inputs are forces either way.
 
     Returns
     -------
     control.StateSpace
         States ``[eta, nu]`` (12, plus one effort per lagged thruster), inputs
-        the n commanded forces (N), outputs ``[eta, nu]``, ``D = 0``.
+        the n commanded forces (N) or commands, outputs ``[eta, nu]``, ``D = 0``.
 
     Raises
     ------
@@ -264,18 +289,26 @@ def linearize_fmu(
     nu0 = _vector(nu0, N_DOF, "nu0", "m/s, rad/s")
     thrust0 = _vector(thrust0, n, "thrust0", "N")
     check_pitch(float(eta0[4]))
-    x0 = plant_state0(plant, eta0, nu0, thrust0)
+    if inputs not in PLANT_INPUTS:
+        msg = f"inputs must be one of {PLANT_INPUTS}, got {inputs!r}"
+        raise ConfigurationError(msg)
+    x0 = plant_state0(plant, eta0, nu0, thrust0, thrust_scale=thrust_scale)
+    curves = plant.curves if plant.has_curves else None
+    by_command = curves is not None and inputs == "command"
+    u0 = hover_commands(plant, thrust0) if by_command else thrust0
     # The FMU's state is [eta, nu, effort of every thruster]; only the lagged
     # thrusters' efforts are states of the linearisation.
     columns = np.r_[np.arange(2 * N_DOF), 2 * N_DOF + np.array(lag_thrusters(plant), dtype=int)]
-    with FmuModelExchange(fmu_path, plant) as fmu:
+    with FmuModelExchange(fmu_path, plant, thrust_scale) as fmu:
         full = np.zeros(fmu.n_states)
 
-        def field(x: np.ndarray, thrust_cmd: np.ndarray) -> np.ndarray:
+        def field(x: np.ndarray, u: np.ndarray) -> np.ndarray:
             full[columns] = x
-            return fmu.derivative(full, thrust_cmd)[columns]
+            if curves is not None and not by_command:
+                u = curve_commands(curves, u)
+            return fmu.derivative(full, u)[columns]
 
-        a, b = linearize(field, x0, thrust0, step)
+        a, b = linearize(field, x0, u0, step)
     n_out = 2 * N_DOF
     c = np.zeros((n_out, x0.size))
     c[:, :n_out] = np.eye(n_out)

@@ -148,6 +148,20 @@ class FmuPlant:
         Initial state (NED m, rad; body m/s, rad/s).
     internal_step : float
         The FMU's RK4 step (s).
+    start_time : float, optional
+        The time the FMU starts at (s).
+    thrust_scale : float, optional
+        A curve vehicle's plant factor on every curve's thrust (SPEC sec. 10; the FMU
+        parameter ``thrust_scale``), 1 by default; an ideal vehicle's FMU has none, so
+        any other value is refused for it.
+
+    Notes
+    -----
+    The thruster inputs are the FMU's ``thrust_cmd[1..n]`` (N) for a vehicle with ideal
+    thrusters and ``command[1..n]`` (ESC commands, the curves' units) for a curve vehicle
+    (:func:`co_sim.fmu.variables.thruster_input_base`): :meth:`set_thrust_cmd` and
+    :meth:`exchange` write what they are given to those. A curve vehicle's tables are
+    compiled into its FMU, so its FMU must be the vehicle's own (same instantiation token).
     """
 
     def __init__(
@@ -158,13 +172,43 @@ class FmuPlant:
         nu0: np.ndarray,
         internal_step: float = 1e-3,
         start_time: float = 0.0,
+        *,
+        thrust_scale: float = 1.0,
     ):
         self.fmu_path = Path(fmu_path)
         self.messages: list[str] = []
         self._unzipdir, md = _extracted(self.fmu_path)
         self.fmi_version = int(md.fmiVersion[0])
         vrs = {v.name: v.valueReference for v in md.modelVariables}
+        self._check_curves(md, vrs, vehicle, thrust_scale)
+        self._thrust_scale = float(thrust_scale)
         self._open(md, vrs, vehicle, eta0, nu0, internal_step, start_time)
+
+    def _check_curves(self, md, vrs, vehicle: Vehicle, thrust_scale: float) -> None:
+        """Refuse an FMU whose thruster inputs or curves are not ``vehicle``'s."""
+        base = fv.thruster_input_base(vehicle)
+        fmu_base = fv.COMMAND_BASE if f"{fv.COMMAND_BASE}[1]" in vrs else fv.THRUST_CMD_BASE
+        if fmu_base != base:
+            kind = {fv.COMMAND_BASE: "ESC commands (thruster curves)",
+                    fv.THRUST_CMD_BASE: "forces (ideal thrusters)"}  # fmt: skip
+            msg = (
+                f"the plant FMU {self.fmu_path} takes {kind[fmu_base]} but {vehicle.name}'s "
+                f"thrusters take {kind[base]}: build its FMU with ftc-cosim build-fmu --vehicle"
+            )
+            raise UsageError(msg)
+        if base == fv.COMMAND_BASE and md.guid != fv.instantiation_token(vehicle):
+            msg = (
+                f"the plant FMU {self.fmu_path} was built for another vehicle than "
+                f"{vehicle.name}, whose thruster curves are compiled into its own FMU: build "
+                "it with ftc-cosim build-fmu --vehicle"
+            )
+            raise UsageError(msg)
+        if thrust_scale != 1.0 and fv.THRUST_SCALE not in vrs:
+            msg = (
+                f"thrust_scale {thrust_scale!r} applies to a vehicle with thruster curves; "
+                f"the plant FMU {self.fmu_path} of {vehicle.name} has none"
+            )
+            raise UsageError(msg)
 
     # --- set-up ---------------------------------------------------------------
     def _log(self, status: int, message: bytes | str) -> None:
@@ -180,7 +224,8 @@ class FmuPlant:
                 raise PlantError(msg)
             return [vrs[n] for n in names]
 
-        n = sum(1 for name in vrs if name.startswith("thrust_cmd["))
+        base = fv.thruster_input_base(vehicle)
+        n = sum(1 for name in vrs if name.startswith(f"{base}["))
         self.n_thrusters = n
         if vehicle.n_thrusters != n:
             msg = (
@@ -188,7 +233,7 @@ class FmuPlant:
                 f"{vehicle.n_thrusters}: build its FMU with ftc-cosim build-fmu --vehicle"
             )
             raise UsageError(msg)
-        real_in = vr_list(fv.indexed_names("thrust_cmd", n))
+        real_in = vr_list(fv.indexed_names(base, n))
         eff_in = vr_list(fv.indexed_names("efficiency", n))
         fault_in = vr_list(fv.indexed_names("fault", n))
         out_vrs = vr_list(fv.ETA_NAMES + fv.NU_NAMES + fv.indexed_names("thrust", n)
@@ -202,6 +247,9 @@ class FmuPlant:
         par_values = [*physical.values(), float(internal_step)]
         par_names += [*fv.ETA0_NAMES, *fv.NU0_NAMES]
         par_values += [float(x) for x in eta0] + [float(x) for x in nu0]
+        if fv.THRUST_SCALE in vrs:
+            par_names.append(fv.THRUST_SCALE)
+            par_values.append(self._thrust_scale)
         par_vrs = vr_list(par_names)
 
         vr_t = ctypes.c_uint32
@@ -367,7 +415,8 @@ class FmuPlant:
         self._check(self._raw_set_current(), "current_ned input", t)
 
     def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
-        """Set the commanded thruster forces (N) for the next step."""
+        """Set the thruster inputs for the next step: the commanded forces (N), or a
+        curve vehicle's ESC commands (the curves' units)."""
         self._cmd_view[:] = thrust_cmd
         status = self._raw_set_cmd()
         if status > 1:
@@ -431,6 +480,8 @@ class PythonPlant:
         Initial state (NED m, rad; body m/s, rad/s).
     internal_step : float
         The RK4 step (s).
+    thrust_scale : float, optional
+        A curve vehicle's plant factor on every curve's thrust (as :class:`FmuPlant`).
     """
 
     def __init__(
@@ -439,8 +490,12 @@ class PythonPlant:
         eta0: np.ndarray,
         nu0: np.ndarray,
         internal_step: float = 1e-3,
+        *,
+        thrust_scale: float = 1.0,
     ):
-        self._plant = ReferencePlant(vehicle, internal_step, eta0=eta0, nu0=nu0)
+        self._plant = ReferencePlant(
+            vehicle, internal_step, eta0=eta0, nu0=nu0, thrust_scale=thrust_scale
+        )
         n = self._plant.n_thrusters
         self.n_thrusters = n
         self.eta_nu, self.thrust_current, self.current = _sample_slices(n)
@@ -458,7 +513,8 @@ class PythonPlant:
         self._guard(lambda: self._plant.set_current(current_ned), "current_ned input", t)
 
     def set_thrust_cmd(self, thrust_cmd: np.ndarray, t: float = 0.0) -> None:
-        """Set the commanded thruster forces (N) for the next step."""
+        """Set the thruster inputs for the next step (forces N, or a curve vehicle's
+        ESC commands)."""
         self._guard(lambda: self._plant.set_inputs(thrust_cmd), "thrust_cmd input", t)
 
     def do_step(self, t: float, h: float) -> None:

@@ -11,6 +11,7 @@ from co_sim.fmu.variables import (
     MODEL_IDENTIFIER,
     VR_TIME,
     Variable,
+    has_curves,
     instantiation_token,
     layout,
     parameter_blocks,
@@ -29,8 +30,8 @@ GENERATED_FILES = ("model/config.h", "model/fmi2/modelDescription.xml",
                    "model/fmi3/modelDescription.xml")  # fmt: skip
 """The files of ``fmu_src`` this module writes (paths relative to ``fmu_src``)."""
 
-_SOURCES = {2: ("model.c", "variables.c", "fmu.c", "fmi2.c"),
-            3: ("model.c", "variables.c", "fmu.c", "fmi3.c")}  # fmt: skip
+_SOURCES = {2: ("model.c", "thruster_curve.c", "variables.c", "fmu.c", "fmi2.c"),
+            3: ("model.c", "thruster_curve.c", "variables.c", "fmu.c", "fmi3.c")}  # fmt: skip
 
 _UNITS = (
     ("m", 'm="1"'),
@@ -113,10 +114,19 @@ def _type_attrs(var: Variable, version: int) -> list[tuple[str, object]]:
     return pairs
 
 
-def _head(version: int, vehicle_name: str, n: int, token_value: str) -> list[str]:
+def _head(
+    version: int, vehicle_name: str, n: int, token_value: str, curves: bool = False
+) -> list[str]:
+    if curves:
+        thrusters = (
+            "measured thrust curves (ESC commands in, clipped to each table's ends), lag, "
+            "slew limit"
+        )
+    else:
+        thrusters = "saturation, lag, deadband"
     description = (
         f"{_shown_name(vehicle_name)} plant: Fossen's 6-DOF model with {n} thrusters: "
-        "saturation, lag, deadband, partial loss, fault modes, motor currents and an ocean current"
+        f"{thrusters}, partial loss, fault modes, motor currents and an ocean current"
     )
     token = "guid" if version == 2 else "instantiationToken"
     extra = ' numberOfEventIndicators="0"' if version == 2 else ""
@@ -220,7 +230,10 @@ def render_model_description(vehicle, version: int) -> str:
     outputs = [v.vr for v in table if v.causality == "output"]
     derivatives = [v.vr for v in table if v.derivative is not None]
     unknowns = outputs + [v.vr for v in table if v.causality == "local"]
-    lines = _head(version, vehicle.name, vehicle.n_thrusters, instantiation_token(vehicle))
+    lines = _head(
+        version, vehicle.name, vehicle.n_thrusters, instantiation_token(vehicle),
+        has_curves(vehicle),
+    )  # fmt: skip
     lines += _interfaces(version) + _definitions() + ["  <ModelVariables>"]
     if version == 2:
         index_of = {v.vr: i for i, v in enumerate(table, start=1)}
@@ -267,13 +280,72 @@ _VR_COMMENTS = {
     "thrust_lag": "local (state) N",
     "der_thrust_lag": "local",
     "current_ned": "input     Real    m/s, NED: ocean current",
+    "thrust_scale": "parameter Real    1: factor on every curve's thrust",
 }
+
+_CURVE_VR_COMMENTS = {
+    "thrust_cmd": "input     Real    command[i]: ESC commands, the curves' units",
+}
+"""The comments that differ for a vehicle with curves (the inputs keep their VRs)."""
+
+
+def _c_array(values) -> list[str]:
+    """A C initializer ``{a, b, ...}`` as macro lines, four numbers a line."""
+    numbers = [_number(v) for v in values]
+    lines = ["{ \\"]
+    for i in range(0, len(numbers), 4):
+        lines.append("    " + ", ".join(numbers[i : i + 4]) + ", \\")
+    lines.append("}")
+    return lines
+
+
+def _curve_lines(vehicle) -> list[str]:
+    """``config.h``'s measured curves of a curve vehicle (SPEC sec. 10) as constants.
+
+    Thruster i's rows are entries ``ODIN_CURVE_FIRST[i]`` .. ``+ ODIN_CURVE_ROWS[i] - 1`` of
+    the three column tables; every number is written so that it reads back as the same
+    double, so the plant's curve is the vehicle's, bit for bit.
+    """
+    curves = [t.curve for t in vehicle.thrusters]
+    rows = [len(c.rows) for c in curves]
+    first = [sum(rows[:i]) for i in range(len(rows))]
+    columns = [[row[k] for c in curves for row in c.rows] for k in range(3)]
+    slew = [0.0 if t.slew is None else float(t.slew) for t in vehicle.thrusters]
+    lost = [float(t.lost_current_fraction) for t in vehicle.thrusters]
+    lines = [
+        "",
+        "/* Measured thruster curves (SPEC sec. 10): every thruster's table of rows",
+        " * (command, thrust N, current A); thruster i's rows are entries ODIN_CURVE_FIRST[i]",
+        " * .. ODIN_CURVE_FIRST[i] + ODIN_CURVE_ROWS[i] - 1 of the three columns. The inputs",
+        " * command[i] are ESC commands in the units of the commands; outside a table they are",
+        " * clipped to its ends. ODIN_SLEW: N/s, 0 none; ODIN_CURVE_NEUTRAL: each command's",
+        " * start value. */",
+        "#define ODIN_HAS_CURVES 1",
+        f"#define ODIN_CURVE_TOTAL_ROWS {sum(rows)}",
+        "#define ODIN_CURVE_FIRST " + "{" + ", ".join(map(str, first)) + "}",
+        "#define ODIN_CURVE_ROWS " + "{" + ", ".join(map(str, rows)) + "}",
+    ]
+    for name, values in zip(("COMMAND", "THRUST", "CURRENT"), columns, strict=True):
+        block = _c_array(values)
+        lines.append(f"#define ODIN_CURVE_{name} {block[0]}")
+        lines += block[1:]
+    for name, values in (
+        ("ODIN_CURVE_NEUTRAL", [float(c.neutral) for c in curves]),
+        ("ODIN_SLEW", slew),
+        ("ODIN_LOST_CURRENT_FRACTION", lost),
+    ):
+        block = _c_array(values)
+        lines.append(f"#define {name} {block[0]}")
+        lines += block[1:]
+    lines.append("#define DEFAULT_THRUST_SCALE 1.0")
+    return lines
 
 
 def render_config_header(vehicle) -> str:
     """``config.h``: identifiers, sizes, value references and start values of ``vehicle``."""
     n = vehicle.n_thrusters
-    lay = layout(n)
+    curves = has_curves(vehicle)
+    lay = layout(n, curves)
     table = {v.name: v for v in variable_table(vehicle)}
     blocks = parameter_blocks(n)
     lines = [
@@ -322,7 +394,8 @@ def render_config_header(vehicle) -> str:
     macro = {"params": "VR_PARAM_FIRST"}
     for key, first in lay.first.items():
         name = macro.get(key, f"VR_{key.upper()}")
-        lines.append(f"#define {name} {first}  /* {_VR_COMMENTS[key]} */")
+        comment = (_CURVE_VR_COMMENTS if curves else {}).get(key, _VR_COMMENTS[key])
+        lines.append(f"#define {name} {first}  /* {comment} */")
     lines.append(f"#define VR_COUNT {lay.vr_count}  /* VRs 0 .. VR_COUNT-1 are used */")
     lines += ["", "/* The physical parameters, in the order of the fields of OdinParams. */"]
     vr = lay.first["params"]
@@ -354,9 +427,10 @@ def render_config_header(vehicle) -> str:
         "#define DEFAULT_THRUST_CMD 0.0",
         "#define DEFAULT_FAULT 0",
         f"#define DEFAULT_CURRENT_NED {_number(table['current_ned[1]'].start)}",
-        "",
-        "#endif /* ODIN_CONFIG_H */",
     ]
+    if curves:
+        lines += _curve_lines(vehicle)
+    lines += ["", "#endif /* ODIN_CONFIG_H */"]
     return "\n".join(lines) + "\n"
 
 

@@ -21,6 +21,7 @@ import json
 import uuid
 from dataclasses import dataclass
 
+from co_sim.errors import FmuBuildError
 from co_sim.scenario.vehicle_file import DEFAULT_VEHICLE, load_vehicle
 from ftc_component.axes import N_DOF
 
@@ -67,6 +68,12 @@ __all__ = [
     "VARIABLES",
     "variable_name",
     "indexed_names",
+    "THRUST_CMD_BASE",
+    "COMMAND_BASE",
+    "THRUST_SCALE",
+    "has_curves",
+    "thruster_input_base",
+    "thruster_input_names",
 ]
 
 MODEL_IDENTIFIER = "odin"
@@ -95,6 +102,16 @@ _FIRST_VR = 1
 
 _AXES_CURRENT = ("north", "east", "down")
 """The axes of the ocean current inputs ``current_ned[1..3]`` (SPEC sec. 9)."""
+
+
+THRUST_CMD_BASE = "thrust_cmd"
+"""The base name of an ideal-thruster vehicle's inputs (N)."""
+
+COMMAND_BASE = "command"
+"""The base name of a curve vehicle's inputs: ESC commands (SPEC sec. 10)."""
+
+THRUST_SCALE = "thrust_scale"
+"""The name of a curve vehicle's plant parameter scaling every curve's thrust."""
 
 
 def indexed_names(base: str, count: int) -> tuple[str, ...]:
@@ -205,8 +222,14 @@ class Layout:
         return max(self.first[key] + self.count[key] for key in self.first)
 
 
-def layout(n_thrusters: int) -> Layout:
-    """The value-reference layout of an FMU with ``n_thrusters`` thrusters."""
+def layout(n_thrusters: int, curves: bool = False) -> Layout:
+    """The value-reference layout of an FMU with ``n_thrusters`` thrusters.
+
+    ``curves``: the FMU of a vehicle whose thrusters carry measured curves (SPEC sec.
+    10), which adds the parameter ``thrust_scale`` after every other block; its inputs
+    ``command[1..n]`` take the value references of ``thrust_cmd[1..n]`` (block key
+    ``"thrust_cmd"``), so no other value reference moves.
+    """
     n = int(n_thrusters)
     n_params = sum(b.size for b in parameter_blocks(n))
     counts = {
@@ -228,6 +251,8 @@ def layout(n_thrusters: int) -> Layout:
         # after every older block, so that no earlier value reference moved (SPEC sec. 9)
         "current_ned": len(_AXES_CURRENT),
     }
+    if curves:
+        counts["thrust_scale"] = 1  # after every older block (SPEC sec. 10)
     first, vr = {}, _FIRST_VR
     for key, count in counts.items():
         first[key] = vr
@@ -292,21 +317,77 @@ def _parameter_starts(vehicle) -> list[float]:
     return values
 
 
+def has_curves(vehicle) -> bool:
+    """Whether ``vehicle``'s plant FMU takes ESC commands through measured curves
+    (SPEC sec. 10): every thruster carries a curve. A vehicle where only some do is
+    refused before an FMU is rendered (:func:`co_sim.scenario.vehicle_file.check_simulatable`)."""
+    return bool(vehicle.thrusters) and all(t.curve is not None for t in vehicle.thrusters)
+
+
+def thruster_input_base(vehicle) -> str:
+    """The base name of the thruster inputs of ``vehicle``'s plant FMU: ``"command"`` (the
+    ESC commands, in the units of each curve's command column) for a curve vehicle,
+    ``"thrust_cmd"`` (N) for one with ideal thrusters. A master writes
+    ``ControlOutput.command`` to the first and ``ControlOutput.thrust_cmd`` to the second."""
+    return COMMAND_BASE if has_curves(vehicle) else THRUST_CMD_BASE
+
+
+def thruster_input_names(vehicle) -> tuple[str, ...]:
+    """``command[1..n]`` or ``thrust_cmd[1..n]``: :func:`thruster_input_base`, indexed."""
+    return indexed_names(thruster_input_base(vehicle), vehicle.n_thrusters)
+
+
+def _command_description(i: int, curve) -> str:
+    low, high = curve.command_range
+    dead_low, dead_high = curve.deadband
+    return (
+        f"ESC command of thruster {i}, in its curve's command units (PWM us for t200_16v): "
+        f"thrust and current are the curve's, linear between its rows, 0 N over the "
+        f"deadband {dead_low:g}..{dead_high:g}; a command outside the table "
+        f"{low:g}..{high:g} is clipped to its ends"
+    )
+
+
+def _curve_inputs(vehicle, lay: Layout, cont: str) -> list[Variable]:
+    """The inputs ``command[1..n]`` of a curve vehicle, starting at each curve's neutral."""
+    return [
+        Variable(f"{COMMAND_BASE}[{i + 1}]", vr, "Real", "input", cont,
+                 _command_description(i + 1, thruster.curve), start=float(thruster.curve.neutral))
+        for i, (vr, thruster) in enumerate(zip(lay.block("thrust_cmd"), vehicle.thrusters,
+                                              strict=True))
+    ]  # fmt: skip
+
+
 def variable_table(vehicle, internal_step: float = 1e-3) -> tuple[Variable, ...]:
     """Every variable of the FMU of ``vehicle`` (a ``ftc_component.vehicle.Vehicle``).
 
     The physical parameters start at the vehicle's numbers; ``time`` (FMI 3.0
-    only) is not listed. Ordered by value reference.
+    only) is not listed. Ordered by value reference. A curve vehicle
+    (:func:`has_curves`) has the inputs ``command[1..n]`` in place of ``thrust_cmd[1..n]``
+    and the parameter ``thrust_scale`` last (SPEC sec. 10).
     """
     n = vehicle.n_thrusters
-    lay = layout(n)
+    curves = has_curves(vehicle)
+    without = [i for i, t in enumerate(vehicle.thrusters, start=1) if t.curve is None]
+    if without and len(without) < n:
+        listed = ", ".join(map(str, without))
+        msg = (
+            f"vehicle {vehicle.name!r}: thruster(s) {listed} carry no curve while the others "
+            "do; a plant FMU takes either ESC commands for every thruster or forces for every "
+            "one (SPEC sec. 10)"
+        )
+        raise FmuBuildError(msg)
+    lay = layout(n, curves)
     out: list[Variable] = []
     cont, fixed = "continuous", "fixed"
-    for i, vr in enumerate(lay.block("thrust_cmd")):
-        out.append(
-            Variable(f"thrust_cmd[{i + 1}]", vr, "Real", "input", cont,
-                     f"commanded force of thruster {i + 1}", "N", start=0.0)
-        )  # fmt: skip
+    if curves:
+        out += _curve_inputs(vehicle, lay, cont)
+    else:
+        for i, vr in enumerate(lay.block("thrust_cmd")):
+            out.append(
+                Variable(f"thrust_cmd[{i + 1}]", vr, "Real", "input", cont,
+                         f"commanded force of thruster {i + 1}", "N", start=0.0)
+            )  # fmt: skip
     for i, vr in enumerate(lay.block("efficiency")):
         out.append(
             Variable(f"efficiency[{i + 1}]", vr, "Real", "input", cont,
@@ -369,6 +450,13 @@ def variable_table(vehicle, internal_step: float = 1e-3) -> tuple[Variable, ...]
         out.append(Variable(f"current_ned[{i + 1}]", vr, "Real", "input", cont,
                             f"ocean current velocity, NED frame: {axis} (enters C_A and D "
                             "through the relative velocity)", "m/s", start=0.0))  # fmt: skip
+    if curves:
+        out.append(
+            Variable("thrust_scale", lay.first["thrust_scale"], "Real", "parameter", fixed,
+                     "factor (> 0) on every thruster curve's thrust in the plant only, e.g. "
+                     "0.85 for a sagging battery; the current is the curve's", "", "exact",
+                     1.0)
+        )  # fmt: skip
     return tuple(out)
 
 

@@ -23,7 +23,10 @@ key              the vehicle's keys it sets
 ===============  ===========================================================
 
 The shape parameters of ODIN's sphere (``r``, ``rho_v``, ``R``, ``Rz``) name no
-key of a vehicle: they are refused, naming the vehicle keys that replace them.
+key of a vehicle: they are refused, naming the vehicle keys that replace them. The plant's
+``thrust_scale`` (SPEC sec. 10) is no vehicle key either: it acts on the plant only, as the
+key ``[plant] thrust_scale`` of :class:`~co_sim.scenario.spec.PlantSpec`, so that the
+controller keeps believing the vehicle's curves; given here it is refused, naming that key.
 """
 
 from __future__ import annotations
@@ -61,6 +64,12 @@ def _check_keys(overrides: Mapping[str, Any]) -> None:
     if replaced:
         hints = "; ".join(f"{k}: set the vehicle's {REPLACED_KEYS[k]}" for k in replaced)
         msg = f"plant parameter(s) {replaced} no longer exist ({hints} in a vehicle table)"
+        raise ValueError(msg)
+    if "thrust_scale" in overrides:
+        msg = (
+            "plant parameter thrust_scale is not a vehicle key: it is a key of [plant] itself "
+            "(plant.thrust_scale, the plant's factor on every thruster curve's thrust)"
+        )
         raise ValueError(msg)
     unknown = sorted(set(overrides) - set(PLANT_OVERRIDE_KEYS))
     if unknown:

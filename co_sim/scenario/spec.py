@@ -49,6 +49,7 @@ __all__ = [
     "MAX_STEPS",
     "MIN_CONTROL_PERIOD_S",
     "MAX_HYDRO_SCALE",
+    "MAX_THRUST_SCALE",
     "MAX_DISTANCE_M",
     "MAX_ATTITUDE_NOISE_DEG",
     "MAX_SPEED_MPS",
@@ -79,6 +80,8 @@ __all__ = [
     "ODIN_BOX_WAYPOINTS_M",
     "ODIN_BOX_FAULT_TIME_S",
     "BLUEROV2_VEHICLE",
+    "BLUEROV2_T200_VEHICLE",
+    "T200_SAG_THRUST_SCALE",
     "load_scenario",
     "scenario_from_dict",
     "thruster_count",
@@ -115,6 +118,11 @@ MAX_SPEED_MPS = 1.0e3
 
 MAX_RATE_DPS = 1.0e5
 """Largest angular velocity noise (deg/s): about 280 turns a second."""
+
+MAX_THRUST_SCALE = 2.0
+"""Largest ``[plant] thrust_scale``: a battery sags (factors below 1) and a fresh one or
+another propeller may push a little more than the table, but a thruster giving more
+than twice its measured curve is another thruster (give its own curve)."""
 
 MAX_CURRENT_NOISE_A = 1.0e6
 """Largest motor current noise (A): the bound on a thruster's currents
@@ -440,6 +448,13 @@ class PlantSpec(BaseModel):
     model_config = _STRICT
     internal_step_s: PositiveFloat = 1.0e-3
     parameters: dict[str, FiniteFloat] = {}
+    thrust_scale: Annotated[
+        PositiveFloat,
+        bounded(MAX_THRUST_SCALE, "", "MAX_THRUST_SCALE: a thruster pushing twice its curve"),
+    ] = 1.0
+    """The plant's factor on every thruster curve's thrust (SPEC sec. 10; e.g. 0.85 for a
+    sagging battery) while the controller keeps its belief, the vehicle's curves: a model
+    error on the actuator side. Only for a vehicle whose thrusters carry curves; 1 is none."""
 
 
 class Scenario(BaseModel):
@@ -537,6 +552,13 @@ class Scenario(BaseModel):
                     f"{self.vehicle_name} (1..{n})"
                 )
                 raise ValueError(msg)
+        if self.plant.thrust_scale != 1.0 and not _has_curve_table(self.vehicle):
+            msg = (
+                f"plant.thrust_scale: {self.plant.thrust_scale!r} scales the thrust of measured "
+                f"thruster curves (SPEC sec. 10), and {self.vehicle_name}'s thrusters have "
+                "none; leave it at 1 or give the vehicle curves"
+            )
+            raise ValueError(msg)
         seen: set[tuple[int, float]] = set()
         for event in self.faults:
             key = (event.thruster, event.time_s)
@@ -595,8 +617,9 @@ class Scenario(BaseModel):
         return thruster_count(self.vehicle)
 
     def vehicle_description(self) -> Vehicle:
-        """The vehicle, validated (SPEC sec. 8), refused while it carries thruster curves
-        that the plant and the controller do not yet apply (:func:`check_simulatable`)."""
+        """The vehicle, validated (SPEC sec. 8), refused when the plant cannot simulate it
+        as described (:func:`check_simulatable`: curves on some thrusters only, a slew
+        limit without a lag)."""
         vehicle = vehicle_from_dict(self.vehicle, origin=f"of scenario {self.name!r}")
         return check_simulatable(vehicle)
 
@@ -642,6 +665,14 @@ class Scenario(BaseModel):
                 value = value.model_dump(mode="json")
             data[key] = value
         return scenario_from_dict(data)
+
+
+def _has_curve_table(table: dict[str, Any]) -> bool:
+    """Whether a resolved vehicle table gives any thruster a curve."""
+    thrusters = table.get("thrusters") if isinstance(table, dict) else None
+    return isinstance(thrusters, list) and any(
+        isinstance(t, dict) and t.get("curve") is not None for t in thrusters
+    )
 
 
 def _vehicle_table(value: str | dict[str, Any]) -> dict[str, Any]:
@@ -731,6 +762,32 @@ def _bluerov2_case2() -> Scenario:
         faults=faults,
         controller=controller,
     )
+
+
+BLUEROV2_T200_VEHICLE = "bluerov2_heavy_t200"
+"""The built-in vehicle of the T200 scenarios: the BlueROV2 Heavy on the measured T200
+curve ``t200_16v`` (SPEC sec. 10)."""
+
+T200_SAG_THRUST_SCALE = 0.85
+"""``bluerov2_t200_sag``'s plant thrust scale: the T200s at 85 % of their 16 V curve (a
+sagging battery), which the controller does not know."""
+
+
+def _bluerov2_t200_case1() -> Scenario:
+    return _bluerov2_case1().with_overrides(
+        name="bluerov2_t200_case1", vehicle=BLUEROV2_T200_VEHICLE
+    )
+
+
+def _bluerov2_t200_case2() -> Scenario:
+    return _bluerov2_case2().with_overrides(
+        name="bluerov2_t200_case2", vehicle=BLUEROV2_T200_VEHICLE
+    )
+
+
+def _bluerov2_t200_sag() -> Scenario:
+    plant = PlantSpec(thrust_scale=T200_SAG_THRUST_SCALE)
+    return _bluerov2_t200_case2().with_overrides(name="bluerov2_t200_sag", plant=plant)
 
 
 CASE_CURRENT_NED_MPS = tuple(
@@ -835,9 +892,13 @@ BUILTIN_SCENARIOS = {
     "bluerov2_case2_current": lambda: _with_current(_bluerov2_case2(), "bluerov2_case2_current"),
     "bluerov2_survey": _bluerov2_survey,
     "odin_waypoints": _odin_waypoints,
+    "bluerov2_t200_case1": _bluerov2_t200_case1,
+    "bluerov2_t200_case2": _bluerov2_t200_case2,
+    "bluerov2_t200_sag": _bluerov2_t200_sag,
 }
-"""Built-in scenarios by name: SPEC sec. 5 (ODIN), sec. 8 (the BlueROV2 Heavy) and sec. 11's
-missions (``bluerov2_survey``, ``odin_waypoints``)."""
+"""Built-in scenarios by name: SPEC sec. 5 (ODIN), sec. 8 (the BlueROV2 Heavy), sec. 10 (the
+BlueROV2 Heavy on measured T200 thrusters: ``bluerov2_t200_*``) and sec. 11's missions
+(``bluerov2_survey``, ``odin_waypoints``)."""
 
 
 def builtin_scenario(name: str) -> Scenario:

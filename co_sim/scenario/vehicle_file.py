@@ -61,7 +61,6 @@ __all__ = [
     "VehicleSpec",
     "vehicle_from_dict",
     "load_vehicle",
-    "CURVES_NOT_APPLIED",
     "check_simulatable",
 ]
 
@@ -374,33 +373,46 @@ def load_vehicle(spec: str | Path) -> Vehicle:
     return vehicle_from_dict(data, origin=f"file {text!r}")
 
 
-CURVES_NOT_APPLIED = (
-    "its thruster curves are validated and shown (ftc-cosim vehicle show, vehicle check "
-    "--plot) but not yet applied by the plant and the controller (issue 23), and running it "
-    "as ideal thrusters would give numbers that are not this vehicle's; simulate a vehicle "
-    "without curves (bluerov2_heavy for the BlueROV2 Heavy)"
-)
-"""Why a vehicle with thruster curves is not simulated yet (SPEC sec. 10, issue 23)."""
-
-
 def check_simulatable(vehicle: Vehicle) -> Vehicle:
     """``vehicle`` if the plant FMU and the controller can simulate it as it is described.
 
     Every command that simulates a vehicle (``run``, ``campaign``, ``analyze``, the
-    exports, ``replay --closed-loop``) resolves it through this check: a vehicle with a
-    thruster curve is refused rather than run silently as ideal thrusters.
+    exports, ``replay --closed-loop``) resolves it through this check. A vehicle of ideal
+    thrusters and one whose thrusters all carry a measured curve (SPEC sec. 10: its plant
+    takes ESC commands) pass; refused are
+
+    - a vehicle where only some thrusters carry a curve: its plant FMU takes either
+      commands for every thruster or forces for every one, and running the others as
+      ideal thrusters beside curves would mix units in one input vector;
+    - a thruster with a slew limit but no lag (``tau = 0``): the plant's slew limit bounds
+      the rate of the thrust lag (``fmu_src/model/model.c``), so it needs ``tau > 0``.
 
     Raises
     ------
     VehicleError
-        Naming the thrusters with a curve and why (:data:`CURVES_NOT_APPLIED`).
+        Naming the thrusters and why.
     """
-    with_curve = [i for i, t in enumerate(vehicle.thrusters, start=1) if t.curve is not None]
-    if with_curve:
-        listed = ", ".join(map(str, with_curve))
+    curves = [t.curve is not None for t in vehicle.thrusters]
+    if any(curves) and not all(curves):
+        without = ", ".join(str(i) for i, c in enumerate(curves, start=1) if not c)
+        with_curve = ", ".join(str(i) for i, c in enumerate(curves, start=1) if c)
         msg = (
-            f"vehicle {vehicle.name!r} cannot be simulated yet: thruster(s) {listed} carry a "
-            f"measured curve (SPEC sec. 10); {CURVES_NOT_APPLIED}"
+            f"vehicle {vehicle.name!r} cannot be simulated: thruster(s) {without} carry no "
+            f"measured curve while thruster(s) {with_curve} do (SPEC sec. 10); the plant takes "
+            "ESC commands for every thruster or forces for every one: give every thruster a "
+            "curve, or none"
+        )
+        raise VehicleError(msg)
+    unlagged = [
+        str(i)
+        for i, t in enumerate(vehicle.thrusters, start=1)
+        if t.slew is not None and not t.tau > 0.0
+    ]
+    if unlagged:
+        msg = (
+            f"vehicle {vehicle.name!r} cannot be simulated: thruster(s) {', '.join(unlagged)} "
+            "have a slew limit but no lag (tau = 0); the plant's slew limit bounds the rate "
+            "of the thrust lag, so give them tau > 0 (or no slew)"
         )
         raise VehicleError(msg)
     return vehicle

@@ -11,11 +11,60 @@
  * nu_r_dot - nu_dot = [S(omega) J1^T v_c; 0], so the two differ by
  * M_A [S(omega) J1^T v_c; 0] while the vehicle turns in a current: that term is not
  * modelled. With v_c = 0 (all three exactly 0) the arithmetic is that of the model
- * without a current, bit for bit. */
+ * without a current, bit for bit.
+ *
+ * Measured thruster curves (SPEC sec. 10): a vehicle whose thrusters all carry a curve
+ * is rendered with ODIN_HAS_CURVES and its tables as constants in config.h (the FMU is
+ * generated per vehicle; its instantiation token covers the tables). Its inputs
+ * command[i] (held in OdinInputs.thrust_cmd) are ESC commands in the units of each
+ * curve's command column, and thruster i
+ *   - settles to the thrust T_i = thrust_scale * curve_i(command_i) (N): linear
+ *     interpolation between rows, exactly the row's thrust at a row, exactly 0 inside
+ *     the deadband, and a command outside the table clipped to its ends;
+ *   - with tau_i > 0, follows it through the lag, whose rate is limited by the slew
+ *     limit: du_i/dt = clamp((T_i - u_i) / tau_i, -slew_i, +slew_i) (N/s; slew_i = 0 is
+ *     no limit). The slew limit is thus a bound on the rate of the delivered thrust that
+ *     acts on the lag: a step of the target moves the thrust at the slew rate until the
+ *     lag's own rate (T_i - u_i) / tau_i falls below it, then exponentially. The clamp
+ *     keeps the right-hand side continuous (Lipschitz), so Model Exchange integrates it
+ *     as it is, and Co-Simulation integrates the same vector field with its RK4, so the
+ *     two agree to the integrators' accuracy. A slew limit on a thruster without a lag
+ *     (tau_i = 0) is refused when leaving Initialization Mode (variables.c): the rate of
+ *     an instantaneous thrust cannot be bounded without a state;
+ *   - with tau_i = 0, delivers u_i = T_i at once;
+ *   - delivers efficiency_i * u_i when healthy, 0 in fault modes 1 and 2 (as ideal ones);
+ *   - draws the curve's current at its command (replacing I_idle + k_I |u|); with a lost
+ *     propeller lost_current_fraction_i times that; jammed, I_stall_i while its command
+ *     lies outside the deadband (curve_i(command_i) != 0, the ESC drives the motor), the
+ *     table's current (0 for a T200) inside it. The current does not depend on
+ *     thrust_scale or efficiency. */
 #include "model.h"
 
 #include <string.h>
 #include <math.h>
+
+#ifdef ODIN_HAS_CURVES
+#include "thruster_curve.h"
+
+/* Thruster i's rows are entries CURVE_FIRST[i] .. CURVE_FIRST[i] + CURVE_ROWS[i] - 1. */
+static const double CURVE_COMMAND[ODIN_CURVE_TOTAL_ROWS] = ODIN_CURVE_COMMAND;
+static const double CURVE_THRUST[ODIN_CURVE_TOTAL_ROWS] = ODIN_CURVE_THRUST;
+static const double CURVE_CURRENT[ODIN_CURVE_TOTAL_ROWS] = ODIN_CURVE_CURRENT;
+static const int CURVE_FIRST[ODIN_N_THRUSTERS] = ODIN_CURVE_FIRST;
+static const int CURVE_ROWS[ODIN_N_THRUSTERS] = ODIN_CURVE_ROWS;
+static const double SLEW[ODIN_N_THRUSTERS] = ODIN_SLEW;
+static const double LOST_CURRENT_FRACTION[ODIN_N_THRUSTERS] = ODIN_LOST_CURRENT_FRACTION;
+
+double odin_slew(int i) {
+    return SLEW[i];
+}
+
+/* Thruster i's curve thrust (N) at command, not scaled. */
+static double curve_thrust_of(int i, double command) {
+    const int k = CURVE_FIRST[i];
+    return curve_thrust(CURVE_COMMAND + k, CURVE_THRUST + k, CURVE_ROWS[i], command);
+}
+#endif
 
 /* OdinParams holds doubles only, in VR order (variables.c indexes it as an array). */
 typedef char odin_params_are_packed[(sizeof(OdinParams) == ODIN_N_PARAMS * sizeof(double)) ? 1
@@ -324,10 +373,20 @@ int odin_state_count(const OdinDerived *d) {
     return d->lag ? MODEL_NX : MODEL_NX_NO_LAG;
 }
 
-/* u_i: the lag state when tau[i] > 0, else the saturated command. */
-double odin_effort_of(const OdinParams *p, const double x[MODEL_NX], const double *thrust_cmd,
+/* The thrust thruster i's held input settles to (N): see the top of the file. */
+double odin_target_of(const OdinParams *p, const OdinInputs *in, int i) {
+#ifdef ODIN_HAS_CURVES
+    (void)p;
+    return in->thrust_scale * curve_thrust_of(i, in->thrust_cmd[i]);
+#else
+    return odin_saturate(p, i, in->thrust_cmd[i]);
+#endif
+}
+
+/* u_i: the lag state when tau[i] > 0, else the target. */
+double odin_effort_of(const OdinParams *p, const OdinInputs *in, const double x[MODEL_NX],
                       int i) {
-    return p->tau[i] > 0.0 ? x[12 + i] : odin_saturate(p, i, thrust_cmd[i]);
+    return p->tau[i] > 0.0 ? x[12 + i] : odin_target_of(p, in, i);
 }
 
 /* efficiency_i * u_i when healthy, exactly 0 in fault modes 1 and 2. */
@@ -335,12 +394,47 @@ double odin_thruster_force(double effort, int fault, double efficiency) {
     return (fault == ODIN_FAULT_HEALTHY) ? efficiency * effort : 0.0;
 }
 
+#ifdef ODIN_HAS_CURVES
+/* The curve's current at the command; lost propeller: lost_current_fraction of it;
+ * jammed: I_stall outside the deadband, the table's current inside it. */
+double odin_thruster_current(const OdinParams *p, const OdinInputs *in, int i, double effort) {
+    (void)effort;
+    const int k = CURVE_FIRST[i];
+    const double command = in->thrust_cmd[i];
+    const double table = curve_current(CURVE_COMMAND + k, CURVE_CURRENT + k, CURVE_ROWS[i],
+                                       command);
+    const int fault = in->fault[i];
+    if (fault == ODIN_FAULT_LOST_PROPELLER) return LOST_CURRENT_FRACTION[i] * table;
+    if (fault == ODIN_FAULT_JAMMED)
+        return (curve_thrust_of(i, command) != 0.0) ? p->I_stall[i] : table;
+    return table;
+}
+#else
 /* I_idle + k_I |u| (healthy or degraded), I_idle (lost propeller),
  * I_stall if u != 0 else I_idle (jammed). */
-double odin_thruster_current(const OdinParams *p, int i, double effort, int fault) {
+double odin_thruster_current(const OdinParams *p, const OdinInputs *in, int i, double effort) {
+    const int fault = in->fault[i];
     if (fault == ODIN_FAULT_LOST_PROPELLER) return p->I_idle[i];
     if (fault == ODIN_FAULT_JAMMED) return (effort != 0.0) ? p->I_stall[i] : p->I_idle[i];
     return p->I_idle[i] + p->k_I[i] * fabs(effort);
+}
+#endif
+
+/* d u_i / dt of a thruster with a lag (tau[i] > 0): (target - u) / tau, clamped to the
+ * slew limit with curves. */
+static double lag_rate(const OdinParams *p, const OdinInputs *in, int i, double effort) {
+    double rate = (odin_target_of(p, in, i) - effort) / p->tau[i];
+#ifdef ODIN_HAS_CURVES
+    const double slew = SLEW[i];
+    if (slew > 0.0) {
+        if (rate > slew) {
+            rate = slew;
+        } else if (rate < -slew) {
+            rate = -slew;
+        }
+    }
+#endif
+    return rate;
 }
 
 /* The effort u and the body wrench tau = E F of the thrusters. */
@@ -349,7 +443,7 @@ static void thrust_wrench(const OdinParams *p, const OdinDerived *d, const OdinI
                           double tau[6]) {
     double F[ODIN_N_THRUSTERS];
     for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
-        effort[i] = odin_effort_of(p, x, in->thrust_cmd, i);
+        effort[i] = odin_effort_of(p, in, x, i);
         F[i] = odin_thruster_force(effort[i], in->fault[i], in->efficiency[i]);
     }
     for (int k = 0; k < 6; k++) {
@@ -384,9 +478,7 @@ static int derivatives_with_wrench(const OdinParams *p, const OdinDerived *d,
         dx[6 + i] = a;
     }
     for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
-        dx[12 + i] = p->tau[i] > 0.0
-                         ? (odin_saturate(p, i, in->thrust_cmd[i]) - effort[i]) / p->tau[i]
-                         : 0.0;
+        dx[12 + i] = p->tau[i] > 0.0 ? lag_rate(p, in, i, effort[i]) : 0.0;
     }
     double check = 0.0; /* stays 0 iff every dx[i] is finite (0 * inf is NaN) */
     for (int i = 0; i < MODEL_NX; i++) check += 0.0 * dx[i];

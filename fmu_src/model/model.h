@@ -56,10 +56,15 @@ typedef struct {
 
 /* The inputs held over a step. */
 typedef struct {
-    const double *thrust_cmd;   /* [n] commanded forces (N) */
+    const double *thrust_cmd;   /* [n] commanded forces (N); with thruster curves
+                                   (ODIN_HAS_CURVES) the ESC commands command[n], in the
+                                   units of each curve's command column */
     const int *fault;           /* [n] 0 healthy, 1 lost propeller, 2 jammed */
     const double *efficiency;   /* [n] in [0, 1] */
     const double *current_ned;  /* [3] ocean current velocity v_c, NED frame (m/s) */
+#ifdef ODIN_HAS_CURVES
+    double thrust_scale;        /* the plant's factor (> 0) on every curve's thrust */
+#endif
 } OdinInputs;
 
 void odin_default_params(OdinParams *p);
@@ -84,14 +89,21 @@ int odin_pitch_ok(double theta);
 void odin_rotation_matrix(const double eta[6], double J1[9]);
 int odin_euler_rate_matrix(const double eta[6], double J2[9]);
 
-/* Thruster model (SPEC sec. 2 and 8); i is 0-based */
+/* Thruster model (SPEC sec. 2, 8 and 10); i is 0-based */
 double odin_saturate(const OdinParams *p, int i, double cmd);
 int odin_state_count(const OdinDerived *d);  /* MODEL_NX with a lag, else 12 */
+/* Thruster i: the thrust its held input settles to (N): the saturated command of an
+ * ideal thruster, thrust_scale * curve(command) with curves (see model.c). */
+double odin_target_of(const OdinParams *p, const OdinInputs *in, int i);
 /* Thruster i: effort u_i (N), delivered force (N), motor current (A). */
-double odin_effort_of(const OdinParams *p, const double x[MODEL_NX], const double *thrust_cmd,
+double odin_effort_of(const OdinParams *p, const OdinInputs *in, const double x[MODEL_NX],
                       int i);
 double odin_thruster_force(double effort, int fault, double efficiency);
-double odin_thruster_current(const OdinParams *p, int i, double effort, int fault);
+double odin_thruster_current(const OdinParams *p, const OdinInputs *in, int i, double effort);
+#ifdef ODIN_HAS_CURVES
+/* Thruster i's slew limit (N/s; 0: none), a constant of the vehicle (config.h). */
+double odin_slew(int i);
+#endif
 
 /* dx/dt of the full state; a lag derivative is 0 when its tau[i] == 0.
  * Returns ODIN_OK, ODIN_PITCH_LIMIT or ODIN_NONFINITE (dx is then unspecified). */

@@ -7,6 +7,14 @@
 #include <stdio.h>
 #include <string.h>
 
+/* The name of the thruster inputs: the ESC commands of a vehicle with curves (SPEC sec. 10),
+ * the commanded forces (N) of one with ideal thrusters. */
+#ifdef ODIN_HAS_CURVES
+#define ODIN_INPUT_NAME "command"
+#else
+#define ODIN_INPUT_NAME "thrust_cmd"
+#endif
+
 /* Blocks of structured names, 1-based: name[1] .. name[count]. */
 typedef struct {
     unsigned first;
@@ -15,7 +23,7 @@ typedef struct {
 } Block;
 
 static const Block BLOCKS[] = {
-    {VR_THRUST_CMD, ODIN_N_THRUSTERS, "thrust_cmd"},
+    {VR_THRUST_CMD, ODIN_N_THRUSTERS, ODIN_INPUT_NAME},
     {VR_EFFICIENCY, ODIN_N_THRUSTERS, "efficiency"},
     {VR_FAULT, ODIN_N_THRUSTERS, "fault"},
     {VR_ETA, ODIN_N_DOF, "eta"},
@@ -88,6 +96,9 @@ VarKind model_var_kind(unsigned vr) {
     if (in_block(vr, VR_DER_ETA, VR_DER_THRUST_LAG + ODIN_N_THRUSTERS - VR_DER_ETA))
         return VAR_LOCAL;
     if (in_block(vr, VR_CURRENT_NED, ODIN_N_CURRENT_AXES)) return VAR_INPUT_CONTINUOUS;
+#ifdef ODIN_HAS_CURVES
+    if (vr == VR_THRUST_SCALE) return VAR_PARAMETER;
+#endif
     return VAR_NONE;
 }
 
@@ -118,6 +129,12 @@ void model_var_name(unsigned vr, char *buf, size_t n) {
         snprintf(buf, n, "internal_step");
         return;
     }
+#ifdef ODIN_HAS_CURVES
+    if (vr == VR_THRUST_SCALE) {
+        snprintf(buf, n, "thrust_scale");
+        return;
+    }
+#endif
     snprintf(buf, n, "<unknown value reference %u>", vr);
 }
 
@@ -134,12 +151,22 @@ void model_set_start_values(ModelData *md) {
     odin_default_params(&md->p);
     (void)odin_derive(&md->p, &md->d);
     md->internal_step = DEFAULT_INTERNAL_STEP;
+#ifdef ODIN_HAS_CURVES
+    static const double neutral[ODIN_N_THRUSTERS] = ODIN_CURVE_NEUTRAL;
+#endif
     for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+#ifdef ODIN_HAS_CURVES
+        md->thrust_cmd[i] = neutral[i]; /* command[i] starts at its curve's neutral */
+#else
         md->thrust_cmd[i] = DEFAULT_THRUST_CMD;
+#endif
         md->efficiency[i] = DEFAULT_EFFICIENCY;
         md->fault[i] = DEFAULT_FAULT;
     }
     for (int k = 0; k < ODIN_N_CURRENT_AXES; k++) md->current_ned[k] = DEFAULT_CURRENT_NED;
+#ifdef ODIN_HAS_CURVES
+    md->thrust_scale = DEFAULT_THRUST_SCALE;
+#endif
     reset_state_from_start(md);
 }
 
@@ -159,6 +186,17 @@ int model_check_initial(const ModelData *md, char *msg, size_t n) {
             return MODEL_ERROR;
         }
     }
+#ifdef ODIN_HAS_CURVES
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) {
+        if (odin_slew(i) > 0.0 && !(md->p.tau[i] > 0.0)) {
+            snprintf(msg, n, "thruster %d has a slew limit of %.17g N/s but tau[%d] = %.17g s: "
+                             "the slew limit bounds the rate of the thrust lag, so it needs "
+                             "tau > 0",
+                     i + 1, odin_slew(i), i + 1, md->p.tau[i]);
+            return MODEL_ERROR;
+        }
+    }
+#endif
     if (!odin_pitch_ok(md->x[4])) {
         snprintf(msg, n, "initial pitch eta0[5] = %.6g rad reaches the Euler singularity "
                          "(|theta| must stay below %.1f deg)", md->x[4], ODIN_PITCH_LIMIT_DEG);
@@ -181,6 +219,9 @@ static OdinInputs inputs_of(const ModelData *md) {
     in.fault = md->fault;
     in.efficiency = md->efficiency;
     in.current_ned = md->current_ned;
+#ifdef ODIN_HAS_CURVES
+    in.thrust_scale = md->thrust_scale;
+#endif
     return in;
 }
 
@@ -218,12 +259,13 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
         *value = md->x[vr - VR_ETA];
     } else if (in_block(vr, VR_THRUST, ODIN_N_THRUSTERS)) {
         const int i = (int)(vr - VR_THRUST);
-        *value = odin_thruster_force(odin_effort_of(&md->p, md->x, md->thrust_cmd, i),
-                                     md->fault[i], md->efficiency[i]);
+        const OdinInputs in = inputs_of(md);
+        *value = odin_thruster_force(odin_effort_of(&md->p, &in, md->x, i), md->fault[i],
+                                     md->efficiency[i]);
     } else if (in_block(vr, VR_CURRENT, ODIN_N_THRUSTERS)) {
         const int i = (int)(vr - VR_CURRENT);
-        *value = odin_thruster_current(
-            &md->p, i, odin_effort_of(&md->p, md->x, md->thrust_cmd, i), md->fault[i]);
+        const OdinInputs in = inputs_of(md);
+        *value = odin_thruster_current(&md->p, &in, i, odin_effort_of(&md->p, &in, md->x, i));
     } else if (in_block(vr, VR_ETA0, ODIN_N_DOF)) {
         *value = md->eta0[vr - VR_ETA0];
     } else if (in_block(vr, VR_NU0, ODIN_N_DOF)) {
@@ -232,6 +274,10 @@ int model_get_real(const ModelData *md, unsigned vr, double *value, char *msg, s
         *value = param_value(&md->p, vr - VR_PARAM_FIRST);
     } else if (vr == VR_INTERNAL_STEP) {
         *value = md->internal_step;
+#ifdef ODIN_HAS_CURVES
+    } else if (vr == VR_THRUST_SCALE) {
+        *value = md->thrust_scale;
+#endif
     } else if (in_block(vr, VR_DER_ETA, 2 * ODIN_N_DOF)) {
         double dx[MODEL_NX];
         if (model_get_derivatives(md, dx, msg, n) != MODEL_OK) return MODEL_ERROR;
@@ -310,6 +356,14 @@ int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n
             return MODEL_ERROR;
         }
         md->internal_step = value;
+#ifdef ODIN_HAS_CURVES
+    } else if (vr == VR_THRUST_SCALE) {
+        if (!(value > 0.0)) {
+            snprintf(msg, n, "thrust_scale must be > 0, got %.17g", value);
+            return MODEL_ERROR;
+        }
+        md->thrust_scale = value;
+#endif
     } else {
         model_var_name(vr, name, sizeof(name));
         snprintf(msg, n, "%s (value reference %u) cannot be set: it is computed by the model",

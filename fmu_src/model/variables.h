@@ -22,7 +22,7 @@ typedef enum {
     VAR_NONE = 0,          /* not a value reference of this model */
     VAR_INDEPENDENT,       /* time (FMI 3.0 only) */
     VAR_PARAMETER,         /* causality parameter, variability fixed */
-    VAR_INPUT_CONTINUOUS,  /* thrust_cmd, efficiency, current_ned */
+    VAR_INPUT_CONTINUOUS,  /* thrust_cmd (command with curves), efficiency, current_ned */
     VAR_INPUT_DISCRETE,    /* fault */
     VAR_OUTPUT,            /* eta, nu, thrust, current */
     VAR_LOCAL              /* derivatives and the lag states */
@@ -35,11 +35,14 @@ typedef struct {
     OdinDerived d;
     double internal_step;              /* s */
     double eta0[ODIN_N_DOF], nu0[ODIN_N_DOF];
-    double thrust_cmd[ODIN_N_THRUSTERS];
+    double thrust_cmd[ODIN_N_THRUSTERS];   /* thrust_cmd (N), or command with curves */
     double efficiency[ODIN_N_THRUSTERS];
     int fault[ODIN_N_THRUSTERS];
     double current_ned[ODIN_N_CURRENT_AXES];  /* ocean current, NED (m/s) */
     double x[MODEL_NX];                 /* eta, nu, thrust_lag */
+#ifdef ODIN_HAS_CURVES
+    double thrust_scale;                /* parameter: factor (> 0) on every curve's thrust */
+#endif
 } ModelData;
 
 VarKind model_var_kind(unsigned vr);

@@ -15,7 +15,7 @@ from ..errors import ConfigurationError
 from ..kinematics import check_pitch, kinematics_matrix, kinematics_matrix_dot
 from ..vehicle import Vehicle, VehicleModel
 from ._validation import validate_gains, validate_positive
-from .plant import checked_vehicle, plant_state0, plant_vector_field
+from .plant import checked_vehicle, hover_commands, plant_state0, plant_vector_field
 
 __all__ = [
     "DEFAULT_OPERATING_POINT",
@@ -27,7 +27,24 @@ __all__ = [
     "linearize_python_plant",
     "linearize_task_space_law",
     "task_space_acceleration_gain",
+    "DEADBAND_DISTANCE_N",
+    "curve_input_gain",
+    "deadband_thrusters",
+    "deadband_note",
 ]
+
+DEADBAND_DISTANCE_N = 1.0
+"""How close (N) a hover thrust may come to a curve's deadband before the linear analysis
+is said not to apply to that thruster (:func:`deadband_thrusters`).
+
+A curve's thrust is exactly 0 over its deadband, so the deadband's edge is 0 N on either
+side. Within 1 N of it the T200 (``t200_16v``) is far from linear: its slope changes by a
+factor 2 from row to row (0.098 N/us from 1528 to 1532 us, 0.049 N/us from 1532 to 1540,
+0.079 N/us from 1540 to 1580), a thrust that changes sign makes the command jump across
+the 56 us deadband, and 1 us of PWM is 0.05-0.1 N there, a tenth of the distance. A
+linearisation at the hover command holds for perturbations much smaller than the distance
+to the edge only, so bounds computed from it (margins, error dynamics) are not claimed for
+a thruster hovering closer."""
 
 DEFAULT_OPERATING_POINT = (0.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2.0)
 """Operating point ``eta0`` (NED m, rad): at rest, attitude ``[0, 0, 90 deg]`` (SPEC sec. 5)."""
@@ -199,6 +216,9 @@ def linearize_python_plant(
     thrust0: Any,
     vehicle: Vehicle,
     step: float = DEFAULT_LINEARIZATION_STEP,
+    *,
+    thrust_scale: float = 1.0,
+    inputs: str = "thrust",
 ) -> control.StateSpace:
     """Linearise the Python plant (true model, healthy thrusters) of any vehicle.
 
@@ -222,12 +242,25 @@ def linearize_python_plant(
         :func:`~.plant.lag_thrusters`) are states too, at equilibrium with ``thrust0``.
     step : float, optional
         Relative central-difference step.
+    thrust_scale : float, optional
+        A curve vehicle's plant factor on every curve's thrust (SPEC sec. 10).
+    inputs : {"thrust", "command"}, optional
+        For a curve vehicle: the inputs are the thrusts (N) demanded of the thrusters,
+        turned into commands by the inverse of the vehicle's curves (the controller's
+        belief) and back into thrust by the plant's (``"thrust"``, the default, the
+        loop the analysis closes with the controller's thrust output), or the ESC
+        commands the plant FMU takes (``"command"``: each B column is the thrust column
+        times ``thrust_scale`` times the curve's local slope at the hover command,
+        :func:`curve_input_gain`; 0 inside the deadband). The linearisation is taken
+        through the curves by the central differences, so it holds only while the
+        hover thrust stays away from the deadband (:func:`deadband_thrusters`). An
+        ideal vehicle's inputs are forces (N) either way.
 
     Returns
     -------
     control.StateSpace
         States ``[eta, nu]`` (12, plus one effort per lagged thruster), inputs
-        the n commanded forces (N), outputs ``[eta, nu]`` (12), ``D = 0``.
+        the n commanded forces (N) or commands, outputs ``[eta, nu]`` (12), ``D = 0``.
 
     Raises
     ------
@@ -249,12 +282,93 @@ def linearize_python_plant(
         msg = f"thrust0 must be {n} finite forces (N), got {thrust0.tolist()}"
         raise ConfigurationError(msg)
     check_pitch(float(eta0[4]))
-    x0 = plant_state0(plant, eta0, nu0, thrust0)
-    a, b = linearize(plant_vector_field(plant), x0, thrust0, step)
+    x0 = plant_state0(plant, eta0, nu0, thrust0, thrust_scale=thrust_scale)
+    field = plant_vector_field(plant, thrust_scale=thrust_scale, inputs=inputs)
+    u0 = hover_commands(plant, thrust0) if plant.has_curves and inputs == "command" else thrust0
+    a, b = linearize(field, x0, u0, step)
     c = np.zeros((2 * N_DOF, x0.size))
     c[:, : 2 * N_DOF] = np.eye(2 * N_DOF)
     d = np.zeros((2 * N_DOF, n))
     return control.ss(a, b, c, d, name=_plant_system_name(plant))
+
+
+def curve_input_gain(vehicle: Vehicle, thrust0: Any, thrust_scale: float = 1.0) -> np.ndarray:
+    """``d thrust / d command`` (n,; N per command unit, N/us for ``t200_16v``) of each
+    thruster of a curve vehicle at its hover command.
+
+    ``thrust_scale`` times the slope of the curve's segment that holds the command
+    :func:`~.plant.hover_commands` gives for ``thrust0`` (N): the factor by which a
+    command-input linearisation's B column is the thrust column; 0 inside the deadband.
+
+    Raises
+    ------
+    ConfigurationError
+        If a thruster carries no curve or ``thrust0`` is not n finite forces.
+    """
+    plant = checked_vehicle(vehicle)
+    thrust0 = np.asarray(thrust0, dtype=float)
+    if thrust0.shape != (plant.n_thrusters,) or not np.all(np.isfinite(thrust0)):
+        msg = f"thrust0 must be {plant.n_thrusters} finite forces (N), got {thrust0.tolist()}"
+        raise ConfigurationError(msg)
+    commands = hover_commands(plant, thrust0)
+    slopes = [c.slope(float(u)) for c, u in zip(plant.curves, commands, strict=True)]
+    return float(thrust_scale) * np.array(slopes)
+
+
+def deadband_thrusters(
+    vehicle: Vehicle, thrust0: Any, distance: float = DEADBAND_DISTANCE_N
+) -> tuple[int, ...]:
+    """Thrusters (0-based) whose hover thrust lies within ``distance`` (N) of their curve's
+    deadband, where the linear analysis does not apply (:data:`DEADBAND_DISTANCE_N`).
+
+    A curve's thrust is 0 over its deadband, so its edge is 0 N: a thruster is listed when
+    ``|thrust0_k| < distance``. Thrusters without a curve are never listed (an ideal
+    thruster's deadband is refused by the analysis on its own, within a linearisation step).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The plant.
+    thrust0 : array_like, shape (n,)
+        The hover (hold) thrust of each thruster (N), e.g. the controller's output at the
+        operating point.
+    distance : float, optional
+        How close is too close (N, > 0).
+
+    Raises
+    ------
+    ConfigurationError
+        On a wrong shape, a non-finite thrust or a distance that is not > 0.
+    """
+    plant = checked_vehicle(vehicle)
+    distance = validate_positive(distance, "deadband distance", "N")
+    thrust0 = np.asarray(thrust0, dtype=float)
+    if thrust0.shape != (plant.n_thrusters,) or not np.all(np.isfinite(thrust0)):
+        msg = f"thrust0 must be {plant.n_thrusters} finite forces (N), got {thrust0.tolist()}"
+        raise ConfigurationError(msg)
+    return tuple(
+        k
+        for k, curve in enumerate(plant.curves)
+        if curve is not None and abs(float(thrust0[k])) < distance
+    )
+
+
+def deadband_note(
+    vehicle: Vehicle, thrust0: Any, distance: float = DEADBAND_DISTANCE_N
+) -> str | None:
+    """A sentence naming the thrusters of :func:`deadband_thrusters` for a report, or None
+    when there are none."""
+    near = deadband_thrusters(vehicle, thrust0, distance)
+    if not near:
+        return None
+    thrust0 = np.asarray(thrust0, dtype=float)
+    listed = ", ".join(f"{k + 1} ({thrust0[k]:.3g} N)" for k in near)
+    return (
+        f"the hover thrust of thruster(s) {listed} lies within {distance:g} N of the "
+        "deadband of its curve: the curve is far from linear there and a thrust changing "
+        "sign jumps the command across the deadband, so the linear bounds do not apply to "
+        "these thrusters"
+    )
 
 
 def _task_space_thrust(

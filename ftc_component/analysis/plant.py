@@ -4,6 +4,10 @@ A :class:`~ftc_component.vehicle.Vehicle` on Fossen's model
 (:class:`~ftc_component.vehicle.VehicleModel`) with per-thruster forward and
 reverse limits, a deadband and an optional first-order lag, through the one
 vector field of the reference plant (:class:`~ftc_component.reference_plant.PlantField`).
+A vehicle whose thrusters carry measured curves (SPEC sec. 10) takes ESC commands; its
+field is given either in those (``inputs="command"``) or in thrust (N, ``inputs="thrust"``,
+the default), a demanded thrust turned into a command by the inverse of the vehicle's own
+curves (the controller's belief) and back into thrust by the plant's curves.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..reference_plant import PlantField
 from ..thrusters import commanded_effort
-from ..vehicle import Vehicle, VehicleModel
+from ..vehicle import Vehicle, VehicleModel, curve_commands
 
 __all__ = [
     "checked_vehicle",
@@ -25,7 +29,39 @@ __all__ = [
     "ideal_thrusters",
     "plant_vector_field",
     "plant_state0",
+    "PLANT_INPUTS",
+    "hover_commands",
 ]
+
+PLANT_INPUTS = ("thrust", "command")
+"""What a linearised plant's inputs are: the thrust (N) demanded of each thruster, or, for a
+curve vehicle, the ESC command (the curves' units) the plant FMU takes."""
+
+
+def _checked_inputs(inputs: str) -> str:
+    if inputs not in PLANT_INPUTS:
+        msg = f"inputs must be one of {PLANT_INPUTS}, got {inputs!r}"
+        raise ConfigurationError(msg)
+    return inputs
+
+
+def hover_commands(plant: Vehicle, thrust0: np.ndarray) -> np.ndarray:
+    """The ESC command (n,) of each thruster of a curve vehicle for the thrust ``thrust0``
+    (N): the inverse of its curve with deadband compensation (0 N gives the neutral
+    command), as the controller turns its allocation into commands.
+
+    Raises
+    ------
+    ConfigurationError
+        If some thruster of ``plant`` carries no curve.
+    """
+    plant = checked_vehicle(plant)
+    curves = plant.curves
+    without = [i + 1 for i, c in enumerate(curves) if c is None]
+    if without:
+        msg = f"thruster(s) {without} of {plant.name} carry no curve: they take no command"
+        raise ConfigurationError(msg)
+    return curve_commands(curves, np.asarray(thrust0, dtype=float))
 
 
 def checked_vehicle(plant: Vehicle) -> Vehicle:
@@ -69,8 +105,15 @@ def ideal_thrusters(plant: Vehicle) -> Vehicle:
     return dataclasses.replace(plant, thrusters=thrusters)
 
 
-def plant_vector_field(plant: Vehicle) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+def plant_vector_field(
+    plant: Vehicle, *, thrust_scale: float = 1.0, inputs: str = "thrust"
+) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     """``f(x, thrust_cmd) -> x_dot`` of the true plant, healthy thrusters.
+
+    A curve vehicle's ``thrust_cmd`` is, with ``inputs="thrust"``, the thrust (N) demanded
+    of each thruster, which :func:`hover_commands` turns into its command; with
+    ``inputs="command"`` the commands themselves. Its plant multiplies every curve's
+    thrust by ``thrust_scale``. A vehicle of ideal thrusters takes forces (N) either way.
 
     The reference plant's :class:`~ftc_component.reference_plant.PlantField` (which
     the FMU reproduces) on :func:`plant_model`: the model behind the plant FMU's
@@ -84,26 +127,44 @@ def plant_vector_field(plant: Vehicle) -> Callable[[np.ndarray, np.ndarray], np.
     KinematicSingularityError
         When evaluated at ``|theta|`` at the Euler singularity.
     """
-    field = PlantField(plant_model(plant))
+    inputs = _checked_inputs(inputs)
+    field = PlantField(plant_model(plant), thrust_scale)
     fault = np.zeros(field.n_thrusters, dtype=np.int64)
     efficiency = np.ones(field.n_thrusters)
+    curves = field.curves
 
     def healthy_field(x: np.ndarray, thrust_cmd: np.ndarray) -> np.ndarray:
         return field(x, thrust_cmd, fault, efficiency)
 
-    return healthy_field
+    if curves is None or inputs == "command":
+        return healthy_field
+
+    def thrust_field(x: np.ndarray, thrust: np.ndarray) -> np.ndarray:
+        return field(x, curve_commands(curves, thrust), fault, efficiency)
+
+    return thrust_field
 
 
 def plant_state0(
-    plant: Vehicle, eta0: np.ndarray, nu0: np.ndarray, thrust0: np.ndarray
+    plant: Vehicle,
+    eta0: np.ndarray,
+    nu0: np.ndarray,
+    thrust0: np.ndarray,
+    *,
+    thrust_scale: float = 1.0,
 ) -> np.ndarray:
     """The state ``[eta0, nu0, efforts]`` with each lag in equilibrium with ``thrust0`` (N):
     a lagged thruster's effort is its command after the thruster model
-    (:func:`~ftc_component.thrusters.commanded_effort`)."""
+    (:func:`~ftc_component.thrusters.commanded_effort`); a curve vehicle's is
+    ``thrust_scale * curve(command)`` at the command :func:`hover_commands` gives."""
     plant = checked_vehicle(plant)
     lagged = list(lag_thrusters(plant))
     parts = [np.asarray(eta0, dtype=float), np.asarray(nu0, dtype=float)]
     if lagged:
-        effort = commanded_effort(plant, thrust0)
+        if plant.has_curves:
+            field = PlantField(plant_model(plant), thrust_scale)
+            effort = field.commanded_effort(hover_commands(plant, thrust0))
+        else:
+            effort = commanded_effort(plant, thrust0)
         parts.append(np.asarray(effort, dtype=float)[lagged])
     return np.concatenate(parts)

@@ -168,8 +168,8 @@ class Thruster:
 
     Notes
     -----
-    The plant FMU and the controller do not apply curves yet (issue 23): a vehicle with
-    one is validated and shown, and ``co_sim`` refuses to simulate it.
+    A vehicle's thrusters carry curves all or none: the plant FMU of a curve vehicle takes
+    ESC commands (``command[k]``) and the controller inverts the curves it believes.
     """
 
     position: np.ndarray

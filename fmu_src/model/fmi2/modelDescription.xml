@@ -4,6 +4,7 @@
   <ModelExchange modelIdentifier="odin" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="thruster_curve.c"/>
       <File name="variables.c"/>
       <File name="fmu.c"/>
       <File name="fmi2.c"/>
@@ -12,6 +13,7 @@
   <CoSimulation modelIdentifier="odin" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false">
     <SourceFiles>
       <File name="model.c"/>
+      <File name="thruster_curve.c"/>
       <File name="variables.c"/>
       <File name="fmu.c"/>
       <File name="fmi2.c"/>

@@ -3,6 +3,7 @@
   <BuildConfiguration modelIdentifier="odin" description="ODIN plant, FMI 3.0 Model Exchange and Co-Simulation">
     <SourceFileSet language="C99">
       <SourceFile name="model.c"/>
+      <SourceFile name="thruster_curve.c"/>
       <SourceFile name="variables.c"/>
       <SourceFile name="fmu.c"/>
       <SourceFile name="fmi3.c"/>

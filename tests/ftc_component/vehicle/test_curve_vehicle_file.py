@@ -1,7 +1,7 @@
 """Thruster curves in vehicle files (issue 23, SPEC sec. 10): the keys, their refusals, what
 ``vehicle show`` and ``vehicle check --plot`` print and draw, the vehicle ``bluerov2_heavy_t200``,
-and the guard that keeps a curve vehicle out of every simulation until the plant and the
-controller apply curves."""
+and the guard that keeps out of every simulation what the plant cannot run as described: a
+vehicle with curves on some thrusters only, a slew limit without a lag."""
 
 from __future__ import annotations
 
@@ -11,13 +11,13 @@ import math
 
 import pytest
 from numpy.testing import assert_allclose
+from vehicle_tables import write_vehicle
 
 from co_sim.cli import main
 from co_sim.errors import VehicleError
 from co_sim.scenario.curve_file import shipped_curve
 from co_sim.scenario.vehicle_file import (
     BUILTIN_VEHICLES,
-    CURVES_NOT_APPLIED,
     check_simulatable,
     load_vehicle,
     vehicle_from_dict,
@@ -475,45 +475,53 @@ def test_check_plot_refuses_what_it_cannot_draw(tmp_path, capsys, vehicle, plot,
 
 
 # --- the honesty guard -------------------------------------------------------------------
-def test_check_simulatable_refuses_a_curve_vehicle():
-    with pytest.raises(VehicleError, match=r"thruster\(s\) 1, 2, 3, 4, 5, 6, 7, 8 carry a") as info:
-        check_simulatable(load_vehicle(T200))
-    assert CURVES_NOT_APPLIED in str(info.value)
-    with pytest.raises(VehicleError, match=r"thruster\(s\) 3 carry a measured curve"):
+def test_check_simulatable_passes_a_vehicle_with_curves_on_every_thruster():
+    vehicle = load_vehicle(T200)
+    assert check_simulatable(vehicle) is vehicle
+
+
+def test_check_simulatable_refuses_curves_on_some_thrusters_only():
+    with pytest.raises(
+        VehicleError,
+        match=r"thruster\(s\) 1, 2, 4, 5, 6, 7, 8 carry no measured curve while "
+        r"thruster\(s\) 3 do",
+    ):
         check_simulatable(vehicle_from_dict(_with_curve(ROWS)))
+
+
+def test_check_simulatable_refuses_a_slew_limit_without_a_lag():
+    table = copy.deepcopy(load_vehicle(T200).as_dict())
+    table["thrusters"][4]["slew"] = 200.0
+    table["thrusters"][6]["slew"] = 200.0
+    table["thrusters"][6]["tau"] = 0.05
+    with pytest.raises(VehicleError, match=r"thruster\(s\) 5 have a slew limit but no lag"):
+        check_simulatable(vehicle_from_dict(table))
 
 
 SIMULATING = [
     pytest.param(
-        ["run", "bluerov2_case1", "--vehicle", T200, "--duration", "0.05", "--no-figures"],
-        "--out",
-        id="run",
+        ["run", "bluerov2_case1", "--duration", "0.05", "--no-figures"], "--out", id="run"
+    ),
+    pytest.param(["analyze", "bluerov2_case1", "--no-confirm"], "--out", id="analyze"),
+    pytest.param(
+        ["campaign", "--scenario", "bluerov2_case1", "--max-faults", "1"], "--out", id="campaign"
     ),
     pytest.param(
-        ["analyze", "bluerov2_case1", "--vehicle", T200, "--no-confirm"], "--out", id="analyze"
+        ["export-controller", "--scenario", "bluerov2_case1"], "--output", id="export-controller"
     ),
-    pytest.param(
-        ["campaign", "--scenario", "bluerov2_case1", "--vehicle", T200, "--max-faults", "1"],
-        "--out",
-        id="campaign",
-    ),
-    pytest.param(
-        ["export-controller", "--scenario", "bluerov2_case1", "--vehicle", T200],
-        "--output",
-        id="export-controller",
-    ),
-    pytest.param(
-        ["export-system", "bluerov2_case1", "--vehicle", T200], "--out", id="export-system"
-    ),
+    pytest.param(["export-system", "bluerov2_case1"], "--out", id="export-system"),
 ]
 
 
 @pytest.mark.parametrize(("argv", "out_option"), SIMULATING)
-def test_every_simulating_command_refuses_a_curve_vehicle(tmp_path, capsys, argv, out_option):
+def test_every_simulating_command_refuses_a_mixed_vehicle(tmp_path, capsys, argv, out_option):
+    mixed = _with_curve("t200_16v")
+    mixed["name"] = "mixed_heavy"
+    path = write_vehicle(tmp_path / "mixed_heavy.toml", mixed)
     out = tmp_path / ("controller.fmu" if out_option == "--output" else "out")
-    assert main([*argv, out_option, str(out)]) == 2
+    assert main([*argv, "--vehicle", str(path), out_option, str(out)]) == 2
     err = capsys.readouterr().err
-    assert f"vehicle {T200!r} cannot be simulated yet" in err
-    assert "not yet applied by the plant and the controller (issue 23)" in err
+    assert "vehicle 'mixed_heavy' cannot be simulated: thruster(s) 1, 2, 4, 5, 6, 7, 8" in err
+    assert "give every thruster a curve, or none" in err
     assert "Traceback" not in err
     assert not out.exists() or not any(out.iterdir())
