@@ -11,6 +11,7 @@ import numpy as np
 from .allocation import (
     DEFAULT_ALLOCATOR,
     Allocator,
+    ThrustBox,
     allocator_by_name,
     check_feasible,
     validate_psi,
@@ -27,6 +28,7 @@ from .kinematics import (
     kinematics_matrix_dot,
 )
 from .vehicle import Vehicle, VehicleModel, held_task_axes
+from .vehicle.thruster_curve import command_map
 
 __all__ = [
     "DEFAULT_WN",
@@ -132,6 +134,13 @@ class ControlOutput:
     ----------
     thrust_cmd : ndarray, shape (n,)
         Commanded thruster forces (N); exactly 0 for failed thrusters.
+    command : ndarray, shape (n,)
+        What the plant's thruster inputs take. For a vehicle whose thrusters carry
+        measured curves (SPEC sec. 10) the command of each thruster's curve (its
+        unit: us for a PWM table) for ``thrust_cmd``, by the believed curve's
+        inverse with deadband compensation (``ThrusterCurve.command``: a non-zero
+        thrust maps to the command just outside the deadband, exactly 0 to the
+        neutral command). For an ideal vehicle the very object ``thrust_cmd`` (N).
     held_dofs : tuple of int
         Task axes (0..5: x, y, z, phi, theta, psi) the allocation holds.
     beta : ndarray, shape (6,)
@@ -142,8 +151,9 @@ class ControlOutput:
         ``a - mu F`` on the held axes (m/s^2, rad/s^2); 0 on axes not held.
         Exactly 0 for ``pinv`` and ``pinv_fast``, which solve ``mu F = a``.
     saturated : bool
-        Some ``|thrust_cmd|`` would exceed the limit under Eq. 16: the
-        saturation-aware allocators then depart from it; with ``pinv`` and
+        Some ``|thrust_cmd|`` would exceed the limit under Eq. 16 (on measured
+        curves: leave the step's box, the curves' range within the slew window):
+        the saturation-aware allocators then depart from it; with ``pinv`` and
         ``pinv_fast`` it flags that the plant will clip.
 
     Notes
@@ -154,10 +164,22 @@ class ControlOutput:
     the direct path computes (tested to 1e-12).
     """
 
-    __slots__ = ("thrust_cmd", "held_dofs", "unallocated", "saturated", "_beta", "_mu", "_lazy")
+    __slots__ = (
+        "thrust_cmd",
+        "command",
+        "held_dofs",
+        "unallocated",
+        "saturated",
+        "_beta",
+        "_mu",
+        "_lazy",
+    )
 
-    def __init__(self, thrust_cmd, held_dofs, beta, mu, unallocated, saturated, lazy=None):
+    def __init__(
+        self, thrust_cmd, held_dofs, beta, mu, unallocated, saturated, lazy=None, command=None
+    ):
         self.thrust_cmd = thrust_cmd
+        self.command = thrust_cmd if command is None else command
         self.held_dofs = held_dofs
         self.unallocated = unallocated
         self.saturated = saturated
@@ -184,9 +206,11 @@ class ControlOutput:
         return self._mu
 
     def __repr__(self) -> str:
+        command = "" if self.command is self.thrust_cmd else f", command={self.command!r}"
         return (
-            f"ControlOutput(thrust_cmd={self.thrust_cmd!r}, held_dofs={self.held_dofs!r}, "
-            f"unallocated={self.unallocated!r}, saturated={self.saturated!r})"
+            f"ControlOutput(thrust_cmd={self.thrust_cmd!r}{command}, "
+            f"held_dofs={self.held_dofs!r}, unallocated={self.unallocated!r}, "
+            f"saturated={self.saturated!r})"
         )
 
 
@@ -367,6 +391,55 @@ def _checked_limit(limit, n_thrusters: int) -> float | np.ndarray:
     return values
 
 
+def _frozen_array(values) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.flags.writeable = False
+    return array
+
+
+def _curve_bounds(vehicle: Vehicle, thrust_limit) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lower, upper)`` (n each, N) of a curve vehicle's allocation box, None when ideal.
+
+    Each thruster's believed curve's range ``[F(min command), F(max command)]``
+    (SPEC sec. 10), intersected with ``[-thrust_limit_i, thrust_limit_i]`` when a
+    limit is given.
+
+    Raises
+    ------
+    ConfigurationError
+        When some thrusters carry a curve and others do not (naming those without).
+    """
+    curves = vehicle.curves
+    if all(curve is None for curve in curves):
+        return None
+    missing = [i + 1 for i, curve in enumerate(curves) if curve is None]
+    if missing:
+        msg = (
+            f"vehicle {vehicle.name!r}: thruster(s) {missing} have no curve while the others "
+            "do; a vehicle's thrusters are all ideal or all on measured curves (SPEC sec. 10)"
+        )
+        raise ConfigurationError(msg)
+    lower = np.array([curve.thrust_range[0] for curve in curves])
+    upper = np.array([curve.thrust_range[1] for curve in curves])
+    if thrust_limit is not None:
+        limit = np.broadcast_to(_checked_limit(thrust_limit, len(curves)), lower.shape)
+        lower, upper = np.maximum(lower, -limit), np.minimum(upper, limit)
+    return _frozen_array(lower), _frozen_array(upper)
+
+
+def _checked_period(period) -> float | None:
+    """The control period (s) of the slew window, a finite number > 0, or None."""
+    if period is None:
+        return None
+    if isinstance(period, bool) or not isinstance(period, (int, float)):
+        msg = f"period must be a number of seconds > 0, got {period!r}"
+        raise ConfigurationError(msg)
+    if not (math.isfinite(period) and period > 0.0):
+        msg = f"period must be a finite number of seconds > 0, got {period!r}"
+        raise ConfigurationError(msg)
+    return float(period)
+
+
 class TaskSpaceController:
     """Eq. 16: ``F = Psi mu^T (mu Psi mu^T)^-1 [(x_ddot_d - beta) + Kv e_dot + Kp e]``.
 
@@ -406,7 +479,16 @@ class TaskSpaceController:
         the vehicle's :attr:`Vehicle.allocation_limit` by default,
         ``min(max_forward, max_reverse)`` of
         each thruster (the allocators keep ``|F_i| <= limit_i``, a symmetric box:
-        the smaller side bounds both).
+        the smaller side bounds both). For a vehicle on measured curves (SPEC
+        sec. 10) the box is each believed curve's asymmetric range
+        ``[F(min command), F(max command)]`` (:attr:`thrust_bounds`), intersected
+        with ``[-thrust_limit_i, thrust_limit_i]`` when a limit is given.
+    period : float, optional
+        The control period ``h`` (s) of the slew window. A curve vehicle's thruster
+        with ``slew`` (N/s) is kept by the saturation-aware allocators within
+        ``slew * h`` of its last allocated thrust (the window intersected with
+        its box; a failed thruster keeps its box, as it is held at 0). Without
+        ``period``, ``h`` is the time since the previous step (none at the first).
 
     Attributes
     ----------
@@ -414,6 +496,12 @@ class TaskSpaceController:
         The allocator the controller was built with (read-only).
     allocator_name : str
         Its public name.
+    thrust_bounds : tuple of ndarray or None
+        ``(lower, upper)`` (n each, N, read-only) of a curve vehicle's box; None for
+        an ideal vehicle (whose box is ``[-thrust_limit, thrust_limit]``).
+    curves : tuple of ThrusterCurve or None
+        The believed curves of a curve vehicle (``command`` inverts them), None for
+        an ideal vehicle.
 
     Notes
     -----
@@ -431,6 +519,11 @@ class TaskSpaceController:
     ``M nu``, the diagonal ``D``, Fossen's ``g``; the products with entries that are
     exactly 0 left out), the same law in plain floats for every vehicle (tested
     against the numpy path).
+
+    A vehicle on measured curves takes the same law; only the box (asymmetric,
+    and with ``slew`` a window around the last thrust) and the output's
+    ``command`` (the curves' inverse) differ. An ideal vehicle's step is the one
+    above, untouched.
     """
 
     def __init__(
@@ -443,6 +536,7 @@ class TaskSpaceController:
         degrade: bool = False,
         thrust_limit: float | None = None,
         anti_windup: bool = True,
+        period: float | None = None,
     ):
         if not isinstance(allocator, Allocator):
             allocator = allocator_by_name(allocator)
@@ -469,6 +563,25 @@ class TaskSpaceController:
         self.thrust_limit = _checked_limit(
             default_limit if thrust_limit is None else thrust_limit, self.n_thrusters
         )
+        self.thrust_bounds = _curve_bounds(vehicle, thrust_limit)
+        self.curves = None if self.thrust_bounds is None else vehicle.curves
+        # the curves' inverse on plain floats, and the box's ends as floats when every
+        # thruster shares them (the per-step test of a curve vehicle's fast step)
+        self._commands = None if self.curves is None else command_map(self.curves)
+        self._common_bounds = None
+        if self.thrust_bounds is not None:
+            low, high = (_common_limit(bound) for bound in self.thrust_bounds)
+            if low is not None and high is not None:
+                self._common_bounds = (low, high)
+        slew = [t.slew for t in vehicle.thrusters]
+        # the slew window's rates (N/s; inf where a thruster has none), None when no
+        # thruster has one (an ideal vehicle never has)
+        self._slew = (
+            None
+            if self.curves is None or all(rate is None for rate in slew)
+            else np.array([math.inf if rate is None else float(rate) for rate in slew])
+        )
+        self.period = _checked_period(period)
         self._fv = _FastVehicle(self.model)
         self._limit_all = _common_limit(self.thrust_limit)
         self._mass = self.model.mass
@@ -503,6 +616,11 @@ class TaskSpaceController:
         # vehicle whose healthy thrusters cannot hold all six axes builds too
         self._pinv_matrix: np.ndarray | None = None
         self.last_output: ControlOutput | None = None
+        # a curve vehicle's box of the step under way (its slew window, when any)
+        self._box: ThrustBox | None = None
+        if self.thrust_bounds is not None:
+            self._box = ThrustBox(*self.thrust_bounds)
+        self._t_last: float | None = None
 
     def _update_fault_belief(self, psi: np.ndarray) -> None:
         weights = validate_psi(psi, self.n_thrusters)
@@ -557,6 +675,8 @@ class TaskSpaceController:
             self._update_fault_belief(psi)
         if self._integral_on:
             x_d_ddot = self._integrate(t, eta_meas, x_d, x_d_ddot)
+        if self._slew is not None:
+            self._slew_window(t)
         if not self._fast_path or self._held != FULL_TASK:
             out = self._step_direct(eta_meas, nu_meas, x_d, x_d_dot, x_d_ddot)
         else:
@@ -581,12 +701,47 @@ class TaskSpaceController:
         if self._integral_on:
             v = v.copy()
             v[24:30] = self._integrate(t, v[0:6], v[12:18], v[24:30])
+        if self._slew is not None:
+            self._slew_window(t)
         if not self._fast_path or self._held != FULL_TASK:
             out = self._step_direct(v[0:6], v[6:12], v[12:18], v[18:24], v[24:30])
         else:
             out = self._step_fast(v.tolist())
         self.last_output = out
         return out
+
+    def _slew_window(self, t: float) -> None:
+        """This step's box: each curve's range within ``slew * h`` of the last thrust.
+
+        ``h`` is :attr:`period`, else the time since the previous step (the first
+        step then has the curves' box only). The last thrust is first clipped into
+        the curve's range (a ``pinv`` answer may lie beyond it), so the window
+        always meets the range; a failed thruster (``psi = 0``) keeps the whole
+        range (it is held at 0).
+        """
+        t = float(t)
+        h = self.period
+        if h is None:
+            h = None if self._t_last is None else t - self._t_last
+        self._t_last = t
+        lower, upper = self.thrust_bounds
+        if h is None or not h > 0.0:
+            self._box = ThrustBox(lower, upper)
+            return
+        last = self.last_output
+        previous = np.zeros(self.n_thrusters) if last is None else last.thrust_cmd
+        previous = np.minimum(np.maximum(previous, lower), upper)
+        reach = self._slew * h
+        failed = self._psi == 0.0
+        low = np.where(failed, lower, np.maximum(lower, previous - reach))
+        high = np.where(failed, upper, np.minimum(upper, previous + reach))
+        self._box = ThrustBox(low, high)
+
+    def _curve_output(self, thrust, held, beta, mu, unallocated, saturated, lazy=None):
+        """A curve vehicle's :class:`ControlOutput`: its ``command`` the believed curves'
+        inverse (deadband-compensated) of ``thrust`` (N)."""
+        command = np.array(self._commands(thrust.tolist()))
+        return ControlOutput(thrust, held, beta, mu, unallocated, saturated, lazy, command)
 
     def _integrate(self, t: float, eta_meas, x_d, x_d_ddot) -> np.ndarray:
         """Advance ``int(e)`` to ``t`` and return ``x_ddot_d + Ki int(e)`` (Eq. 16's bracket).
@@ -667,6 +822,8 @@ class TaskSpaceController:
             -sf * w4 + cf * ct * w5,
         )  # fmt: skip
         thrust = self._pinv_matrix @ np.array(tau)
+        if self._box is not None:
+            return self._fast_curve(thrust, (c0, c1, c2, c3, c4, c5), trig, j1, bdn, zeta)
         limit = self.thrust_limit
         bound = self._limit_all
         if bound is None:
@@ -681,6 +838,30 @@ class TaskSpaceController:
             res = self._allocator.allocate(mu, demand, self._psi, limit, task_axes=FULL_TASK)
             return ControlOutput(res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated)
         return ControlOutput(thrust, FULL_TASK, None, None, _ZERO_WRENCH, saturated, diagnostics)
+
+    def _fast_curve(self, thrust, command, trig, j1, bdn, zeta) -> ControlOutput:
+        """The end of :meth:`_step_fast` for a curve vehicle: its box, then the inverse."""
+        forces = thrust.tolist()
+        bounds = self._common_bounds
+        if bounds is not None and self._slew is None:
+            saturated = min(forces) < bounds[0] or max(forces) > bounds[1]
+        else:
+            low, high = self._box
+            saturated = not all(
+                lo <= f <= hi for f, lo, hi in zip(forces, low.tolist(), high.tolist(), strict=True)
+            )
+        diagnostics = partial(self._fast_diagnostics, trig, j1, bdn, zeta)
+        if saturated and self._handles_saturation:
+            beta, mu = diagnostics()
+            demand = np.array(command) - beta
+            res = self._allocator.allocate(mu, demand, self._psi, self._box, task_axes=FULL_TASK)
+            return self._curve_output(
+                res.thrust, FULL_TASK, beta, mu, res.unallocated, res.saturated
+            )
+        command = np.array(self._commands(forces))
+        return ControlOutput(
+            thrust, FULL_TASK, None, None, _ZERO_WRENCH, saturated, diagnostics, command
+        )
 
     def _fast_diagnostics(self, trig, j1, bdn, zeta):
         """``(beta, mu)`` of Eq. 10 from the vehicle fast step's floats.
@@ -708,10 +889,12 @@ class TaskSpaceController:
         demand = cmd - beta
         axes = self._held
         rows = list(axes)
-        res = self._allocator.allocate(mu[rows], demand[rows], self._psi, self.thrust_limit,
-                                       task_axes=axes)
+        box = self.thrust_limit if self._box is None else self._box
+        res = self._allocator.allocate(mu[rows], demand[rows], self._psi, box, task_axes=axes)
         unallocated = np.zeros(N_DOF)
         unallocated[rows] = res.unallocated
+        if self._box is not None:
+            return self._curve_output(res.thrust, axes, beta, mu, unallocated, res.saturated)
         return ControlOutput(res.thrust, axes, beta, mu, unallocated, res.saturated)
 
 

@@ -57,6 +57,31 @@ Any vehicle (SPEC sec. 8): the detector watches its vehicle's
 ``I_stall_i``), its own command rule (deadband, then ``[-max_reverse_i,
 max_forward_i]``, as the plant FMU applies it) and its own lag ``tau_i``; the
 figures above are those of ODIN's vehicle file and scale with each thruster's ``k_I_i / sigma``.
+
+Thrusters on measured curves (SPEC sec. 10)
+-------------------------------------------
+For a vehicle whose thrusters carry curves, the command a thruster held is its
+ESC command (us for a PWM table, the master passes ``ControlOutput.command``) and
+the healthy expectation is the believed curve's current at that command,
+``I_h = curve.current(c)`` (the plant draws the table's current at the held
+command, without lag). A lost propeller draws ``lost_current_fraction * I_h``
+(``r`` shifts by ``-(1 - f) I_h / sigma``); a jammed rotor ``I_stall`` while the
+command lies outside the deadband (``curve.thrust(c) != 0``; shift ``(I_stall -
+I_h) / sigma``), and the table's current inside it (no shift). The tests, their
+threshold and the false-alarm bound are the ones above: the bound rests only on
+the per-sample shifts being fixed by the command before the noise is drawn and on
+the healthy expectation being the plant's current, which holds as long as the
+believed curve's current column is the plant's (``thrust_scale``, a sagging
+battery, changes the thrust, not the current).
+
+Near neutral the T200's current is tiny: 0 A over the deadband, 0.05 A at
++-0.4..0.8 N, 0.40 A at 3.9 N. A thruster commanded into the deadband gives no
+evidence at all (it is unobservable: a lost propeller and a healthy one both draw
+0 A), and one at 1 N (I_h = 0.075 A) shifts by 1.35 sigma at sigma = 0.05 A: about
+0.9 nats per sample, 28 samples to the threshold. The threshold is not lowered for
+that (it is what bounds the false alarms); the latency is reported by
+:func:`expected_detection_latency`, which takes a thrust (N) and evaluates the
+signature at the command the believed inverse gives for it.
 """
 
 from __future__ import annotations
@@ -70,6 +95,7 @@ from .errors import ConfigurationError
 from .faults import FAULT_JAMMED, FAULT_LOST_PROPELLER
 from .thrusters import limit_command
 from .vehicle.description import Vehicle
+from .vehicle.thruster_curve import ThrusterCurve
 
 __all__ = [
     "DEFAULT_THRESHOLD",
@@ -114,7 +140,8 @@ class FdiOutput(NamedTuple):
         than ``min_snr`` sigmas (a lost propeller at a near-zero command).
     residual : tuple of n float
         ``(I_meas - I_idle - k_I |u|) / sigma`` (dimensionless, noise sigmas), with
-        each thruster's own ``I_idle`` and ``k_I``.
+        each thruster's own ``I_idle`` and ``k_I``; on measured curves
+        ``(I_meas - curve.current(command)) / sigma``.
     evidence : tuple of n float
         Larger of the two CUSUM statistics divided by the threshold: a fault is
         declared when it reaches 1 (frozen once a fault is declared).
@@ -188,6 +215,12 @@ class ThrusterCurrentModel(NamedTuple):
     I_idle, k_I, I_stall : float
         Current model (A, A/N, A): ``I_idle + k_I |u|`` healthy, ``I_idle`` with a
         lost propeller, ``I_stall`` jammed under a non-zero effort.
+    curve : ThrusterCurve or None
+        The believed measured curve (SPEC sec. 10): the held command is then the
+        ESC command, the healthy current ``curve.current(command)``; None for an
+        ideal thruster.
+    lost_current_fraction : float
+        With a curve: the fraction of the curve's current a lost propeller draws.
     """
 
     max_forward: float
@@ -197,11 +230,24 @@ class ThrusterCurrentModel(NamedTuple):
     I_idle: float
     k_I: float
     I_stall: float
+    curve: ThrusterCurve | None = None
+    lost_current_fraction: float = 0.0
 
     def effort(self, command: float) -> float:
-        """The effort (N) a held command (N) settles to: deadband, then the limits
-        (:func:`ftc_component.thrusters.limit_command`)."""
+        """The effort (N) a held command settles to: for an ideal thruster (command in
+        N) its deadband, then its limits (:func:`ftc_component.thrusters.limit_command`);
+        on a curve the curve's thrust at the command."""
+        if self.curve is not None:
+            return float(self.curve.thrust(float(command)))
         return float(limit_command(command, self.max_forward, self.max_reverse, self.deadband))
+
+    def currents(self, command: float) -> tuple[float, float, float | None]:
+        """A curve thruster's currents (A) at a held ``command``: healthy, lost propeller,
+        jammed (None where a jam draws what a healthy thruster does: in the deadband)."""
+        curve = self.curve
+        healthy = curve.current(command)
+        jammed = self.I_stall if curve.thrust(command) != 0.0 else None
+        return healthy, self.lost_current_fraction * healthy, jammed
 
 
 def thruster_current_models(vehicle: Vehicle) -> tuple[ThrusterCurrentModel, ...]:
@@ -218,10 +264,32 @@ def thruster_current_models(vehicle: Vehicle) -> tuple[ThrusterCurrentModel, ...
         raise ConfigurationError(msg)
     return tuple(
         ThrusterCurrentModel(
-            t.max_forward, t.max_reverse, t.deadband, t.tau, t.I_idle, t.k_I, t.I_stall
+            t.max_forward,
+            t.max_reverse,
+            t.deadband,
+            t.tau,
+            t.I_idle,
+            t.k_I,
+            t.I_stall,
+            t.curve,
+            t.lost_current_fraction if t.curve is not None else 0.0,
         )
         for t in vehicle.thrusters
     )
+
+
+def _curve_models(models: tuple[ThrusterCurrentModel, ...], name: str) -> bool:
+    """True when every thruster has a curve, False when none has; else raise."""
+    if all(m.curve is None for m in models):
+        return False
+    missing = [i + 1 for i, m in enumerate(models) if m.curve is None]
+    if missing:
+        msg = (
+            f"vehicle {name!r}: thruster(s) {missing} have no curve while the others do; a "
+            "vehicle's thrusters are all ideal or all on measured curves (SPEC sec. 10)"
+        )
+        raise ConfigurationError(msg)
+    return True
 
 
 def _thruster_of(models: tuple[ThrusterCurrentModel, ...], thruster: int) -> ThrusterCurrentModel:
@@ -238,7 +306,16 @@ def _thruster_of(models: tuple[ThrusterCurrentModel, ...], thruster: int) -> Thr
 
 
 def _signature(effort: float, mode: int, model: ThrusterCurrentModel, sigma: float) -> float:
-    """Shift of the normalised residual (sigmas) that ``mode`` causes at a held ``effort`` (N)."""
+    """Shift of the normalised residual (sigmas) that ``mode`` causes at a held ``effort`` (N).
+
+    On a curve the thrust ``effort`` is first taken to its command by the believed
+    curve's inverse (what the controller sends for it).
+    """
+    if model.curve is not None and mode in (FAULT_LOST_PROPELLER, FAULT_JAMMED):
+        healthy, lost, jammed = model.currents(model.curve.command(effort))
+        if mode == FAULT_LOST_PROPELLER:
+            return (lost - healthy) / sigma
+        return 0.0 if jammed is None else (jammed - healthy) / sigma
     effort = abs(model.effort(effort))
     if mode == FAULT_LOST_PROPELLER:
         return -model.k_I * effort / sigma
@@ -266,7 +343,9 @@ def fault_signature(
     ``-k_I |u| / sigma`` for a lost propeller (mode 1), ``(I_stall - I_idle -
     k_I |u|) / sigma`` for a jam (mode 2, 0 at zero effort), where ``u`` is the
     effort the held command ``thrust`` (N) gives that thruster (its deadband and
-    limits) and the current model is that thruster's own.
+    limits) and the current model is that thruster's own. On a measured curve:
+    ``-(1 - f) I_h / sigma`` and ``(I_stall - I_h) / sigma`` (0 in the deadband), with
+    ``I_h`` the curve's current at the command its inverse gives for ``thrust``.
 
     Parameters
     ----------
@@ -458,6 +537,7 @@ class CurrentFaultDetector:
         min_snr: float = DEFAULT_MIN_SNR,
     ):
         self.thrusters = thruster_current_models(vehicle)
+        self._on_curves = _curve_models(self.thrusters, vehicle.name)
         self.vehicle = vehicle
         self.n_thrusters = n = len(self.thrusters)
         self.current_noise_sigma = _check_positive("current_noise_sigma", current_noise_sigma)
@@ -548,9 +628,11 @@ class CurrentFaultDetector:
         t : float
             Time of the current measurement (s); strictly increasing.
         thrust_cmd : array_like, shape (n,)
-            Command (N) the plant held while ``current`` was produced (the
-            previous control step's command); each thruster's deadband and
-            limits are applied here.
+            Command the plant held while ``current`` was produced (the
+            previous control step's command): N for ideal thrusters, whose
+            deadband and limits are applied here; for a vehicle on measured
+            curves the ESC commands (``ControlOutput.command``, the curves'
+            command unit), whose believed curves give the expected currents.
         current : array_like, shape (n,)
             Measured motor currents (A).
 
@@ -574,6 +656,9 @@ class CurrentFaultDetector:
             raise ConfigurationError(msg)
         cmd = self._as_list("thrust_cmd", thrust_cmd, "N")
         cur = self._as_list("current", current, "A")
+        if self._on_curves:
+            self._t_last = t
+            return self._update_curves(cmd, cur)
         held = limit_command(cmd, *self._effort_limits).tolist()
         self._t_last = t
 
@@ -601,6 +686,50 @@ class CurrentFaultDetector:
             residual[i] = r
             d_lost = lost_gain * a  # lost propeller shifts r by -d_lost
             d_jam = jam_offset - d_lost if a != 0.0 else 0.0  # a jam shifts r by +d_jam
+            observable[i] = d_lost >= min_snr and abs(d_jam) >= min_snr
+            if mode[i]:
+                continue
+            inc = -d_lost * (r + 0.5 * d_lost)
+            s = s_lost[i] + (inc if inc < cap else cap)
+            s_lost[i] = s if s > 0.0 else 0.0
+            inc = d_jam * (r - 0.5 * d_jam)
+            s = s_jam[i] + (inc if inc < cap else cap)
+            s_jam[i] = s if s > 0.0 else 0.0
+            s = s_lost[i] if s_lost[i] > s_jam[i] else s_jam[i]
+            evidence[i] = s / h
+            if s >= h:
+                mode[i] = FAULT_JAMMED if s_jam[i] >= s_lost[i] else FAULT_LOST_PROPELLER
+                self._detected[i] = self._t_last
+                changed = True
+        if changed:
+            self._publish_latched()
+        return FdiOutput(
+            self._t_last,
+            self._psi_out,
+            self._mode_out,
+            self._detected_out,
+            tuple(observable),
+            tuple(residual),
+            tuple(evidence),
+            changed,
+        )
+
+    def _update_curves(self, cmd: list[float], cur: list[float]) -> FdiOutput:
+        """:meth:`update` of a vehicle on measured curves: each thruster's held ESC command
+        ``cmd[i]`` against its believed curve's currents (:meth:`ThrusterCurrentModel.currents`)."""
+        inv_sigma = self._inv_sigma
+        cap = self._cap
+        h = self.threshold
+        min_snr = self.min_snr
+        s_lost, s_jam, mode = self._s_lost, self._s_jam, self._mode
+        residual, observable, evidence = self._residual, self._observable, self._evidence
+        changed = False
+        for i, model in enumerate(self.thrusters):
+            healthy, lost, jammed = model.currents(cmd[i])
+            r = (cur[i] - healthy) * inv_sigma
+            residual[i] = r
+            d_lost = (healthy - lost) * inv_sigma  # a lost propeller shifts r by -d_lost
+            d_jam = 0.0 if jammed is None else (jammed - healthy) * inv_sigma
             observable[i] = d_lost >= min_snr and abs(d_jam) >= min_snr
             if mode[i]:
                 continue

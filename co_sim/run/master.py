@@ -28,9 +28,7 @@ __all__ = [
 ]
 
 
-def _measure_currents(
-    f64: np.ndarray, layout, start: int, stop: int, current0: np.ndarray
-) -> int:
+def _measure_currents(f64: np.ndarray, layout, start: int, stop: int, current0: np.ndarray) -> int:
     """Add the drawn current to the current noise of steps ``start .. stop - 1``.
 
     Step ``k`` measures the current drawn over ``[t_{k-1}, t_k)``, which is step
@@ -45,6 +43,19 @@ def _measure_currents(
     return stop
 
 
+def _idle_commands(controller, n_thrusters: int) -> np.ndarray:
+    """The command of zero thrust for each thruster: its curve's neutral command for a
+    vehicle on measured curves (SPEC sec. 10), 0 N for an ideal one.
+
+    What a master holds before the first command (``command_delay_steps = 1``'s first
+    interval) and what the detector pairs with the current drawn before the run.
+    """
+    curves = getattr(controller, "curves", None)
+    if curves is None:
+        return np.zeros(n_thrusters)
+    return np.array([curve.neutral for curve in curves], dtype=float)
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -57,6 +68,14 @@ def simulate(
     live: LiveView | None = None,
 ) -> RunResult:
     """Run one scenario: ``sample -> sense -> control -> set inputs -> doStep``.
+
+    The plant's thruster inputs take the controller's ``ControlOutput.command``:
+    the allocated thrust (N) itself for an ideal vehicle (the FMU's
+    ``thrust_cmd[k]``), the believed curves' ESC commands for a vehicle on
+    measured curves (the FMU's ``command[k]``, SPEC sec. 10; the plant object
+    resolves which inputs its FMU has). The step log holds both, ``thrust_cmd``
+    (N) and ``command``; the detector pairs each current with the command the
+    plant held.
 
     Parameters
     ----------
@@ -123,6 +142,7 @@ def simulate(
     controller_inputs_at, thrust_cmd_at = layout.controller_inputs, layout.thrust_cmd
     thrust_current_at, current_meas_at = layout.thrust_current, layout.current_meas
     unallocated_at = layout.unallocated
+    command_at = getattr(layout, "command", None)  # the ESC command (SPEC sec. 10)
     # the ocean current (filled ahead into the records): set when it changes, so a run
     # without one never touches the plant's current inputs
     current_ned_at = layout.current_ned
@@ -130,8 +150,9 @@ def simulate(
     current_once = not scenario.current.is_zero and not current_varies
     status = "completed"
     done = 0
-    last_cmd = np.zeros(n_thrusters)
-    pending = np.zeros(n_thrusters)  # command_delay_steps = 1: the next interval's command
+    # zero thrust: 0 N, or each curve's neutral command
+    last_cmd = _idle_commands(controller, n_thrusters)
+    pending = last_cmd.copy()  # command_delay_steps = 1: the next interval's command
     progress_every = run.progress_every
     # the log takes the finished rows a simulated second at a time (n_steps + 1: never)
     log_every = log.flush_every if log is not None else n_steps + 1
@@ -206,9 +227,10 @@ def simulate(
             except Exception as exc:  # any failure ends the run, logged
                 status = failure_status("controller_error", exc)
                 break
-            thrust_cmd = applied = ctrl.thrust_cmd
+            thrust_cmd = ctrl.thrust_cmd
+            command = applied = ctrl.command  # thrust_cmd itself for an ideal vehicle
             if command_delay_steps:
-                applied, pending = pending, np.array(thrust_cmd)
+                applied, pending = pending, np.array(command)
             try:
                 exchange(applied, t, h)  # refills ``out`` (and so the views above)
             except Exception as exc:  # any failure ends the run, logged
@@ -216,6 +238,8 @@ def simulate(
                 break
             last_cmd = applied
             row[thrust_cmd_at] = thrust_cmd
+            if command_at is not None:
+                row[command_at] = command
             row[thrust_current_at] = out_thrust_current
             if ctrl.saturated or ctrl.held_dofs != FULL_TASK:
                 # zero otherwise: Eq. 15 solved exactly on the full task

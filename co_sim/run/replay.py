@@ -33,8 +33,9 @@ __all__ = [
     "provenance_notes",
 ]
 
-_COMPARED_FIELDS = ("eta_true", "nu_true", "thrust_cmd", "thrust", "current")
-"""The step fields a closed-loop re-run reports the largest difference of."""
+_COMPARED_FIELDS = ("eta_true", "nu_true", "thrust_cmd", "command", "thrust", "current")
+"""The step fields a closed-loop re-run reports the largest difference of (``command``
+where both logs hold it: the ESC command of a vehicle on measured curves, SPEC sec. 10)."""
 
 
 @dataclass
@@ -71,6 +72,10 @@ class ReplayResult:
     error: str | None = None
     steps: int = 0
     notes: list[str] = field(default_factory=list)
+    command: np.ndarray | None = None
+    """The commands the plant's inputs would take (``ControlOutput.command``): the
+    curves' ESC commands for a vehicle on measured curves, ``thrust_cmd`` (N) for
+    an ideal one."""
 
 
 def provenance_notes(log: RunLog, fmu_sha256: str | None = None) -> list[str]:
@@ -119,7 +124,9 @@ def replay_commands(
         The controller configuration; by default the log's own scenario. A what-if
         passes a modified copy (another allocator, other gains).
     verify : bool
-        Stop at the first command that is not reproduced bit for bit.
+        Stop at the first command that is not reproduced bit for bit: the belief
+        ``psi``, the thrust ``thrust_cmd`` and, for a vehicle on measured curves
+        whose log holds it, the ESC ``command`` (SPEC sec. 10).
     use_logged_psi : bool
         Use the logged fault belief; otherwise re-run the scenario's detector on the
         logged currents (with the oracle, the logged belief is always used), each
@@ -139,11 +146,18 @@ def replay_commands(
     saturated = np.zeros(n, dtype=bool)
     held = np.zeros((n, N_DOF), dtype=np.int64)
     psi_used = np.zeros((n, n_thrusters))
+    curves = controller.curves  # None for an ideal vehicle
+    command = thrust_cmd if curves is None else np.zeros((n, n_thrusters))
     result = ReplayResult(scenario, thrust_cmd, unallocated, saturated, held, psi_used)
+    result.command = command
+    # verified where the log holds the curve vehicle's command (a version-3 log)
+    logged_command = steps.get("command") if curves is not None else None
     # the detector pairs the current drawn over [t_{k-1}, t_k) with the command that
-    # drove the plant then: the one computed command_delay_steps + 1 steps before
+    # drove the plant then: the one computed command_delay_steps + 1 steps before (zero
+    # thrust before the run: 0 N, or each curve's neutral command)
     delay = log.command_delay_steps
-    applied = deque([np.zeros(n_thrusters)] * (delay + 1), maxlen=delay + 1)
+    idle = np.zeros(n_thrusters) if curves is None else np.array([c.neutral for c in curves])
+    applied = deque([idle] * (delay + 1), maxlen=delay + 1)
     for k in range(n):
         t = float(steps["t"][k])
         if detector is not None:
@@ -164,17 +178,22 @@ def replay_commands(
             result.error = f"step {k} (t = {t:.6f} s): controller error: {exc}"
             break
         thrust_cmd[k] = out.thrust_cmd
+        if curves is not None:
+            command[k] = out.command
         unallocated[k] = out.unallocated
         saturated[k] = out.saturated
         held[k, list(out.held_dofs)] = 1
         psi_used[k] = psi
-        applied.append(thrust_cmd[k])
+        applied.append(command[k])
         result.steps = k + 1
         if verify:
-            for name, logged, replayed in (
+            compared = [
                 ("psi", steps["psi"][k], psi_used[k]),
                 ("thrust_cmd", steps["thrust_cmd"][k], thrust_cmd[k]),
-            ):
+            ]
+            if logged_command is not None:
+                compared.append(("command", logged_command[k], command[k]))
+            for name, logged, replayed in compared:
                 i = _first_difference(logged, replayed)
                 if i is not None:
                     result.mismatch = Mismatch(k, t, name, i, float(logged[i]), float(replayed[i]))
@@ -274,6 +293,7 @@ def rerun_closed_loop(
     differences = {
         name: float(np.max(np.abs(log.steps[name][:n] - new.steps[name][:n]))) if n else 0.0
         for name in _COMPARED_FIELDS
+        if name in log.steps and name in new.steps
     }
     message_difference = first_message_difference(log_path, new_path)
     identical = (

@@ -20,6 +20,8 @@ __all__ = [
     "run_summary",
     "step_arrays",
     "summarize_errors",
+    "actuator_summary",
+    "has_curves",
     "STEADY_WINDOW_S",
 ]
 
@@ -66,8 +68,60 @@ STEADY_WINDOW_S = 5.0
 the position error: what a steady disturbance such as a current leaves (SPEC sec. 9)."""
 
 
-def summarize_errors(scenario: Scenario, arrays: dict[str, np.ndarray], n: int) -> dict[str, Any]:
-    """Tracking errors and thrust peaks over the first ``n`` steps (empty when none ran)."""
+def has_curves(scenario: Scenario) -> bool:
+    """Whether the scenario's vehicle runs on measured thruster curves (SPEC sec. 10)."""
+    thrusters = scenario.vehicle.get("thrusters") or ()
+    return any(isinstance(t, dict) and t.get("curve") is not None for t in thrusters)
+
+
+def actuator_summary(
+    arrays: dict[str, np.ndarray], n: int, command_delay_steps: int = 0
+) -> dict[str, Any]:
+    """A curve vehicle's commands and its actuator-side model error over ``n`` steps.
+
+    ``command_min`` / ``command_max``: each thruster's smallest and largest logged
+    command (the curve's unit, us for a T200). The model error compares, over the
+    healthy thrusters' steps (``fault`` 0) whose believed thrust is not 0, the thrust
+    the plant delivered with the thrust the controller believed its command gives
+    (``thrust_cmd``, which the believed curve maps the command back to): the
+    delivered thrust of the interval a command drove (``command_delay_steps`` later
+    with a delayed coupling). ``actuator_thrust_ratio`` is the least-squares ratio
+    ``sum(delivered * believed) / sum(believed**2)``: 1 when plant and belief
+    agree, the plant's ``thrust_scale`` for a sagging battery on the same curve
+    (0.85 for ``bluerov2_t200_sag``), a thruster's ``efficiency`` below 1 and a lag
+    lower it too. ``actuator_thrust_error_rms_N`` is the RMS of ``delivered -
+    believed`` (N). Both are left out when no step qualifies.
+    """
+    if n == 0 or "command" not in arrays:
+        return {}
+    command = arrays["command"][:n]
+    stats: dict[str, Any] = {
+        "command_min": [float(x) for x in np.min(command, axis=0)],
+        "command_max": [float(x) for x in np.max(command, axis=0)],
+    }
+    delay = int(command_delay_steps)
+    if n <= delay:
+        return stats
+    believed = arrays["thrust_cmd"][: n - delay]
+    delivered = arrays["thrust"][delay:n]
+    healthy = (arrays["fault"][delay:n] == 0) & (believed != 0.0)
+    if not np.any(healthy):
+        return stats
+    b, d = believed[healthy], delivered[healthy]
+    stats["actuator_thrust_ratio"] = float(np.dot(d, b) / np.dot(b, b))
+    stats["actuator_thrust_error_rms_N"] = float(np.sqrt(np.mean((d - b) ** 2)))
+    return stats
+
+
+def summarize_errors(
+    scenario: Scenario, arrays: dict[str, np.ndarray], n: int, command_delay_steps: int = 0
+) -> dict[str, Any]:
+    """Tracking errors and thrust peaks over the first ``n`` steps (empty when none ran).
+
+    For a vehicle on measured curves also :func:`actuator_summary` (commands and
+    the actuator-side model error; ``command_delay_steps`` aligns the delivered
+    thrust with the command that drove it).
+    """
     if n == 0:
         return {}
     eta = arrays["eta_true"][:n]
@@ -87,7 +141,7 @@ def summarize_errors(scenario: Scenario, arrays: dict[str, np.ndarray], n: int) 
         "thrust_peak_N": [float(x) for x in np.max(np.abs(thrust), axis=0)],
         "thrust_cmd_peak_N": [float(x) for x in np.max(np.abs(arrays["thrust_cmd"][:n]), axis=0)],
         "saturated_steps": int(np.count_nonzero(arrays["saturated"][:n])),
-    }
+    } | (actuator_summary(arrays, n, command_delay_steps) if has_curves(scenario) else {})
 
 
 def run_summary(

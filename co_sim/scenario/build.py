@@ -77,6 +77,7 @@ def build_controller(scenario: Scenario):
         degrade=spec.degrade,
         thrust_limit=spec.thrust_limit_N,
         anti_windup=spec.anti_windup,
+        period=scenario.control_period_s,
     )
 
 

@@ -24,7 +24,8 @@ the demand ``a = x_ddot_cmd - beta`` has the same units; ``psi`` is the diagonal
 of the thruster fault matrix ``Psi`` of Eq. 15 (0 failed, 1 healthy, a fraction
 weights a degraded thruster). Saturation-aware allocators return Eq. 15's
 answer unchanged whenever it is within the limits; otherwise they keep every
-``|F_i| <= limit_i``, hold failed thrusters at exactly 0 and report
+``|F_i| <= limit_i`` (or, given a :class:`ThrustBox`, ``lower_i <= F_i <= upper_i``:
+a measured curve's asymmetric range, SPEC sec. 10), hold failed thrusters at exactly 0 and report
 ``unallocated = a - mu F``. They never raise for a rank-deficient task: they
 return the best effort and report the rest.
 """
@@ -36,7 +37,7 @@ from .._lazy import lazy_exports
 _EXPORTS = {
     "linalg": ("RANK_RTOL",),
     "registry": ("ALLOCATOR_NAMES", "DEFAULT_ALLOCATOR", "ALLOCATORS", "allocator_by_name"),
-    "interface": ("AllocationResult", "Allocator", "validate_psi"),
+    "interface": ("AllocationResult", "Allocator", "ThrustBox", "validate_psi"),
     "feasibility": (
         "failed_thrusters",
         "describe_fault_set",

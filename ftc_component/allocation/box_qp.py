@@ -7,7 +7,15 @@ import math
 import numpy as np
 
 from ..errors import AllocationError, ConfigurationError
-from .interface import AllocationResult, Allocator, _as_limits, _as_problem, _as_task_axes, _within
+from .interface import (
+    AllocationResult,
+    Allocator,
+    ThrustBox,
+    _as_bounds,
+    _as_problem,
+    _as_task_axes,
+    _within_box,
+)
 from .linalg import _lapack, _weighted_min_norm
 from .pinv import _eq15
 
@@ -18,7 +26,7 @@ def allocate_box_qp(
     mu: np.ndarray,
     demand: np.ndarray,
     psi: np.ndarray,
-    limit: float | np.ndarray,
+    limit: float | np.ndarray | ThrustBox,
     *,
     axis_weights: np.ndarray | None = None,
     regularization: float = 1e-6,
@@ -27,8 +35,8 @@ def allocate_box_qp(
     """Exact box-constrained weighted least-squares allocation.
 
     Solves ``min ||W_v (mu F - a)||^2 + eps F^T Psi^-1 F`` subject to
-    ``|F_i| <= limit_i`` (failed thrusters held at 0), as its ``eps -> 0``
-    limit where that matters:
+    ``lower_i <= F_i <= upper_i`` (``|F_i| <= limit_i`` for a plain limit; failed
+    thrusters held at 0), as its ``eps -> 0`` limit where that matters:
 
     1. Eq. 15's answer when it is within the limits (returned unchanged);
     2. else, if some ``F`` in the box gives ``mu F = a`` exactly, the one of
@@ -39,7 +47,8 @@ def allocate_box_qp(
        the thrusters it puts at a bound stay there and the free ones get the
        exact (``eps -> 0``) least-squares answer, kept when it passes the KKT
        check. Step 2 is skipped when Eq. 15 itself proves ``a`` unattainable
-       (``sum F_i^2 / psi_i > sum limit_i |F_i| / psi_i``).
+       (``sum F_i^2 / psi_i > sum b_i |F_i| / psi_i``, ``b_i`` the bound on the
+       side of ``F_i``: ``upper_i`` for ``F_i >= 0``, ``-lower_i`` otherwise).
 
     The QPs are solved by daqp (dual active set, native simple bounds); the
     note below gives the measurements behind that choice.
@@ -48,8 +57,11 @@ def allocate_box_qp(
     ----------
     mu, demand, psi
         As in :func:`allocate_pinv`.
-    limit : float or ndarray, shape (n,)
-        Per-thruster limit (N), > 0.
+    limit : float or ndarray, shape (n,), or ThrustBox
+        Per-thruster limit (N), > 0 (the box ``[-limit_i, limit_i]``), or the
+        asymmetric box ``[lower_i, upper_i]`` (N; a curve's range, intersected by
+        the controller with a slew window, which need not contain 0). A failed
+        thruster is held at 0 whatever its box.
     axis_weights : ndarray, shape (m,), optional
         ``diag(W_v)``, weights of the task-axis residuals (default all 1).
     regularization : float, optional
@@ -84,7 +96,7 @@ def allocate_box_qp(
     """
     mu, a, weights = _as_problem(mu, demand, psi)
     axes = _as_task_axes(task_axes, mu.shape[0])
-    lim = _as_limits(limit, mu.shape[1])
+    lower, upper = _as_bounds(limit, mu.shape[1])
     if not regularization > 0.0:
         msg = f"regularization must be > 0, got {regularization!r}"
         raise ConfigurationError(msg)
@@ -95,29 +107,37 @@ def allocate_box_qp(
         msg = f"axis_weights must be {mu.shape[0]} finite weights > 0, got {wv!r}"
         raise ConfigurationError(msg)
     first = _eq15(mu, a, weights)
-    if first is not None and _within(first, lim):
+    if first is not None and _within_box(first, lower, upper):
         return AllocationResult(first, np.zeros(mu.shape[0]), False, axes)
     thrust = np.zeros(mu.shape[1])
     work = np.flatnonzero(weights > 0.0)
     if work.size:
-        attainable = first is None or not _certainly_unattainable(first, weights, lim)
-        thrust[work] = _box_qp_working(mu[:, work], a, weights[work], lim[work], wv,
-                                       regularization, attainable)
+        attainable = first is None or not _certainly_unattainable(first, weights, lower, upper)
+        thrust[work] = _box_qp_working(
+            mu[:, work], a, weights[work], lower[work], upper[work], wv, regularization, attainable
+        )
     return AllocationResult(thrust, a - mu @ thrust, True, axes)
 
 
-def _certainly_unattainable(eq15: np.ndarray, psi: np.ndarray, lim: np.ndarray) -> bool:
+def _certainly_unattainable(
+    eq15: np.ndarray, psi: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> bool:
     """A cheap proof that no ``F`` in the box meets ``mu F = a``, from Eq. 15's answer.
 
     With ``y = (mu Psi mu^T)^-1 a``, Eq. 15 is ``F_i = psi_i mu_i^T y``, so
     ``y^T a = sum F_i^2 / psi_i``, while over the box ``y^T mu F`` is at most
-    ``sum lim_i |mu_i^T y| = sum lim_i |F_i| / psi_i``. If the first exceeds the
-    second, ``a`` lies outside the attainable set ``{mu F : |F_i| <= lim_i}``.
-    False means only "not proven".
+    ``sum max(lower_i g_i, upper_i g_i)``, ``g_i = mu_i^T y = F_i / psi_i``: that is
+    ``sum b_i |F_i| / psi_i`` with ``b_i = upper_i`` where ``F_i >= 0`` and
+    ``-lower_i`` otherwise (``lim_i`` both for a symmetric box). If the first
+    exceeds the second, ``a`` lies outside the attainable set ``{mu F : F in the
+    box}``. False means only "not proven".
     """
     margin = 0.0
-    for f, w, bound in zip(eq15.tolist(), psi.tolist(), lim.tolist(), strict=True):
+    for f, w, lo, hi in zip(
+        eq15.tolist(), psi.tolist(), lower.tolist(), upper.tolist(), strict=True
+    ):
         if w > 0.0:
+            bound = hi if f >= 0.0 else -lo
             margin += abs(f) * (abs(f) - bound) / w
     return margin > 0.0
 
@@ -134,7 +154,7 @@ def _qp_constants(m: int, n: int) -> tuple[np.ndarray, ...]:
     return _QP_CACHE[key]
 
 
-def _box_qp_working(mu, a, psi, lim, wv, regularization, attainable=True) -> np.ndarray:
+def _box_qp_working(mu, a, psi, lower, upper, wv, regularization, attainable=True) -> np.ndarray:
     """Steps 2-3 of :func:`allocate_box_qp` over the working thrusters only (daqp).
 
     ``wv`` is ``diag(W_v)``, or None for all ones. ``attainable=False`` (proven
@@ -146,11 +166,17 @@ def _box_qp_working(mu, a, psi, lim, wv, regularization, attainable=True) -> np.
     sense_eq, sense_box, zero, no_rows = _qp_constants(m, n)
     inv_w = 1.0 / psi
     if attainable:
-        # Step 2: min 1/2 F^T Psi^-1 F  s.t.  mu F = a (sense 5),  -lim <= F <= lim.
-        sol, _, flag, _ = daqp.solve(np.diag(inv_w), zero, mu, np.concatenate([lim, a]),
-                                     np.concatenate([-lim, a]), sense_eq)
+        # Step 2: min 1/2 F^T Psi^-1 F  s.t.  mu F = a (sense 5),  lower <= F <= upper.
+        sol, _, flag, _ = daqp.solve(
+            np.diag(inv_w),
+            zero,
+            mu,
+            np.concatenate([upper, a]),
+            np.concatenate([lower, a]),
+            sense_eq,
+        )
         if flag == 1:
-            return np.minimum(np.maximum(sol, -lim), lim)
+            return np.minimum(np.maximum(sol, lower), upper)
         # flag -1: a is not attainable in the box (any other failure: fall through too).
     # Step 3: min 1/2 F^T (mu^T Wv^2 mu + eps Psi^-1) F - (mu^T Wv^2 a)^T F  in the box.
     if wv is None:
@@ -160,19 +186,29 @@ def _box_qp_working(mu, a, psi, lim, wv, regularization, attainable=True) -> np.
     hessian = weighted.T @ weighted
     eps = regularization * float(np.trace(hessian))
     hessian.flat[:: n + 1] += eps * inv_w
-    sol, _, flag, _ = daqp.solve(hessian, -(target @ weighted), no_rows, lim, -lim, sense_box)
+    sol, _, flag, _ = daqp.solve(hessian, -(target @ weighted), no_rows, upper, lower, sense_box)
     if flag != 1:
         msg = (
             f"daqp failed on the box-constrained least squares (exit flag {flag}) for "
-            f"demand {a.tolist()} and limits {lim.tolist()}"
+            f"demand {a.tolist()} and bounds {lower.tolist()} .. {upper.tolist()} N"
         )
         raise AllocationError(msg)
-    sol = np.minimum(np.maximum(sol, -lim), lim)
+    sol = np.minimum(np.maximum(sol, lower), upper)
     tol = _KKT_RTOL * math.sqrt(eps / regularization) * max(map(abs, target.tolist()))
-    return _polish(sol, weighted, target, psi, lim, tol)
+    return _polish(sol, weighted, target, psi, lower, upper, tol)
 
 
-def _polish(sol, weighted, target, psi, lim, tol) -> np.ndarray:
+def _edge(bound: float, inward: float) -> float:
+    """``bound`` moved by :data:`_ACTIVE_RTOL` of its magnitude towards the box's inside
+    (``inward`` -1 for an upper bound, +1 for a lower one): within it a point counts as
+    at the bound. ``bound * (1 - rtol)`` when that is the inside (a positive upper, a
+    negative lower bound), as for the symmetric box."""
+    if bound * inward <= 0.0:
+        return bound * (1.0 - _ACTIVE_RTOL)
+    return bound * (1.0 + _ACTIVE_RTOL)
+
+
+def _polish(sol, weighted, target, psi, lower, upper, tol) -> np.ndarray:
     """Remove the ``eps`` bias of step 3 on the active set the QP found.
 
     The thrusters at a bound stay there; the free ones get the minimum-weighted-
@@ -182,35 +218,34 @@ def _polish(sol, weighted, target, psi, lim, tol) -> np.ndarray:
     (then it is that convex problem's optimum); otherwise the QP's point is
     returned unchanged.
     """
-    upper, lower, free = [], [], []
+    at_upper, at_lower, free = [], [], []
     fixed = sol.tolist()
-    bounds = lim.tolist()
-    for i, bound in enumerate(bounds):
-        edge = bound * (1.0 - _ACTIVE_RTOL)
-        if fixed[i] >= edge:
-            upper.append(i)
-            fixed[i] = bound
-        elif fixed[i] <= -edge:
-            lower.append(i)
-            fixed[i] = -bound
+    lows, highs = lower.tolist(), upper.tolist()
+    for i, (lo, hi) in enumerate(zip(lows, highs, strict=True)):
+        if fixed[i] >= _edge(hi, -1.0):
+            at_upper.append(i)
+            fixed[i] = hi
+        elif fixed[i] <= _edge(lo, 1.0):
+            at_lower.append(i)
+            fixed[i] = lo
         else:
             free.append(i)
             fixed[i] = 0.0
     if not free:
         return sol
     polished = np.array(fixed)
-    rest = target - weighted @ polished if upper or lower else target
+    rest = target - weighted @ polished if at_upper or at_lower else target
     columns = weighted[:, free]
     for exact in (False, True):
         sub = _free_least_squares(columns, rest, psi[free], exact)
         if sub is None:
             continue
         values = sub.tolist()
-        if not all(abs(f) <= bounds[i] for f, i in zip(values, free, strict=True)):
+        if not all(lows[i] <= f <= highs[i] for f, i in zip(values, free, strict=True)):
             continue
         polished[free] = sub
         grad = ((weighted @ polished - target) @ weighted).tolist()
-        if any(grad[i] > tol for i in upper) or any(grad[i] < -tol for i in lower):
+        if any(grad[i] > tol for i in at_upper) or any(grad[i] < -tol for i in at_lower):
             continue
         return polished
     return sol

@@ -11,14 +11,33 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from ..axes import N_DOF
 from ..errors import ConfigurationError
 
-__all__ = ["AllocationResult", "Allocator", "validate_psi"]
+__all__ = ["AllocationResult", "Allocator", "ThrustBox", "validate_psi"]
+
+
+class ThrustBox(NamedTuple):
+    """An asymmetric box ``lower_i <= F_i <= upper_i`` (N) for the allocators.
+
+    A thruster with a measured curve (SPEC sec. 10) pushes harder one way than the
+    other: its box is ``[F(min command), F(max command)]``, not the smaller side
+    both ways; with a slew limit the controller intersects it with
+    ``[F_prev - slew h, F_prev + slew h]``, so a box need not contain 0. A plain
+    ``limit`` (a number or one per thruster) is the symmetric box ``[-limit, limit]``.
+
+    Attributes
+    ----------
+    lower, upper : ndarray, shape (n,)
+        Finite bounds (N), ``lower_i <= upper_i``.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -60,9 +79,10 @@ class Allocator(abc.ABC):
         The public name (``controller.allocator`` in a scenario, ``--allocator``).
     handles_saturation : bool
         True when the allocator handles saturation itself: once Eq. 15's answer
-        exceeds a limit it departs from it, keeps every ``|F_i| <= limit_i`` and
-        reports the wrench it could not produce. False when it returns Eq. 15
-        unchanged and only flags that the plant will clip.
+        exceeds a limit it departs from it, keeps every ``|F_i| <= limit_i`` (every
+        ``F_i`` in its :class:`ThrustBox`) and reports the wrench it could not
+        produce. False when it returns Eq. 15 unchanged and only flags that the
+        plant will clip.
     uses_constant_e_fast_path : bool
         True when the controller may compute a six-axis step through the
         weighted pseudoinverse of the constant ``E`` (SPEC sec. 4; recomputed
@@ -97,8 +117,10 @@ class Allocator(abc.ABC):
             ``a = x_ddot_cmd - beta`` (m/s^2, rad/s^2).
         psi : ndarray, shape (n,)
             Diagonal of the thruster fault matrix, in [0, 1].
-        limit : float or ndarray, shape (n,)
-            Per-thruster limit (N), > 0.
+        limit : float or ndarray, shape (n,), or ThrustBox
+            Per-thruster limit (N), > 0: the box ``|F_i| <= limit_i``; or a
+            :class:`ThrustBox` ``lower_i <= F_i <= upper_i`` (a curve's asymmetric
+            range, a slew limit's window).
         task_axes : sequence of int, optional
             Axes the rows of ``mu`` stand for (default ``0..m-1``).
 
@@ -160,6 +182,40 @@ def _as_limits(limit, n: int) -> np.ndarray:
     return lim
 
 
+def _as_bounds(limit, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` (n each, N) of a limit or a :class:`ThrustBox`.
+
+    A number or one value per thruster (> 0) is ``(-limit, limit)`` (checked by
+    :func:`_as_limits`); a box must hold finite ``lower_i <= upper_i``.
+    """
+    if not isinstance(limit, ThrustBox):
+        lim = _as_limits(limit, n)
+        return -lim, lim
+    lower = np.broadcast_to(np.asarray(limit.lower, dtype=float), (n,)).copy()
+    upper = np.broadcast_to(np.asarray(limit.upper, dtype=float), (n,)).copy()
+    bad = [
+        i + 1
+        for i, (lo, hi) in enumerate(zip(lower.tolist(), upper.tolist(), strict=True))
+        if not (-math.inf < lo <= hi < math.inf)
+    ]
+    if bad:
+        msg = (
+            f"thrust box of thruster(s) {bad} must be finite with lower <= upper (N), got "
+            f"lower {lower.tolist()}, upper {upper.tolist()}"
+        )
+        raise ConfigurationError(msg)
+    return lower, upper
+
+
 def _within(thrust: np.ndarray, lim: np.ndarray) -> bool:
     """Every ``|thrust_i| <= lim_i``."""
     return all(abs(f) <= x for f, x in zip(thrust.tolist(), lim.tolist(), strict=True))
+
+
+def _within_box(thrust: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Every ``lower_i <= thrust_i <= upper_i`` (for ``lower = -lim``, ``upper = lim``
+    exactly :func:`_within`)."""
+    return all(
+        lo <= f <= hi
+        for f, lo, hi in zip(thrust.tolist(), lower.tolist(), upper.tolist(), strict=True)
+    )

@@ -6,7 +6,15 @@ import numpy as np
 
 from ..errors import InfeasibleTaskError
 from .feasibility import _infeasible_message
-from .interface import AllocationResult, Allocator, _as_limits, _as_problem, _as_task_axes, _within
+from .interface import (
+    AllocationResult,
+    Allocator,
+    ThrustBox,
+    _as_bounds,
+    _as_problem,
+    _as_task_axes,
+    _within_box,
+)
 from .linalg import _weighted_min_norm
 
 __all__ = ["allocate_pinv", "PseudoinverseAllocator"]
@@ -23,7 +31,7 @@ def allocate_pinv(
     demand: np.ndarray,
     psi: np.ndarray,
     *,
-    limit: float | np.ndarray | None = None,
+    limit: float | np.ndarray | ThrustBox | None = None,
     task_axes=None,
 ) -> AllocationResult:
     """Eq. 11/15: ``F = Psi mu^T (mu Psi mu^T)^-1 a``, the paper's allocation.
@@ -36,8 +44,9 @@ def allocate_pinv(
         ``a = x_ddot_cmd - beta`` (m/s^2, rad/s^2).
     psi : ndarray, shape (n,)
         Diagonal of the thruster fault matrix, in [0, 1].
-    limit : float or ndarray, optional
-        Thrust limit (N), only to set ``saturated``; the forces are never clipped.
+    limit : float or ndarray or ThrustBox, optional
+        Thrust limit (N) or box, only to set ``saturated``; the forces are never
+        clipped.
     task_axes : sequence of int, optional
         Axes the rows of ``mu`` stand for (default ``0..m-1``), for reports.
 
@@ -60,7 +69,7 @@ def allocate_pinv(
         raise InfeasibleTaskError(msg)
     saturated = False
     if limit is not None:
-        saturated = not _within(thrust, _as_limits(limit, mu.shape[1]))
+        saturated = not _within_box(thrust, *_as_bounds(limit, mu.shape[1]))
     return AllocationResult(thrust, np.zeros(mu.shape[0]), saturated, axes)
 
 

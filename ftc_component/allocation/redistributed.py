@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interface import AllocationResult, Allocator, _as_limits, _as_problem, _as_task_axes, _within
+from .interface import (
+    AllocationResult,
+    Allocator,
+    ThrustBox,
+    _as_bounds,
+    _as_problem,
+    _as_task_axes,
+    _within_box,
+)
 from .linalg import _weighted_min_norm
 from .pinv import _eq15
 
@@ -15,20 +23,21 @@ def allocate_redistributed(
     mu: np.ndarray,
     demand: np.ndarray,
     psi: np.ndarray,
-    limit: float | np.ndarray,
+    limit: float | np.ndarray | ThrustBox,
     *,
     task_axes=None,
 ) -> AllocationResult:
     """Redistributed pseudoinverse: Eq. 15, then saturate, fix and re-solve.
 
     Returns Eq. 15's answer itself when it is within the limits. Otherwise every
-    thruster beyond its limit is set to the limit (keeping its sign) and fixed,
+    thruster beyond a bound is set to that bound (the upper one above it, the
+    lower one below it: each side at its own limit) and fixed,
     the demand those fixed thrusters leave is re-allocated over the free ones
     by the same weighted minimum-norm rule (least squares if they no longer
     span the task), and this repeats until no free thruster exceeds its limit.
     At most ``n`` rounds; fast, not optimal (see :func:`allocate_box_qp`).
 
-    Saturation-aware allocators keep every ``|F_i| <= limit_i``, hold failed
+    Saturation-aware allocators keep every ``F_i`` in its box, hold failed
     thrusters at exactly 0 and report ``unallocated = a - mu F``. They never
     raise for a rank-deficient task: they return the best effort and report
     the rest.
@@ -37,29 +46,31 @@ def allocate_redistributed(
     ----------
     mu, demand, psi
         As in :func:`allocate_pinv`.
-    limit : float or ndarray, shape (n,)
-        Per-thruster limit (N), > 0.
+    limit : float or ndarray, shape (n,), or ThrustBox
+        Per-thruster limit (N), > 0 (the box ``[-limit_i, limit_i]``), or the
+        asymmetric box ``[lower_i, upper_i]`` (N) of a curve and a slew window.
     task_axes : sequence of int, optional
         As in :func:`allocate_pinv`.
     """
     mu, a, weights = _as_problem(mu, demand, psi)
     axes = _as_task_axes(task_axes, mu.shape[0])
-    lim = _as_limits(limit, mu.shape[1])
+    lower, upper = _as_bounds(limit, mu.shape[1])
     first = _eq15(mu, a, weights)
-    if first is not None and _within(first, lim):
+    if first is not None and _within_box(first, lower, upper):
         return AllocationResult(first, np.zeros(mu.shape[0]), False, axes)
     thrust = np.zeros(mu.shape[1])
     free = weights > 0.0
     while np.any(free):
         rest = a - mu[:, ~free] @ thrust[~free]
         sub, _, _ = _weighted_min_norm(mu[:, free], rest, weights[free])
-        over = np.abs(sub) > lim[free]
+        above = sub > upper[free]
+        over = above | (sub < lower[free])
         index = np.flatnonzero(free)
         if not np.any(over):
             thrust[index] = sub
             break
         hit = index[over]
-        thrust[hit] = np.copysign(lim[hit], sub[over])
+        thrust[hit] = np.where(above[over], upper[hit], lower[hit])
         free[hit] = False
     return AllocationResult(thrust, a - mu @ thrust, True, axes)
 

@@ -39,6 +39,8 @@ __all__ = [
     "COMMAND_MAX",
     "ThrusterCurve",
     "curve_commands",
+    "command_map",
+    "command_map_source",
     "curve_thrusts",
     "curve_currents",
     "slew_limit",
@@ -405,11 +407,109 @@ def curve_currents(curves: Sequence[ThrusterCurve], commands: Sequence[float]) -
 def curve_commands(curves: Sequence[ThrusterCurve], thrusts: Sequence[float]) -> np.ndarray:
     """The command of thruster k for ``thrusts[k]`` (N) on its curve, shape (n,).
 
-    The controller's path, every step for n thrusters each with its own curve: a loop of
-    the scalar inverse (a bisection on precomputed lists), faster than numpy's per-call
-    overhead for n of the order of 10.
+    A loop of the scalar inverse (a bisection on precomputed lists), faster than numpy's
+    per-call overhead for n of the order of 10; the controller's per-step path is
+    :func:`command_map`, the same numbers without the per-call dispatch.
     """
     return np.array([cv.command(float(f)) for cv, f in zip(curves, thrusts, strict=True)])
+
+
+def command_map(curves: Sequence[ThrusterCurve]):
+    """``f(thrusts) -> commands``: every thruster's inverse in one call, on plain floats.
+
+    ``thrusts`` is a sequence of ``n`` floats (N), the result a list of ``n`` commands,
+    thruster k's by its own curve: exactly :meth:`ThrusterCurve.command` of each (the
+    same arithmetic on the same floats, tested bit for bit). The controller's per-step
+    path for a vehicle on curves: the curves' rows are unrolled into a comparison tree
+    per thruster (:func:`command_map_source`, float literals only), so a step pays a
+    few comparisons and one interpolation per thruster, no call, lookup or bisection.
+    """
+    namespace: dict[str, Any] = {}
+    exec(compile(command_map_source(curves), "<thruster curve inverse>", "exec"), namespace)
+    return namespace["commands"]
+
+
+def command_map_source(curves: Sequence[ThrusterCurve]) -> str:
+    """The Python source of :func:`command_map`'s function ``commands``.
+
+    Built from the curves' validated finite numbers (``repr`` of floats, which reads
+    back exactly) and integer indices; no name or text of a vehicle file enters it.
+    """
+    n = len(curves)
+    names = [f"f{k}" for k in range(n)]
+    lines = ["def commands(thrusts):"]
+    lines.append(f"    ({''.join(name + ', ' for name in names)}) = thrusts")
+    for k, curve in enumerate(curves):
+        lines.extend(_inverse_lines(curve, names[k], f"u{k}", "    "))
+    lines.append(f"    return [{', '.join(f'u{k}' for k in range(n))}]")
+    return "\n".join(lines) + "\n"
+
+
+def _inverse_lines(curve: ThrusterCurve, f: str, out: str, indent: str) -> list[str]:
+    """:meth:`ThrusterCurve._inverse_scalar` of ``f`` into ``out``, unrolled."""
+    c, t, *_, first, last = curve._fast
+    lines = [
+        f"{indent}if {f} > 0.0:",
+        f"{indent}    if {f} > {t[-1]!r}:",
+        f"{indent}        {out} = {c[-1]!r}",
+        f"{indent}    else:",
+    ]
+    # t[last] is 0 < f <= t[-1]: the smallest k > last with t[k] >= f (bisect_left)
+    _forward_tree(lines, curve, f, out, last + 1, len(t) - 1, indent + "        ")
+    lines += [
+        f"{indent}elif {f} < 0.0:",
+        f"{indent}    if {f} < {t[0]!r}:",
+        f"{indent}        {out} = {c[0]!r}",
+        f"{indent}    else:",
+    ]
+    # t[0] <= f < 0 = t[first]: the largest k < first with t[k] <= f (bisect_right - 1)
+    _reverse_tree(lines, curve, f, out, 0, first - 1, indent + "        ")
+    lines += [
+        f"{indent}elif {f} == 0.0:",
+        f"{indent}    {out} = {curve.neutral!r}",
+        f"{indent}else:",
+        f"{indent}    {out} = {f}",  # NaN
+    ]
+    return lines
+
+
+def _segment_lines(curve, f, out, k, row, indent) -> list[str]:
+    """At a row's thrust its command, else the interpolation on segment ``k`` kept at
+    most ``c[k + 1]`` (``min(x, b)`` written as ``b if b < x else x``, the same)."""
+    c, t, _, dc, dt, *_ = curve._fast
+    value = f"{c[k]!r} + {dc[k]!r} * (({f} - {t[k]!r}) / {dt[k]!r})"
+    cap = repr(c[k + 1])
+    return [
+        f"{indent}if {f} == {t[row]!r}:",
+        f"{indent}    {out} = {c[row]!r}",
+        f"{indent}else:",
+        f"{indent}    x = {value}",
+        f"{indent}    {out} = {cap} if {cap} < x else x",
+    ]
+
+
+def _forward_tree(lines, curve, f, out, lo, hi, indent) -> None:
+    t = curve._fast[1]
+    if lo == hi:  # t[lo - 1] < f <= t[lo]
+        lines.extend(_segment_lines(curve, f, out, lo - 1, lo, indent))
+        return
+    mid = (lo + hi) // 2
+    lines.append(f"{indent}if {f} <= {t[mid]!r}:")
+    _forward_tree(lines, curve, f, out, lo, mid, indent + "    ")
+    lines.append(f"{indent}else:")
+    _forward_tree(lines, curve, f, out, mid + 1, hi, indent + "    ")
+
+
+def _reverse_tree(lines, curve, f, out, lo, hi, indent) -> None:
+    t = curve._fast[1]
+    if lo == hi:  # t[lo] <= f < t[lo + 1]
+        lines.extend(_segment_lines(curve, f, out, lo, lo, indent))
+        return
+    mid = (lo + hi + 1) // 2
+    lines.append(f"{indent}if {f} >= {t[mid]!r}:")
+    _reverse_tree(lines, curve, f, out, mid, hi, indent + "    ")
+    lines.append(f"{indent}else:")
+    _reverse_tree(lines, curve, f, out, lo, mid - 1, indent + "    ")
 
 
 def slew_limit(previous: float, target: float, slew: float, h: float) -> float:

@@ -109,7 +109,8 @@ def test_a_non_finite_command_stops_the_run_at_its_step(fmu_env, plant_fmu2, mon
         def step_packed(t, packed, psi):
             out = step(t, packed, psi)
             if t >= 0.05 - 1e-12:
-                out.thrust_cmd = np.full(8, np.nan)
+                # in place: an ideal vehicle's command (what the plant gets) is thrust_cmd
+                out.thrust_cmd[:] = np.nan
             return out
 
         controller.step_packed = step_packed
