@@ -26,6 +26,7 @@ from co_sim.analysis.plant_loop import (
 from co_sim.analysis.records import jsonable, plant_loop_record, plant_record
 from co_sim.analysis.report import REPORT_FILE, write_report
 from co_sim.analysis.sweeps import factor_sweep, period_sweep
+from co_sim.analysis.tracking_check import confirm_tracking, tracking_dynamics_prediction
 from co_sim.errors import UsageError
 from co_sim.outputs import json_text, write_file
 from co_sim.scenario.spec import Scenario
@@ -248,6 +249,13 @@ def analyze_scenario(
        leaves (``tracking_prediction``) and, on a circle, the critical factor
        with the quadratic damping and ``C_A`` of the motion
        (``model_error_in_motion``).
+    5. The tracking error of the reference, whatever its kind (circle, hold, a
+       mission): Eq. 13 with the controller's gains driven by the model error
+       along the sampled reference (``tracking_error_dynamics``,
+       :mod:`co_sim.analysis.tracking_check`, with the reference's authority
+       check), and, with ``confirm_bounds``, the co-simulated error of the
+       scenario itself compared with it within a stated factor
+       (``tracking_confirmation``).
 
     Parameters
     ----------
@@ -315,8 +323,10 @@ def analyze_scenario(
     bounds = find_bounds(loop, ideal, delay_bounds=delay_bounds)
     loop_record = plant_loop_record(loop, bounds)
     confirmations = []
+    tracking_confirmation = None
     if confirm_bounds:
         confirmations = [confirm(b, loop, simulate_run) for b in bounds.to_confirm]
+        tracking_confirmation = confirm_tracking(scenario, simulate_run)
 
     analysis = {
         "scenario": scenario.name,
@@ -334,13 +344,17 @@ def analyze_scenario(
         "sweeps": _sweeps(kp, kv, ki, eta0, loop, bounds),
         "tracking_prediction": tracking_prediction(scenario),
         "model_error_in_motion": motion_model_error(scenario),
+        "tracking_error_dynamics": tracking_dynamics_prediction(scenario),
+        "tracking_confirmation": tracking_confirmation,
     }
     return jsonable(analysis)
 
 
 def disagreements(analysis: Mapping[str, Any]) -> list[str]:
-    """``bound/group/model`` of each confirmation with a run the linearised loop mispredicts."""
-    return [
+    """``bound/group/model`` of each confirmation with a run the linearised loop mispredicts,
+    and ``tracking_error`` when the co-simulated tracking error is not within the factor of
+    its prediction."""
+    found = [
         f"{c['bound']}/{c['group']}/{c['model']}"
         for c in analysis["confirmations"]
         if not (
@@ -348,6 +362,10 @@ def disagreements(analysis: Mapping[str, Any]) -> list[str]:
             and c["outside_run"]["agrees_with_linearised_plant"]
         )
     ]
+    tracking = analysis.get("tracking_confirmation")
+    if tracking is not None and not tracking["confirmed"]:
+        found.append("tracking_error")
+    return found
 
 
 def write_analysis(analysis: dict[str, Any], out_dir: Path) -> list[Path]:

@@ -505,6 +505,61 @@ def _tracking_section(analysis: Mapping[str, Any]) -> list[str]:
     ]
 
 
+def _mm(value: float | None) -> str:
+    return "-" if value is None else f"{_num(1e3 * value, 3)} mm"
+
+
+def _tracking_dynamics_section(analysis: Mapping[str, Any]) -> list[str]:
+    dynamics = analysis.get("tracking_error_dynamics")
+    if not dynamics:
+        return []
+    lines = [
+        f"## Tracking error along the reference ({dynamics['kind']})",
+        "",
+        f"Predicted ({dynamics['model']}): position error RMS "
+        f"{_mm(dynamics['position_error_rms_m'])}, max {_mm(dynamics['position_error_max_m'])}"
+        + (
+            f"; cross-track RMS {_mm(dynamics['cross_track_rms_m'])}, max "
+            f"{_mm(dynamics['cross_track_max_m'])}"
+            if "cross_track_rms_m" in dynamics
+            else ""
+        )
+        + ".",
+        "",
+    ]
+    for phase in dynamics["authority"]["phases"]:
+        state = "within" if phase["within"] else "EXCEEDS"
+        ratio = phase.get("worst_ratio")
+        where = (
+            f", worst |F_i| / limit_i = {_num(ratio, 3)} (thruster {phase['worst_thruster']} at "
+            f"t = {_num(phase['worst_time_s'], 5)} s)"
+            if ratio is not None
+            else f": {phase['reason']}"
+        )
+        lines.append(f"- authority {phase['label']}: {state}{where}")
+    lines.append("")
+    check = analysis.get("tracking_confirmation")
+    if check and "ratio" in check:
+        theirs = check["co_simulated"]
+        lines += [
+            f"Co-simulated ({check['method']}): position error RMS "
+            f"{_mm(theirs['position_error_rms_m'])}"
+            + (
+                f", cross-track RMS {_mm(theirs['cross_track_rms_m'])}"
+                if "cross_track_rms_m" in theirs
+                else ""
+            )
+            + "; predicted / co-simulated: "
+            + ", ".join(
+                f"{k} {'-' if v is None else _num(v, 4)}" for k, v in check["ratio"].items()
+            )
+            + f"; {'confirmed' if check['confirmed'] else 'NOT confirmed'} "
+            f"(factor {_num(check['factor'])}).",
+            "",
+        ]
+    return lines
+
+
 def render_report(analysis: Mapping[str, Any]) -> str:
     """The Markdown report of an analysis (the dict ``analysis.json`` holds)."""
     vehicle = scenario_plant(scenario_from_dict(dict(analysis["scenario_config"])))
@@ -522,6 +577,7 @@ def render_report(analysis: Mapping[str, Any]) -> str:
         *_model_error_section(analysis),
         *_margins_section(analysis),
         *_tracking_section(analysis),
+        *_tracking_dynamics_section(analysis),
         *_plant_section(analysis),
         *_confirmation_section(analysis),
         "## Figures",

@@ -10,7 +10,13 @@ holding the fully resolved scenario and the FMU path, which
 Survival (issue 7): the run completes and, from the fault onset to the end,
 the position error ``|p - p_d|`` (3-D, m) stays below
 :data:`SURVIVAL_POSITION_M` and the yaw error ``|wrap(psi - psi_d)|`` below
-:data:`SURVIVAL_YAW_DEG`.
+:data:`SURVIVAL_YAW_DEG`. On a mission (SPEC sec. 11) the position error is the
+cross-track error instead, the distance from the true position to the mission's
+path, below :data:`SURVIVAL_CROSS_TRACK_M`, and every waypoint must be reached.
+
+Several fault instants (``fault_times``, e.g. one on a leg and one in a turn)
+make a task per fault set, method, seed and instant: survival is per fault set
+and per instant.
 """
 
 from __future__ import annotations
@@ -35,6 +41,8 @@ from ftc_component.vehicle import MAX_COUNTED_FAULT_SETS
 
 __all__ = [
     "SURVIVAL_POSITION_M",
+    "SURVIVAL_CROSS_TRACK_M",
+    "check_fault_times",
     "SURVIVAL_YAW_DEG",
     "DEFAULT_FAULT_TIME_S",
     "DEFAULT_FAULT_MODE",
@@ -55,6 +63,19 @@ SURVIVAL_POSITION_M = 0.05
 
 SURVIVAL_YAW_DEG = 5.0
 """Survival bound on the yaw error after the fault (deg)."""
+
+SURVIVAL_CROSS_TRACK_M = 0.5
+"""Survival bound on a mission's cross-track error after the fault (m).
+
+On a mission the vehicle is judged by how far it leaves its track, not by its
+distance from a moving point: a fault that slows it along a leg while it stays
+on the leg has not failed the mission (its lag is reported, not judged). The
+bound is the mission's own waypoint reach radius
+(:data:`ftc_component.mission.DEFAULT_REACH_RADIUS_M`, 0.5 m): within it of the
+track the mission counts the vehicle as being where it was sent, and it is a
+quarter of ``bluerov2_survey``'s 2 m leg spacing, so the vehicle stays nearer its
+own leg than the next one's swath by a margin of half the spacing. Every waypoint
+must also be reached within that radius."""
 
 DEFAULT_FAULT_TIME_S = 12.0
 """Fault onset of the campaign (Case 2's, s)."""
@@ -95,15 +116,21 @@ class MethodSpec:
 
 METHODS: dict[str, MethodSpec] = {
     "paper": MethodSpec(
-        "pinv_fast", False, ORACLE_BELIEF,
+        "pinv_fast",
+        False,
+        ORACLE_BELIEF,
         "the paper: Eq. 16, full 6-DOF task, oracle faults, no saturation handling",
     ),
     "best": MethodSpec(
-        "box_qp", True, DETECTOR_BELIEF,
+        "box_qp",
+        True,
+        DETECTOR_BELIEF,
         "the project's: current-based detector, box-constrained QP allocation, degradation",
     ),
     "redistributed": MethodSpec(
-        "redistributed", True, DETECTOR_BELIEF,
+        "redistributed",
+        True,
+        DETECTOR_BELIEF,
         "as 'best' with the redistributed pseudoinverse instead of the box QP",
     ),
 }
@@ -161,9 +188,7 @@ def fault_set_count(max_faults: int, min_faults: int = 1, *, n_thrusters: int) -
     return count
 
 
-def fault_sets(
-    max_faults: int, min_faults: int = 1, *, n_thrusters: int
-) -> list[tuple[int, ...]]:
+def fault_sets(max_faults: int, min_faults: int = 1, *, n_thrusters: int) -> list[tuple[int, ...]]:
     """Every set of ``min_faults..max_faults`` of ``n_thrusters`` (1-based), by size then
     lexically.
 
@@ -217,9 +242,48 @@ def _holds_survival_axes(held: list[str] | None) -> bool:
     return held is not None and all(axis in held for axis in SURVIVAL_AXES)
 
 
-def row_key(faults: Sequence[int], method: str, seed: int) -> str:
-    """The key of a row: ``"1-8|paper|2"`` (fault set, method, seed)."""
-    return f"{'-'.join(str(int(i)) for i in faults)}|{method}|{int(seed)}"
+def row_key(faults: Sequence[int], method: str, seed: int, fault_time: float | None = None) -> str:
+    """The key of a row: ``"1-8|paper|2"`` (fault set, method, seed), and with several
+    fault instants the instant too: ``"1-8|paper|2|60"`` (s, as ``repr`` of the float
+    without a trailing ``.0``)."""
+    key = f"{'-'.join(str(int(i)) for i in faults)}|{method}|{int(seed)}"
+    if fault_time is None:
+        return key
+    return f"{key}|{float(fault_time):g}"
+
+
+def check_fault_times(times: Sequence[float], duration_s: float) -> list[float]:
+    """The campaign's fault instants (s), checked: each finite, in ``[0, duration_s)``, none twice.
+
+    Raises
+    ------
+    UsageError
+        Naming the first bad instant (and why), or that none was given.
+    """
+    values = list(times)
+    if not values:
+        msg = "fault times: give at least one instant (s)"
+        raise UsageError(msg)
+    seen: set[float] = set()
+    out = []
+    for i, value in enumerate(values):
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            msg = f"fault time {i + 1} ({value!r}) is not a number of seconds"
+            raise UsageError(msg) from None
+        if isinstance(value, bool) or not math.isfinite(number):
+            msg = f"fault time {i + 1} ({value!r}) must be a finite number of seconds"
+            raise UsageError(msg)
+        if not (0.0 <= number < duration_s):
+            msg = f"fault time {number} s must lie in [0, {duration_s}) s, the duration of the run"
+            raise UsageError(msg)
+        if number in seen:
+            msg = f"fault time {number} s is given twice; each instant once"
+            raise UsageError(msg)
+        seen.add(number)
+        out.append(number)
+    return out
 
 
 @dataclass(frozen=True)
@@ -290,15 +354,24 @@ class CampaignPlan:
         return [task["key"] for task in self.tasks]
 
 
+def _survival(base: Scenario) -> dict[str, Any]:
+    """The survival bounds of a campaign over ``base`` (a mission's are on its track)."""
+    if base.trajectory.is_mission:
+        return {
+            "cross_track_max_m": SURVIVAL_CROSS_TRACK_M,
+            "yaw_error_max_deg": SURVIVAL_YAW_DEG,
+            "all_waypoints_reached": True,
+        }
+    return {"position_error_max_m": SURVIVAL_POSITION_M, "yaw_error_max_deg": SURVIVAL_YAW_DEG}
+
+
 def _run_scenario(
     base: Scenario, faults: tuple[int, ...], method: str, seed: int, onset: float, mode: str
 ) -> Scenario:
     """The base scenario with the fault set, the method's controller and the seed."""
     controller = base.controller.model_dump(mode="json")
     controller.update(METHODS[method].controller_changes())
-    events = [
-        {"thruster": i, "time_s": onset, "mode": mode, "efficiency": None} for i in faults
-    ]
+    events = [{"thruster": i, "time_s": onset, "mode": mode, "efficiency": None} for i in faults]
     name = f"{base.name}-{method}-faults-{'-'.join(map(str, faults))}-seed-{seed}"
     return base.with_overrides(name=name, seed=seed, faults=events, controller=controller)
 
@@ -315,6 +388,7 @@ def plan_campaign(
     fmu_path: Path | None = None,
     fmi_version: int | None = None,
     fmu_sha256: str | None = None,
+    fault_times: Sequence[float] | None = None,
 ) -> CampaignPlan:
     """Every task of a campaign over ``base``.
 
@@ -333,6 +407,10 @@ def plan_campaign(
         Names in :data:`METHODS`.
     fault_time_s : float
         Fault onset (s), before the end of the run.
+    fault_times : sequence of float, optional
+        Several fault onsets (s) instead of ``fault_time_s``
+        (:func:`check_fault_times`): every task is run at each, its row carrying
+        the instant (``fault_time_s``); with more than one the key does too.
     fault_mode : {"lost_propeller", "jammed"}
         Plant fault mode of every faulty thruster.
     plant : {"fmu", "python"}
@@ -345,7 +423,8 @@ def plan_campaign(
     ------
     UsageError
         For an unknown method, an out-of-range size or seed count, more fault sets
-        than the bound, a fault time outside the run, or a missing FMU path.
+        than the bound, a fault time outside the run (non-finite, or repeated), or a
+        missing FMU path.
     """
     names = list(dict.fromkeys(methods))
     unknown = [m for m in names if m not in METHODS]
@@ -355,12 +434,10 @@ def plan_campaign(
     if not (isinstance(seeds, int) and seeds >= 1):
         msg = f"seeds must be an integer >= 1, got {seeds!r}"
         raise UsageError(msg)
-    if not (0.0 <= fault_time_s < base.duration_s):
-        msg = (
-            f"fault time {fault_time_s} s must lie in [0, {base.duration_s}) s, "
-            "the duration of the run"
-        )
-        raise UsageError(msg)
+    times = check_fault_times(
+        [fault_time_s] if fault_times is None else fault_times, base.duration_s
+    )
+    several = len(times) > 1
     if fault_mode not in FAILURE_MODE_NAMES:
         msg = f"fault mode must be one of {FAILURE_MODE_NAMES}, got {fault_mode!r}"
         raise UsageError(msg)
@@ -376,15 +453,13 @@ def plan_campaign(
     identity = {
         "format_version": CAMPAIGN_FORMAT_VERSION,
         "scenario": base.to_dict(),
-        "fault_time_s": float(fault_time_s),
+        "fault_time_s": times[0],
+        **({"fault_times_s": times} if several else {}),
         "fault_mode": fault_mode,
         "plant": plant,
         "fmi_version": fmi_version,
         "fmu_sha256": fmu_sha256,
-        "survival": {
-            "position_error_max_m": SURVIVAL_POSITION_M,
-            "yaw_error_max_deg": SURVIVAL_YAW_DEG,
-        },
+        "survival": _survival(base),
         "methods": {
             name: {**spec.controller_changes(), "description": spec.description}
             for name, spec in METHODS.items()
@@ -398,29 +473,29 @@ def plan_campaign(
         "seeds": seed_list,
     }
     tasks = []
-    for faults in sets:
-        for method in names:
-            for seed in seed_list:
-                scenario = _run_scenario(base, faults, method, seed, fault_time_s, fault_mode)
-                tasks.append(
+    for onset, faults, method, seed in itertools.product(times, sets, names, seed_list):
+        scenario = _run_scenario(base, faults, method, seed, onset, fault_mode)
+        if several:
+            scenario = scenario.with_overrides(name=f"{scenario.name}-at-{onset:g}s")
+        tasks.append(
+            {
+                "key": row_key(faults, method, seed, onset if several else None),
+                "faults": list(faults),
+                # what the rule declares, for the methods that apply it
+                **(
                     {
-                        "key": row_key(faults, method, seed),
-                        "faults": list(faults),
-                        # what the rule declares, for the methods that apply it
-                        **(
-                            {
-                                "declared_held": declared[faults],
-                                "declared_holdable": _holds_survival_axes(declared[faults]),
-                            }
-                            if METHODS[method].degrade
-                            else {}
-                        ),
-                        "method": method,
-                        "seed": seed,
-                        "fault_time_s": float(fault_time_s),
-                        "scenario": scenario.to_dict(),
-                        "plant": plant,
-                        "fmu_path": None if fmu_path is None else str(fmu_path),
+                        "declared_held": declared[faults],
+                        "declared_holdable": _holds_survival_axes(declared[faults]),
                     }
-                )
+                    if METHODS[method].degrade
+                    else {}
+                ),
+                "method": method,
+                "seed": seed,
+                "fault_time_s": onset,
+                "scenario": scenario.to_dict(),
+                "plant": plant,
+                "fmu_path": None if fmu_path is None else str(fmu_path),
+            }
+        )
     return CampaignPlan(identity=identity, config=config, tasks=tasks)

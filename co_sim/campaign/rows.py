@@ -41,6 +41,7 @@ CSV_COLUMNS = (
     "faults",
     "method",
     "seed",
+    "fault_time_s",
     "survived",
     "status",
     "reason",
@@ -54,8 +55,13 @@ CSV_COLUMNS = (
     "declared_holdable",
     "detected_at_s",
     "false_alarms",
+    "cross_track_rms_m",
+    "cross_track_max_m",
+    "waypoints_reached",
+    "waypoints",
 )
-"""Columns of ``campaign.csv``; the error maxima are over ``t >= fault onset``."""
+"""Columns of ``campaign.csv``; the error maxima are over ``t >= fault onset``
+(``fault_time_s``); the cross-track error and the waypoints are a mission's (empty otherwise)."""
 
 
 def _line(record: Mapping[str, Any]) -> str:

@@ -217,19 +217,15 @@ def campaign_totals(rows: Sequence[Mapping[str, Any]], methods: Sequence[str]) -
     ran nowhere: it is in ``lost`` only, never in ``runs``, ``survived``,
     ``completed`` or ``declared_holdable_failed``. The planned runs are
     ``runs + lost``. The result is keyed by method in the order of ``methods``.
+    With rows at several fault instants (``fault_time_s``), ``by_fault_time`` gives
+    the same counts per instant (keyed ``"60"``, ``"62.5"``, s), each with its own
+    ``by_fault_count``.
     """
     totals: dict[str, Any] = {}
     for method in methods:
         mine = [r for r in rows if r["method"] == method]
         ran = [r for r in mine if not is_lost(r)]
-        by_count: dict[str, dict[str, int]] = {}
-        for n_faults in sorted({r["n_faults"] for r in mine}):
-            group = [r for r in ran if r["n_faults"] == n_faults]
-            by_count[str(n_faults)] = {
-                "runs": len(group),
-                "survived": sum(bool(r["survived"]) for r in group),
-                "lost": sum(r["n_faults"] == n_faults for r in mine) - len(group),
-            }
+        by_count = _by_fault_count(mine)
         declared = [r for r in ran if r.get("declared_holdable")]
         totals[method] = {
             "runs": len(ran),
@@ -243,7 +239,38 @@ def campaign_totals(rows: Sequence[Mapping[str, Any]], methods: Sequence[str]) -
                 r["key"] for r in mine if is_lost(r) and r.get("declared_holdable")
             ],
         }
+        instants = sorted({r.get("fault_time_s") for r in mine} - {None})
+        if len(instants) > 1:
+            totals[method]["by_fault_time"] = {
+                f"{t:g}": _instant_totals([r for r in mine if r.get("fault_time_s") == t])
+                for t in instants
+            }
     return totals
+
+
+def _by_fault_count(mine: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, int]]:
+    """Runs with a result, survivors and lost runs of ``mine`` per fault count."""
+    by_count: dict[str, dict[str, int]] = {}
+    for n_faults in sorted({r["n_faults"] for r in mine}):
+        group = [r for r in mine if r["n_faults"] == n_faults and not is_lost(r)]
+        by_count[str(n_faults)] = {
+            "runs": len(group),
+            "survived": sum(bool(r["survived"]) for r in group),
+            "lost": sum(r["n_faults"] == n_faults for r in mine) - len(group),
+        }
+    return by_count
+
+
+def _instant_totals(mine: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The totals of one fault instant's rows of one method."""
+    ran = [r for r in mine if not is_lost(r)]
+    return {
+        "runs": len(ran),
+        "lost": len(mine) - len(ran),
+        "survived": sum(bool(r["survived"]) for r in ran),
+        "completed": sum(r["status"] == "completed" for r in ran),
+        "by_fault_count": _by_fault_count(mine),
+    }
 
 
 def _write_outputs(

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from co_sim.campaign.plan import SURVIVAL_POSITION_M, SURVIVAL_YAW_DEG
+from co_sim.campaign.plan import SURVIVAL_CROSS_TRACK_M, SURVIVAL_POSITION_M, SURVIVAL_YAW_DEG
 from co_sim.scenario.spec import DETECTOR_BELIEF, Scenario, scenario_from_dict
 from ftc_component.angles import DEG_PER_RAD, wrap_angle
 from ftc_component.axes import AXIS_NAMES
@@ -49,11 +49,59 @@ def _empty_outcome() -> dict[str, Any]:
     }
 
 
+_MISSION_FIELDS = (
+    "cross_track_rms_m",
+    "cross_track_max_m",
+    "waypoints_reached",
+    "waypoints",
+    "all_waypoints_reached",
+)
+"""The mission metrics a row of a mission campaign carries (None before any evidence):
+cross-track RMS and maximum after the fault (m), waypoints reached within the reach
+radius (in order) of the mission's waypoints, and whether all were."""
+
+
+def _empty_mission() -> dict[str, Any]:
+    return dict.fromkeys(_MISSION_FIELDS)
+
+
+def _task_mission_fields(task: Mapping[str, Any]) -> dict[str, Any]:
+    """The mission fields (all None) of a row without evidence, when the task flies a mission."""
+    from co_sim.scenario.spec import MISSION_KINDS
+
+    scenario = task.get("scenario") or {}
+    kind = (scenario.get("trajectory") or {}).get("kind")
+    return _empty_mission() if kind in MISSION_KINDS else {}
+
+
+def _mission_outcome(result, scenario: Scenario, onset: float, finite: bool) -> dict[str, Any]:
+    """The mission metrics of a run (:func:`co_sim.run.mission_report.mission_report`)."""
+    from co_sim.run.mission_report import mission_report
+
+    out = _empty_mission()
+    if result.steps == 0 or not finite:
+        return out
+    report = mission_report(scenario, result.arrays, result.steps)
+    if report is None or "waypoint_times_s" not in report:
+        return out
+    times = report["waypoint_times_s"]
+    out["waypoints"] = len(times)
+    out["waypoints_reached"] = sum(t is not None for t in times)
+    out["all_waypoints_reached"] = bool(report["all_waypoints_reached"])
+    after = report.get("after_fault")
+    if after is not None and after.get("cross_track_max_m") is not None:
+        out["cross_track_rms_m"] = after["cross_track_rms_m"]
+        out["cross_track_max_m"] = after["cross_track_max_m"]
+    return out
+
+
 def _outcome(result, scenario: Scenario, faults: tuple[int, ...], onset: float) -> dict:
     """Survival and its evidence from one finished :func:`co_sim.run.master.simulate` call."""
     n = result.steps
     arr = {key: value[:n] for key, value in result.arrays.items()}
     out = _empty_outcome()
+    if scenario.trajectory.is_mission:
+        out.update(_empty_mission())
     out["steps"] = n
     status = result.status
     if scenario.controller.fault_belief == DETECTOR_BELIEF:
@@ -73,6 +121,9 @@ def _outcome(result, scenario: Scenario, faults: tuple[int, ...], onset: float) 
         out["thrust_cmd_peak_N"] = float(np.max(np.abs(arr["thrust_cmd"])))
         out["saturated_steps"] = int(np.count_nonzero(arr["saturated"]))
         out["held_dofs"] = [AXIS_NAMES[i] for i in np.flatnonzero(arr["held_dofs"][-1])]
+    mission = scenario.trajectory.is_mission
+    if mission:
+        out.update(_mission_outcome(result, scenario, onset, bool(finite.all())))
     after = arr["t"] >= onset - 1e-9
     if finite.all() and after.any():
         eta, x_d = arr["eta_true"][after], arr["x_d"][after]
@@ -85,6 +136,8 @@ def _outcome(result, scenario: Scenario, faults: tuple[int, ...], onset: float) 
         reasons.append(status)
     elif out["position_error_max_m"] is None:
         reasons.append("the run ended before the fault")
+    elif mission:
+        reasons += _mission_reasons(out)
     else:
         if not out["position_error_max_m"] < SURVIVAL_POSITION_M:
             reasons.append(
@@ -95,6 +148,20 @@ def _outcome(result, scenario: Scenario, faults: tuple[int, ...], onset: float) 
                 f"yaw error {out['yaw_error_max_deg']:.4g} deg >= {SURVIVAL_YAW_DEG} deg"
             )
     return {**out, "survived": not reasons, "status": status, "reason": "; ".join(reasons)}
+
+
+def _mission_reasons(out: Mapping[str, Any]) -> list[str]:
+    """Why a mission run did not survive: off its track, off its heading, or short of a waypoint."""
+    reasons = []
+    cross = out["cross_track_max_m"]
+    if cross is None or not cross < SURVIVAL_CROSS_TRACK_M:
+        shown = "not measured" if cross is None else f"{cross:.4g} m"
+        reasons.append(f"cross-track error {shown} >= {SURVIVAL_CROSS_TRACK_M} m")
+    if not out["yaw_error_max_deg"] < SURVIVAL_YAW_DEG:
+        reasons.append(f"yaw error {out['yaw_error_max_deg']:.4g} deg >= {SURVIVAL_YAW_DEG} deg")
+    if not out["all_waypoints_reached"]:
+        reasons.append(f"{out['waypoints_reached']} of {out['waypoints']} waypoints reached")
+    return reasons
 
 
 def _simulate(scenario: Scenario, plant: str, fmu_path: Path | None):
@@ -124,7 +191,13 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         ``yaw_error_max_deg``), ``thrust_cmd_peak_N`` and ``saturated_steps``
         over the run, ``held_dofs`` at the last step (axis names),
         ``detected_at_s`` (per faulty thruster, detector methods only; None when
-        not detected) and ``false_alarms`` (healthy thrusters declared faulty).
+        not detected) and ``false_alarms`` (healthy thrusters declared faulty),
+        ``fault_time_s`` (the instant the faults start, s); on a mission also
+        ``cross_track_rms_m`` and ``cross_track_max_m`` after the fault,
+        ``waypoints_reached`` of ``waypoints`` and ``all_waypoints_reached``,
+        and survival is judged by the cross-track error
+        (:data:`~co_sim.campaign.plan.SURVIVAL_CROSS_TRACK_M`), the yaw error and
+        the waypoints.
         It depends on the task only: no timing, host or worker in it.
     """
     faults = tuple(int(i) for i in task["faults"])
@@ -147,6 +220,7 @@ def _task_fields(task: Mapping[str, Any]) -> dict[str, Any]:
         "n_faults": len(faults),
         "method": task["method"],
         "seed": int(task["seed"]),
+        "fault_time_s": None if task.get("fault_time_s") is None else float(task["fault_time_s"]),
         "declared_held": task.get("declared_held"),
         "declared_holdable": task.get("declared_holdable"),  # None: the method does not degrade
     }
@@ -161,6 +235,7 @@ def failed_row(task: Mapping[str, Any], status: str) -> dict[str, Any]:
     return {
         **_task_fields(task),
         **_empty_outcome(),
+        **_task_mission_fields(task),
         "survived": False,
         "status": status,
         "reason": status,
@@ -186,6 +261,7 @@ def lost_row(task: Mapping[str, Any], reason: str) -> dict[str, Any]:
     return {
         **_task_fields(task),
         **_empty_outcome(),
+        **_task_mission_fields(task),
         "survived": None,
         "status": status,
         "reason": status,

@@ -131,6 +131,41 @@ def _fmt(value: Any, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
+def _tracking_lines(analysis: dict[str, Any]) -> list[str]:
+    """The tracking error of the reference (Eq. 13 driven by the model error) and its check."""
+    dynamics = analysis.get("tracking_error_dynamics")
+    if not dynamics:
+        return []
+    text = (
+        f"  tracking error along the {dynamics['kind']} (Eq. 13 driven by the model error): "
+        f"position RMS {_fmt(1e3 * dynamics['position_error_rms_m'], 3)} mm, max "
+        f"{_fmt(1e3 * dynamics['position_error_max_m'], 3)} mm"
+    )
+    if "cross_track_rms_m" in dynamics:
+        text += f", cross-track RMS {_fmt(1e3 * dynamics['cross_track_rms_m'], 3)} mm"
+    lines = [text]
+    if not dynamics["within_authority"]:
+        lines.append(
+            "    the reference exceeds the thrusters' authority (analysis.json: "
+            "tracking_error_dynamics.authority): the real run saturates there, the prediction "
+            "assumes it does not"
+        )
+    check = analysis.get("tracking_confirmation")
+    if check and "ratio" in check:
+        ratios = ", ".join(
+            f"{key.replace('_rms_m', '')} {'-' if value is None else _fmt(value, 4)}"
+            for key, value in check["ratio"].items()
+        )
+        verdict = "confirmed" if check["confirmed"] else "NOT confirmed"
+        lines.append(
+            f"    co-sim (noise off, limits raised): predicted / co-simulated RMS {ratios} "
+            f"(within {_fmt(check['factor'])}x or 0.1 mm): {verdict}"
+        )
+    elif check:
+        lines.append(f"    co-sim: {check['status']}: NOT confirmed")
+    return lines
+
+
 def _print_summary(analysis: dict[str, Any], out_dir: Path) -> None:
     lines = [f"{analysis['scenario']}: linear analysis at h = {analysis['period_s']} s"]
     gains = analysis["gains"]
@@ -159,6 +194,7 @@ def _print_summary(analysis: dict[str, Any], out_dir: Path) -> None:
             f"{_fmt(1e3 * tracking['position_error_rms_m'], 3)} mm, max "
             f"{_fmt(1e3 * tracking['position_error_max_m'], 3)} mm"
         )
+    lines += _tracking_lines(analysis)
     motion = analysis.get("model_error_in_motion")
     if motion:
         lines.append(

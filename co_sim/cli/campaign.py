@@ -11,9 +11,11 @@ from co_sim.campaign.plan import (
     DEFAULT_FAULT_TIME_S,
     DEFAULT_METHODS,
     METHODS,
+    SURVIVAL_CROSS_TRACK_M,
     SURVIVAL_POSITION_M,
     SURVIVAL_YAW_DEG,
     campaign_fmu,
+    check_fault_times,
     fault_set_count,
     plan_campaign,
 )
@@ -38,7 +40,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         + "; ".join(f"{name}: {spec.description}" for name, spec in METHODS.items())
         + f". Survival: the run completes and, after the fault, the position error stays "
         f"under {SURVIVAL_POSITION_M * 100:g} cm and the yaw error under "
-        f"{SURVIVAL_YAW_DEG:g} deg. Rerunning on the same --out resumes an interrupted campaign."
+        f"{SURVIVAL_YAW_DEG:g} deg; on a mission (waypoints, lawnmower, file) the cross-track "
+        f"error (distance to the path) stays under {SURVIVAL_CROSS_TRACK_M:g} m instead, and every "
+        "waypoint is reached. Rerunning on the same --out resumes an interrupted campaign."
     )
     parser.add_argument(
         "--scenario",
@@ -89,12 +93,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_OUT,
         help=f"output directory (default {DEFAULT_OUT})",
     )
-    parser.add_argument(
+    onset = parser.add_mutually_exclusive_group()
+    onset.add_argument(
         "--fault-time",
         type=seconds(allow_zero=True),
         default=DEFAULT_FAULT_TIME_S,
         metavar="S",
         help=f"fault onset (default {DEFAULT_FAULT_TIME_S:g} s)",
+    )
+    onset.add_argument(
+        "--fault-times",
+        nargs="+",
+        type=_instant,
+        metavar="S",
+        help="several fault onsets (s), e.g. one on a leg and one in a turn: every fault set "
+        "is run at each, and survival is counted per instant; each in [0, duration), once",
     )
     parser.add_argument(
         "--fault-mode",
@@ -114,6 +127,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force", action="store_true", help="discard a campaign already in DIR and run afresh"
     )
+
+
+def _instant(text: str) -> float:
+    """An argparse type: a number of seconds (its range is checked against the scenario)."""
+    try:
+        return float(text)
+    except ValueError:
+        msg = f"{text!r} is not a number of seconds"
+        raise argparse.ArgumentTypeError(msg) from None
 
 
 def _progress_bar(label: str):
@@ -157,6 +179,13 @@ def _report(result: CampaignResult, out_dir: Path) -> None:
             f"  {method}: survived {total['survived']}/{total['runs']} ({counts})"
             + (f"; {total['lost']} lost" if total["lost"] else "")
         )
+        for instant, sub in total.get("by_fault_time", {}).items():
+            counts = ", ".join(
+                f"{n} fault{'s' if n != '1' else ''}: {v['survived']}/{v['runs']}"
+                + (f" + {v['lost']} lost" if v["lost"] else "")
+                for n, v in sub["by_fault_count"].items()
+            )
+            print(f"    faults at {instant} s: survived {sub['survived']}/{sub['runs']} ({counts})")
         if not (total["declared_holdable"] or total["declared_holdable_lost"]):
             continue  # a method without degradation
         failed = total["declared_holdable_failed"]
@@ -191,6 +220,9 @@ def run(args: argparse.Namespace) -> int:
         )
         raise UsageError(msg)
     fault_set_count(args.max_faults, n_thrusters=base.n_thrusters)  # before the FMU's build
+    check_fault_times(
+        [args.fault_time] if args.fault_times is None else args.fault_times, base.duration_s
+    )
     executor = campaign_executor(args.dask, args.workers)
     fmu = campaign_fmu(args.fmu, args.fmi_version, base.vehicle_description())
     plan = plan_campaign(
@@ -199,6 +231,7 @@ def run(args: argparse.Namespace) -> int:
         seeds=args.seeds,
         methods=args.methods,
         fault_time_s=args.fault_time,
+        fault_times=args.fault_times,
         fault_mode=args.fault_mode,
         plant="fmu",
         fmu_path=fmu.path,

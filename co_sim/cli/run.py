@@ -94,6 +94,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_scenario_options(parser)
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse (exit 2) before running a scenario whose reference demands more thrust "
+        "than its thrusters give, healthy or after its faults (without it: a warning)",
+    )
+    parser.add_argument(
         "--force", action="store_true", help="replace the outputs of an earlier run in DIR"
     )
     parser.add_argument(
@@ -263,6 +269,37 @@ def _resolve(args: argparse.Namespace) -> tuple[list[Scenario], Path | None]:
     return [ssp_scenario(package, args.parameter_set)], package
 
 
+def _check_authority(scenarios: list[Scenario], *, strict: bool) -> None:
+    """Warn of (or, ``strict``, refuse) every reference beyond its vehicle's authority.
+
+    Each scenario's reference is checked before any run
+    (:func:`co_sim.run.authority_check.scenario_authority`): the thrust it demands of
+    the controller's model, healthy and after each of its faults, against the limits.
+
+    Raises
+    ------
+    UsageError
+        With ``strict``, naming each scenario and where its reference exceeds them.
+    """
+    from co_sim.run.authority_check import authority_messages, scenario_authority
+
+    refused = []
+    for scenario in scenarios:
+        lines = authority_messages(scenario_authority(scenario))
+        for line in lines:
+            level = "error" if strict else "warning"
+            print(f"ftc-cosim run: {level}: {scenario.name}: {line}", file=sys.stderr)
+        if lines:
+            refused.append(scenario.name)
+    if strict and refused:
+        msg = (
+            f"--strict: the reference of {', '.join(refused)} exceeds the thrusters' "
+            "authority (above); lower the speed or the acceleration limits, or run without "
+            "--strict"
+        )
+        raise UsageError(msg)
+
+
 def _run_scenarios(args: argparse.Namespace, live: LiveView | None) -> int:
     scenarios, package = _resolve(args)
     if args.master is None:
@@ -274,6 +311,7 @@ def _run_scenarios(args: argparse.Namespace, live: LiveView | None) -> int:
     if len(set(names)) != len(names):
         msg = f"scenario names must differ to share an output directory: {names}"
         raise UsageError(msg)
+    _check_authority(scenarios, strict=getattr(args, "strict", False))
     results = {}
     code = 0
     if len(scenarios) > 1:  # one directory for them all, chosen once

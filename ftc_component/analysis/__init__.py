@@ -14,8 +14,8 @@ One module per topic, as python-control splits ``statesp``, ``margins`` and
   control block;
 - :mod:`.model_error`: the loop with the controller's ``M_A``, ``C_A``, ``D`` scaled
   by k, and the critical k;
-- :mod:`.tracking`: the quasi-static tracking error a model error leaves along a
-  trajectory;
+- :mod:`.tracking`: the tracking error a model error leaves along a trajectory:
+  quasi-static, and Eq. 13 driven by it along any sampled reference;
 - :mod:`.boundary`: the bisection every stability bound ends with;
 - :mod:`.report`: all of it for one gain set as a JSON-ready dict.
 
@@ -33,10 +33,14 @@ from .error_dynamics import (
     step_response_info,
 )
 from .linearization import (
+    DEADBAND_DISTANCE_N,
     DEFAULT_LINEARIZATION_STEP,
     DEFAULT_OPERATING_POINT,
     checked_operating_point,
     checked_velocity,
+    curve_input_gain,
+    deadband_note,
+    deadband_thrusters,
     linearization_step_rule,
     linearize,
     linearize_python_plant,
@@ -70,7 +74,7 @@ from .plant import (
 )
 from .report import analyze
 from .sampled import max_stable_period, sampled_closed_loop, sampled_spectral_radius
-from .tracking import steady_tracking_error, trajectory_tracking_error
+from .tracking import error_dynamics_along, steady_tracking_error, trajectory_tracking_error
 
 __all__ = [
     "bisect_stability_boundary",
@@ -95,6 +99,10 @@ __all__ = [
     "linearize_python_plant",
     "linearize_task_space_law",
     "task_space_acceleration_gain",
+    "DEADBAND_DISTANCE_N",
+    "curve_input_gain",
+    "deadband_thrusters",
+    "deadband_note",
     "model_error_closed_loop",
     "model_error_eigenvalues",
     "model_error_axis_coefficients",
@@ -116,5 +124,6 @@ __all__ = [
     "plant_state0",
     "steady_tracking_error",
     "trajectory_tracking_error",
+    "error_dynamics_along",
     "analyze",
 ]

@@ -510,8 +510,9 @@ REFUSED = {
     "--pace 0": r"--pace 0\.0: an SSP package .* serves no live view",
     "--live": r"--live serves the native master's run; an SSP package runs in libcosim",
 }
-HONOURED = {"help", "scenarios", "out", "master", "parameter_set", "no_figures", "force"}
-"""The options of ``run`` a package run honours; every other one is in :data:`REFUSED`."""
+HONOURED = {"help", "scenarios", "out", "master", "parameter_set", "no_figures", "force", "strict"}
+"""The options of ``run`` a package run honours; every other one is in :data:`REFUSED`.
+(``--strict``: the authority check runs on the parameter set's scenario as on any.)"""
 
 
 def test_every_run_option_is_honoured_or_refused_for_a_package():
