@@ -28,6 +28,7 @@ from ftc_component.allocation import ALLOCATOR_NAMES
 from ftc_component.axes import AXIS_NAMES, N_DOF
 
 __all__ = [
+    "check_ideal_thrusters",
     "CONTROLLER_MODEL_NAME",
     "DEFAULTS_RESOURCE",
     "VEHICLE_NAME_PARAMETER",
@@ -200,6 +201,26 @@ def _layout_of(scenario: Scenario) -> tuple[tuple[str, str, tuple], ...]:
     return _parameter_layout(scenario.n_thrusters)
 
 
+def check_ideal_thrusters(vehicle) -> None:
+    """Refuse a vehicle on measured thruster curves (SPEC sec. 10): the controller FMU's
+    outputs are thrusts in N, which a curve vehicle's plant FMU does not take.
+
+    Raises
+    ------
+    OspError
+        Naming the thrusters with a curve.
+    """
+    curved = [k for k, t in enumerate(vehicle.thrusters, start=1) if t.curve is not None]
+    if curved:
+        msg = (
+            f"vehicle {vehicle.name!r} has measured thruster curves (thrusters {curved}): the "
+            "controller FMU (libcosim, Ecos, SSP packages, export-controller, export-system) "
+            "sends thrusts in N and no ESC commands; run it with the native master "
+            "(ftc-cosim run, --master native)"
+        )
+        raise OspError(msg)
+
+
 def controller_parameters(scenario: Scenario, command_delay_steps: int = 1) -> dict[str, Any]:
     """The controller FMU's parameter values that reproduce ``scenario``'s control block.
 
@@ -218,8 +239,10 @@ def controller_parameters(scenario: Scenario, command_delay_steps: int = 1) -> d
     dict
         Parameter name to value (float, int, bool or str).
     """
+    vehicle = scenario.vehicle_description()
+    check_ideal_thrusters(vehicle)
     data = scenario.to_dict()
-    data["model"] = vehicle_parameter_values(scenario.vehicle_description())
+    data["model"] = vehicle_parameter_values(vehicle)
     values: dict[str, Any] = {}
     for name, kind, path in _layout_of(scenario):
         node: Any = data
@@ -647,4 +670,3 @@ def read_fmu_defaults(fmu: Path) -> dict[str, Any]:
     """The ``odin_ftc_defaults.json`` of an exported controller FMU."""
     with contextlib.closing(zipfile.ZipFile(fmu)) as z:
         return json.loads(z.read(f"resources/{DEFAULTS_RESOURCE}").decode("utf-8"))
-

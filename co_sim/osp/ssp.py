@@ -29,7 +29,7 @@ from co_sim.osp.system import (
     PLANT_FILE,
     PLANT_FMI_VERSION,
     PLANT_NAME,
-    check_no_current,
+    check_exportable,
     check_plant_fmu,
     fault_events,
     fault_scenario,
@@ -710,7 +710,7 @@ def export_ssp(
     names = _check_names(scenarios)
     _check_one_vehicle(scenarios)
     for scenario in scenarios:
-        check_no_current(scenario)
+        check_exportable(scenario)
     if plant_fmu is None:
         from co_sim.fmu.build import scenario_fmu
 

@@ -16,6 +16,7 @@ from co_sim.fmu.vehicle_parameters import vehicle_parameter_values
 from co_sim.osp.controller_fmu import (
     CONTROLLER_MODEL_NAME,
     block_scenario,
+    check_ideal_thrusters,
     controller_parameters,
     export_controller_fmu,
     read_fmu_defaults,
@@ -32,6 +33,7 @@ __all__ = [
     "COMMAND_DELAY_STEPS",
     "PLANT_FMI_VERSION",
     "check_no_current",
+    "check_exportable",
     "PLANT_NAME",
     "CONTROLLER_NAME",
     "SYSTEM_FILE",
@@ -284,6 +286,20 @@ def check_no_current(scenario: Scenario) -> None:
         raise OspError(msg)
 
 
+def check_exportable(scenario: Scenario) -> None:
+    """Refuse what OSP systems and SSP packages cannot carry: an ocean current
+    (:func:`check_no_current`) and a vehicle on measured thruster curves
+    (:func:`~co_sim.osp.controller_fmu.check_ideal_thrusters`). Call it before anything
+    is built or written.
+
+    Raises
+    ------
+    OspError
+    """
+    check_no_current(scenario)
+    check_ideal_thrusters(scenario.vehicle_description())
+
+
 def export_system(
     scenario: Scenario,
     out_dir: Path,
@@ -327,7 +343,7 @@ def export_system(
         When ``out_dir`` is not a directory, or the plant FMU's thruster count is
         not the vehicle's.
     """
-    check_no_current(scenario)
+    check_exportable(scenario)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         msg = f"system directory {str(out_dir)!r} exists and is not a directory"
@@ -353,9 +369,7 @@ def export_system(
     faults_file.write_text(json_text(faults, indent=2) + "\n", encoding="utf-8")
     scenario_file = out_dir / SCENARIO_FILE
     scenario_file.write_text(json_text(scenario.to_dict(), indent=2) + "\n", encoding="utf-8")
-    return OspSystem(
-        out_dir, system_file, faults_file, scenario_file, out_dir / PLANT_FILE, target
-    )
+    return OspSystem(out_dir, system_file, faults_file, scenario_file, out_dir / PLANT_FILE, target)
 
 
 @dataclass

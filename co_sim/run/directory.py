@@ -149,6 +149,10 @@ def run_to_directory(
     from co_sim.run.context import check_record_budget
 
     check_record_budget(scenario)  # before an FMU is built or a file written
+    if master == LIBCOSIM_MASTER and package is None:
+        from co_sim.osp.system import check_exportable
+
+        check_exportable(scenario)
     with output_lock(out_dir, "run"):
         prepare_output_dir(out_dir, _EARLIER_FILES, force, "run")
         return _run_into(
