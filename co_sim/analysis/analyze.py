@@ -328,6 +328,11 @@ def analyze_scenario(
         confirmations = [confirm(b, loop, simulate_run) for b in bounds.to_confirm]
         tracking_confirmation = confirm_tracking(scenario, simulate_run)
 
+    vehicle = scenario.vehicle_description()
+    notes = list(bounds.notes)
+    deadband_note = la.deadband_note(vehicle, thrust0)
+    if deadband_note is not None:
+        notes.append(deadband_note)
     analysis = {
         "scenario": scenario.name,
         "package_version": __version__,
@@ -340,7 +345,12 @@ def analyze_scenario(
         "bounds": bounds.entries,
         "confirmation_method": {**METHOD, "plant": plant, "fmi_version": version},
         "confirmations": confirmations,
-        "notes": bounds.notes,
+        "notes": notes,
+        # thrusters on curves whose hover thrust is near the deadband (SPEC sec. 10)
+        "deadband": {
+            "distance_N": la.DEADBAND_DISTANCE_N,
+            "thrusters": [k + 1 for k in la.deadband_thrusters(vehicle, thrust0)],
+        },
         "sweeps": _sweeps(kp, kv, ki, eta0, loop, bounds),
         "tracking_prediction": tracking_prediction(scenario),
         "model_error_in_motion": motion_model_error(scenario),

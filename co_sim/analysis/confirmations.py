@@ -335,11 +335,15 @@ def _raised_thrust_limits(scenario: Scenario, data: dict[str, Any]) -> dict[str,
 
     The vehicle's table gets ``max_forward`` and ``max_reverse`` on each thruster
     (its deadband and lag stay: they are part of the plant the linearisation describes).
+    A thruster on a measured curve keeps it and the curve's range (its limits are the
+    curve's ends; a curve is the thruster, not a setting): its confirmations run within
+    the thrust it really has, which the report says.
     """
     vehicle = dict(data["vehicle"])
     limit = CONFIRMATION_THRUST_MAX_N
     vehicle["thrusters"] = [
-        {**t, "max_forward": limit, "max_reverse": limit} for t in vehicle["thrusters"]
+        t if t.get("curve") is not None else {**t, "max_forward": limit, "max_reverse": limit}
+        for t in vehicle["thrusters"]
     ]
     return {"vehicle": vehicle}
 

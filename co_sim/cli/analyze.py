@@ -201,6 +201,13 @@ def _print_summary(analysis: dict[str, Any], out_dir: Path) -> None:
             f"  critical k moving at {_fmt(motion['speed_m_s'], 3)} m/s: "
             f"{_fmt(motion['critical_model_factor_coupled'])} (coupled)"
         )
+    near = analysis.get("deadband", {}).get("thrusters")
+    if near:
+        lines.append(
+            f"  warning: thruster(s) {', '.join(map(str, near))} hover within "
+            f"{_fmt(analysis['deadband']['distance_N'])} N of their curve's deadband: the "
+            "linear bounds do not apply to them (report.md, Note)"
+        )
     lines.append(f"  results in {out_dir}")
     print("\n".join(lines))
 

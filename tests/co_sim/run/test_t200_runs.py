@@ -131,3 +131,26 @@ def test_a_closed_loop_rerun_of_a_curve_log_is_identical(runs, tmp_path):
     _, _, path = runs["case2"]
     out = tmp_path / "rerun"
     assert main(["replay", str(path), "--verify", "--closed-loop", "-o", str(out)]) == 0
+
+
+def test_a_1000_s_nominal_run_on_curves_raises_no_alarm(fmu_env):
+    """The detector on the T200's measured currents (tens of mA near neutral), 1000 s of
+    the Case 1 circle with SPEC sec. 5's current noise: no thruster is ever declared."""
+    from co_sim.fmu.build import scenario_fmu
+    from co_sim.run.master import simulate
+
+    base = builtin_scenario("bluerov2_t200_case1")
+    controller = base.controller.model_dump(mode="json")
+    controller["fault_belief"] = "detector"
+    scenario = base.with_overrides(controller=controller, duration_s=1000.0)
+    assert scenario.noise.current_std_A > 0.0
+    assert scenario.faults == []
+    result = simulate(scenario, fmu_path=scenario_fmu(scenario, 2))
+    assert result.status == "completed"
+    assert result.steps == 100_000
+    assert result.summary["fault_detected_at_s"] == [None] * 8
+    assert np.all(result.arrays["psi"] == 1.0)
+    # the thrusters worked, and often outside the deadband (their current told something)
+    command = result.arrays["command"]
+    outside = (command < DEADBAND[0]) | (command > DEADBAND[1])
+    assert outside.mean() > 0.5
