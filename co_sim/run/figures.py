@@ -131,11 +131,14 @@ def plot_task_errors(name: str, arr: Mapping[str, np.ndarray], path: Path) -> Pa
 
 @dataclass(frozen=True)
 class ThrusterPanels:
-    """What Fig. 6 says of each thruster: its kind (by direction) and its limits (N)."""
+    """What Fig. 6 says of each thruster: its kind (by direction), its limits (N), and
+    whether the vehicle's thrusters run on measured curves (their commands are then drawn
+    on a second axis, in the curve's unit)."""
 
     kinds: tuple[str, ...]
     max_forward: tuple[float, ...]
     max_reverse: tuple[float, ...]
+    on_curves: bool = False
 
     @classmethod
     def of_vehicle(cls, vehicle, bounds: tuple[np.ndarray, np.ndarray]) -> ThrusterPanels:
@@ -173,7 +176,8 @@ class ThrusterPanels:
             kinds.append(
                 "vertical" if dz >= vertical else "horizontal" if dz <= horizontal else "oblique"
             )
-        return cls(tuple(kinds), tuple(map(float, upper)), tuple(map(float, -lower)))
+        on_curves = all(t.curve is not None for t in vehicle.thrusters)
+        return cls(tuple(kinds), tuple(map(float, upper)), tuple(map(float, -lower)), on_curves)
 
 
 def thruster_axes(plt, n: int):
@@ -231,11 +235,14 @@ def plot_thruster_forces(
     """Fig. 6: the delivered thruster forces, one panel each, fault instants marked.
 
     ``n`` thrusters fill two columns top to bottom (ODIN: 1-4 left, 5-8 right);
-    ``thrusters`` labels each panel and draws its limits.
+    ``thrusters`` labels each panel and draws its limits. On a curve vehicle each panel
+    also draws the command the plant got (``arr["command"]``, PWM us for the T200) on a
+    second axis: the thrust in N and the command in its unit side by side.
     """
     plt = pyplot()
     t = arr["t"]
     fig, axes = thruster_axes(plt, arr["thrust"].shape[1])
+    twins = []
     for i, ax in enumerate(axes):
         ax.plot(t, arr["thrust"][:, i], "C0", lw=0.8, label="delivered")
         ax.plot(t, arr["thrust_cmd"][:, i], "C1", lw=0.6, alpha=0.7, label="commanded")
@@ -246,9 +253,15 @@ def plot_thruster_forces(
         if thrusters is not None:
             for limit in (-thrusters.max_reverse[i], thrusters.max_forward[i]):
                 ax.axhline(limit, color="0.5", ls="--", lw=0.6)
+            if thrusters.on_curves and "command" in arr:
+                twin = ax.twinx()
+                twin.plot(t, arr["command"][:, i], "C2", lw=0.5, alpha=0.8, label="command")
+                twin.set_ylabel(f"u{i + 1}", color="C2")
+                twin.tick_params(axis="y", labelcolor="C2", labelsize=7)
+                twins.append(twin)
         ax.grid(True, alpha=0.3)
     handles, labels = [], []
-    for ax in axes:
+    for ax in [*axes, *twins]:
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             if label not in labels:
                 handles.append(handle)

@@ -329,10 +329,16 @@ def test_the_foxglove_layout_has_a_series_per_thruster(tmp_path, source, series)
     out = tmp_path / "layout.json"
     assert main(["log", "layout", "-o", str(out), *source]) == 0
     panels = json.loads(out.read_text())["configById"]
-    for panel in ("Plot!thrust", "Plot!current", "Plot!psi"):
+    for panel in ("Plot!thrust", "Plot!command", "Plot!current", "Plot!psi"):
         paths = [p["value"] for p in panels[panel]["paths"]]
         assert len(paths) == series and paths[-1].endswith(f"[{series - 1}]")
     assert panels["Plot!thrust"]["paths"][-1]["label"] == f"F{series}"
+    # each thruster's command (the plant's input: PWM us on a curve) beside its thrust
+    assert panels["Plot!command"]["paths"][-1] == {
+        **panels["Plot!thrust"]["paths"][-1],
+        "value": f"/odin/step.command[{series - 1}]",
+        "label": f"u{series}",
+    }
     shipped = json.loads(FOXGLOVE_LAYOUT.read_text())["configById"]
     if series == 8:  # ODIN's count: the shipped file's panels as they are, the plan added
         assert {k: v for k, v in panels.items() if k in shipped} == shipped

@@ -42,6 +42,42 @@ def test_panels_draw_the_plants_limits(scenario, kinds, forward, reverse):
     assert_allclose(panels.max_reverse, reverse, rtol=0, atol=0)
 
 
+@pytest.mark.parametrize(
+    ("name", "on_curves", "forward", "reverse"),
+    [("bluerov2_t200_case2", True, 51.48, 39.91), ("bluerov2_case2", False, 30.4, 30.4)],
+)
+def test_fig6_draws_a_curve_vehicles_commands_beside_its_thrust(
+    tmp_path, monkeypatch, name, on_curves, forward, reverse
+):
+    """On curves each panel gets a second axis with the command (PWM us); the limits drawn
+    are the curve's asymmetric ends."""
+    from co_sim.run import figures
+
+    scenario = builtin_scenario(name)
+    panels = ThrusterPanels.of_vehicle(
+        scenario.vehicle_description(), scenario.plant_thrust_bounds()
+    )
+    assert panels.on_curves is on_curves
+    assert_allclose(panels.max_forward, [forward] * 8, rtol=0, atol=0)
+    assert_allclose(panels.max_reverse, [reverse] * 8, rtol=0, atol=0)
+    t = np.linspace(0.0, 1.0, 11)
+    thrust = np.outer(np.sin(t), np.arange(1.0, 9.0))
+    command = 1500.0 + 10.0 * thrust
+    arr = {"t": t, "thrust": thrust, "thrust_cmd": thrust, "command": command}
+    drawn = []
+    real_close = figures.pyplot().close
+
+    def keep(fig):  # look at the figure before it is closed
+        drawn.append([[line.get_label() for line in a.get_lines()] for a in fig.axes])
+        real_close(fig)
+
+    monkeypatch.setattr(figures.pyplot(), "close", keep)
+    assert figures.plot_thruster_forces(name, arr, tmp_path / "f6.png", None, panels).is_file()
+    (axes,) = drawn
+    with_command = [labels for labels in axes if "command" in labels]
+    assert len(with_command) == (8 if on_curves else 0)
+
+
 def test_panels_refuse_bounds_of_another_thruster_count():
     vehicle = builtin_scenario("case1").vehicle_description()
     limit = np.full(6, 40.0)
