@@ -59,10 +59,20 @@ double odin_slew(int i) {
     return SLEW[i];
 }
 
+
 /* Thruster i's curve thrust (N) at command, not scaled. */
 static double curve_thrust_of(int i, double command) {
     const int k = CURVE_FIRST[i];
     return curve_thrust(CURVE_COMMAND + k, CURVE_THRUST + k, CURVE_ROWS[i], command);
+}
+
+double odin_curve_target(double thrust_scale, int i, double command) {
+    return thrust_scale * curve_thrust_of(i, command);
+}
+
+double odin_curve_current(int i, double command) {
+    const int k = CURVE_FIRST[i];
+    return curve_current(CURVE_COMMAND + k, CURVE_CURRENT + k, CURVE_ROWS[i], command);
 }
 #endif
 
@@ -377,7 +387,7 @@ int odin_state_count(const OdinDerived *d) {
 double odin_target_of(const OdinParams *p, const OdinInputs *in, int i) {
 #ifdef ODIN_HAS_CURVES
     (void)p;
-    return in->thrust_scale * curve_thrust_of(i, in->thrust_cmd[i]);
+    return in->target[i]; /* odin_curve_target of the held command */
 #else
     return odin_saturate(p, i, in->thrust_cmd[i]);
 #endif
@@ -399,14 +409,11 @@ double odin_thruster_force(double effort, int fault, double efficiency) {
  * jammed: I_stall outside the deadband, the table's current inside it. */
 double odin_thruster_current(const OdinParams *p, const OdinInputs *in, int i, double effort) {
     (void)effort;
-    const int k = CURVE_FIRST[i];
-    const double command = in->thrust_cmd[i];
-    const double table = curve_current(CURVE_COMMAND + k, CURVE_CURRENT + k, CURVE_ROWS[i],
-                                       command);
+    const double table = in->table_current[i]; /* odin_curve_current of the held command */
     const int fault = in->fault[i];
     if (fault == ODIN_FAULT_LOST_PROPELLER) return LOST_CURRENT_FRACTION[i] * table;
     if (fault == ODIN_FAULT_JAMMED)
-        return (curve_thrust_of(i, command) != 0.0) ? p->I_stall[i] : table;
+        return (curve_thrust_of(i, in->thrust_cmd[i]) != 0.0) ? p->I_stall[i] : table;
     return table;
 }
 #else

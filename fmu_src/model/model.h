@@ -63,7 +63,10 @@ typedef struct {
     const double *efficiency;   /* [n] in [0, 1] */
     const double *current_ned;  /* [3] ocean current velocity v_c, NED frame (m/s) */
 #ifdef ODIN_HAS_CURVES
-    double thrust_scale;        /* the plant's factor (> 0) on every curve's thrust */
+    const double *target;       /* [n] thrust_scale * curve_i(command_i) (N): what each
+                                   held command settles to, worked out when it is set
+                                   (odin_curve_target), not at every evaluation */
+    const double *table_current; /* [n] curve_i's current at command_i (A), likewise */
 #endif
 } OdinInputs;
 
@@ -103,6 +106,10 @@ double odin_thruster_current(const OdinParams *p, const OdinInputs *in, int i, d
 #ifdef ODIN_HAS_CURVES
 /* Thruster i's slew limit (N/s; 0: none), a constant of the vehicle (config.h). */
 double odin_slew(int i);
+/* thrust_scale * curve_i(command) (N): the thrust thruster i's held command settles to. */
+double odin_curve_target(double thrust_scale, int i, double command);
+/* curve_i's current at command (A), before the fault modes of odin_thruster_current. */
+double odin_curve_current(int i, double command);
 #endif
 
 /* dx/dt of the full state; a lag derivative is 0 when its tau[i] == 0.

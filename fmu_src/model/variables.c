@@ -146,6 +146,15 @@ static void reset_state_from_start(ModelData *md) {
     for (int i = 0; i < ODIN_N_THRUSTERS; i++) md->x[2 * ODIN_N_DOF + i] = 0.0;
 }
 
+#ifdef ODIN_HAS_CURVES
+/* The thrust command[i] settles to and the table's current at it, kept beside it
+ * (OdinInputs.target, OdinInputs.table_current). */
+static void refresh_target(ModelData *md, int i) {
+    md->target[i] = odin_curve_target(md->thrust_scale, i, md->thrust_cmd[i]);
+    md->table_current[i] = odin_curve_current(i, md->thrust_cmd[i]);
+}
+#endif
+
 void model_set_start_values(ModelData *md) {
     memset(md, 0, sizeof(*md));
     odin_default_params(&md->p);
@@ -166,6 +175,7 @@ void model_set_start_values(ModelData *md) {
     for (int k = 0; k < ODIN_N_CURRENT_AXES; k++) md->current_ned[k] = DEFAULT_CURRENT_NED;
 #ifdef ODIN_HAS_CURVES
     md->thrust_scale = DEFAULT_THRUST_SCALE;
+    for (int i = 0; i < ODIN_N_THRUSTERS; i++) refresh_target(md, i);
 #endif
     reset_state_from_start(md);
 }
@@ -220,7 +230,8 @@ static OdinInputs inputs_of(const ModelData *md) {
     in.efficiency = md->efficiency;
     in.current_ned = md->current_ned;
 #ifdef ODIN_HAS_CURVES
-    in.thrust_scale = md->thrust_scale;
+    in.target = md->target;
+    in.table_current = md->table_current;
 #endif
     return in;
 }
@@ -326,6 +337,9 @@ int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n
     }
     if (in_block(vr, VR_THRUST_CMD, ODIN_N_THRUSTERS)) {
         md->thrust_cmd[vr - VR_THRUST_CMD] = value;
+#ifdef ODIN_HAS_CURVES
+        refresh_target(md, (int)(vr - VR_THRUST_CMD));
+#endif
     } else if (in_block(vr, VR_EFFICIENCY, ODIN_N_THRUSTERS)) {
         if (value < 0.0 || value > 1.0) {
             model_var_name(vr, name, sizeof(name));
@@ -363,6 +377,7 @@ int model_set_real(ModelData *md, unsigned vr, double value, char *msg, size_t n
             return MODEL_ERROR;
         }
         md->thrust_scale = value;
+        for (int i = 0; i < ODIN_N_THRUSTERS; i++) refresh_target(md, i);
 #endif
     } else {
         model_var_name(vr, name, sizeof(name));

@@ -42,6 +42,9 @@ typedef struct {
     double x[MODEL_NX];                 /* eta, nu, thrust_lag */
 #ifdef ODIN_HAS_CURVES
     double thrust_scale;                /* parameter: factor (> 0) on every curve's thrust */
+    double target[ODIN_N_THRUSTERS];    /* odin_curve_target of each command, kept by the
+                                           setters of command[i] and thrust_scale */
+    double table_current[ODIN_N_THRUSTERS]; /* odin_curve_current of each command */
 #endif
 } ModelData;
 
