@@ -27,6 +27,7 @@ __all__ = [
     "bench_cosim_step",
     "bench_step_ratio",
     "bench_vehicle_loop_ratio",
+    "CURVE_LOOP_PAIR",
     "bench_replay",
     "run_benchmarks",
 ]
@@ -186,16 +187,22 @@ def bench_step_ratio(fmu_path: Path, repeat: int = 7) -> dict[str, float]:
     return spread(ratios)
 
 
+CURVE_LOOP_PAIR = ("bluerov2_t200_case2", "bluerov2_case2")
+"""The BlueROV2 Heavy on measured T200 curves against the same vehicle's ideal thrusters."""
+
+
 def bench_vehicle_loop_ratio(
-    names: tuple[str, str] = ("bluerov2_case2", "case2"), repeat: int = 7
+    names: tuple[str, str] = ("bluerov2_case2", "case2"), repeat: int = 7, logged: bool = False
 ) -> dict[str, dict[str, float]]:
     """The loop time of one built-in scenario over another's, measured in alternation.
 
-    Each repeat runs ``names[0]`` then ``names[1]`` (3000 steps each, no log), each
-    on its own vehicle's plant FMU (FMI 2), and takes the ratio of their
-    ``wall_time_s`` (the loop, as ``summary.json`` times it); the medians and
-    quartiles of the two loops (s) and of the ratios are reported. By default the
-    BlueROV2 Heavy's Case 2 over ODIN's (issue 22's criterion: within 1.15).
+    Each repeat runs ``names[0]`` then ``names[1]`` (3000 steps each; with ``logged``
+    each writes its MCAP log, as SPEC sec. 7's loop does), each on its own vehicle's
+    plant FMU (FMI 2), and takes the ratio of their ``wall_time_s`` (the loop, as
+    ``summary.json`` times it); the medians and quartiles of the two loops (s) and of
+    the ratios are reported. By default the BlueROV2 Heavy's Case 2 over ODIN's (issue
+    22's criterion: within 1.15); ``("bluerov2_t200_case2", "bluerov2_case2")`` is what
+    measured thruster curves cost (issue 23's criterion: within 1.10).
     """
     from co_sim.fmu.build import scenario_fmu
     from co_sim.run.master import simulate
@@ -203,9 +210,11 @@ def bench_vehicle_loop_ratio(
     scenarios = [builtin_scenario(name) for name in names]
     fmus = [scenario_fmu(scenario, 2) for scenario in scenarios]
     loops: list[list[float]] = [[], []]
-    for _ in range(repeat):
-        for i, (scenario, fmu) in enumerate(zip(scenarios, fmus, strict=True)):
-            loops[i].append(simulate(scenario, fmu_path=fmu).wall_time_s)
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(repeat):
+            for i, (scenario, fmu) in enumerate(zip(scenarios, fmus, strict=True)):
+                log = Path(tmp) / f"{r}-{i}.mcap" if logged else None
+                loops[i].append(simulate(scenario, fmu_path=fmu, log_path=log).wall_time_s)
     ratios = np.array(loops[0]) / np.array(loops[1])
     return {
         f"{names[0]}_loop_s": spread(loops[0]),
@@ -251,6 +260,7 @@ def run_benchmarks(quick: bool = False) -> dict:
     controller = bench_controller_step(("pinv_fast",), number=2000, repeat=repeat)["pinv_fast"]
     by_vehicle = bench_vehicle_controller_step(number=2000, repeat=repeat)
     loop_ratio = bench_vehicle_loop_ratio(repeat=3 if quick else 7)
+    curve_ratio = bench_vehicle_loop_ratio(CURVE_LOOP_PAIR, repeat=3 if quick else 9, logged=True)
     whole = bench_cosim_step(fmu, repeat=3 if quick else 7)
     whole_1ms = bench_cosim_step(fmu, period=0.001, repeat=1 if quick else 3)
     ratio = bench_step_ratio(fmu, repeat=3 if quick else 9)
@@ -262,6 +272,7 @@ def run_benchmarks(quick: bool = False) -> dict:
         "controller_step_us": controller,
         "controller_step_by_vehicle_us": by_vehicle,
         "loop_bluerov2_case2_over_case2": loop_ratio,
+        "loop_bluerov2_t200_case2_over_bluerov2_case2_logged": curve_ratio,
         "allocators_us": bench_allocators(number=200 if quick else 500, repeat=repeat),
         "sensors_us": bench_sensors(repeat=repeat),
         "logging_per_step_us": bench_logging(repeat=repeat),

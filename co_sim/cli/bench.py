@@ -55,6 +55,11 @@ def run(args: argparse.Namespace) -> int:
         f"loop of bluerov2_case2 / loop of case2, measured in alternation: {lr['median']:.2f} "
         f"(IQR {lr['q25']:.2f}-{lr['q75']:.2f}, {lr['n']} pairs)"
     )
+    cr = result["loop_bluerov2_t200_case2_over_bluerov2_case2_logged"]["ratio"]
+    print(
+        f"loop of bluerov2_t200_case2 / loop of bluerov2_case2, logged, in alternation: "
+        f"{cr['median']:.2f} (IQR {cr['q25']:.2f}-{cr['q75']:.2f}, {cr['n']} pairs)"
+    )
     print(
         f"real-time factor with logging: {result['real_time_factor_10ms']:.0f} at 10 ms, "
         f"{result['real_time_factor_1ms']:.0f} at 1 ms"

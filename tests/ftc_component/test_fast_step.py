@@ -152,3 +152,12 @@ def test_the_benchmark_alternates_the_two_case2_loops(fmu_cache):
     assert set(result) == {"bluerov2_case2_loop_s", "case2_loop_s", "ratio"}
     assert result["ratio"]["n"] == 2
     assert result["bluerov2_case2_loop_s"]["median"] > 0 < result["case2_loop_s"]["median"]
+
+
+@pytest.mark.slow
+def test_the_benchmark_alternates_the_curve_and_ideal_loops_with_their_logs(fmu_cache):
+    from co_sim.bench.step import CURVE_LOOP_PAIR, bench_vehicle_loop_ratio
+
+    result = bench_vehicle_loop_ratio(CURVE_LOOP_PAIR, repeat=2, logged=True)
+    assert set(result) == {"bluerov2_t200_case2_loop_s", "bluerov2_case2_loop_s", "ratio"}
+    assert result["ratio"]["n"] == 2 and result["ratio"]["median"] > 0

@@ -155,6 +155,8 @@ def test_bench_json_reports_every_figure(fmu_env, capsys):
     assert result["machine"] == timing.machine_info()
     assert set(result["controller_step_by_vehicle_us"]) == {"odin", "bluerov2_heavy"}
     assert result["loop_bluerov2_case2_over_case2"]["ratio"]["median"] > 0
+    curve = result["loop_bluerov2_t200_case2_over_bluerov2_case2_logged"]
+    assert curve["ratio"]["median"] > 0 and curve["ratio"]["n"] == 3
 
 
 def test_bench_report_names_the_machine(capsys, monkeypatch):
@@ -172,6 +174,8 @@ def test_bench_report_names_the_machine(capsys, monkeypatch):
     assert f"{paired}(IQR 11.5-12.5, 3 pairs)" in lines
     loops = "loop of bluerov2_case2 / loop of case2, measured in alternation: 1.05 "
     assert f"{loops}(IQR 1.02-1.08, 3 pairs)" in lines
+    curves = "loop of bluerov2_t200_case2 / loop of bluerov2_case2, logged, in alternation: "
+    assert f"{curves}1.07 (IQR 1.06-1.08, 3 pairs)" in lines
 
 
 def _canned_figures() -> dict:
@@ -186,6 +190,9 @@ def _canned_figures() -> dict:
         "controller_step_us": stats,
         "controller_step_by_vehicle_us": {"odin_params": stats, "bluerov2_heavy": stats},
         "loop_bluerov2_case2_over_case2": {"ratio": timing.spread([1.0, 1.05, 1.1])},
+        "loop_bluerov2_t200_case2_over_bluerov2_case2_logged": {
+            "ratio": timing.spread([1.06, 1.07, 1.08])
+        },
         "allocators_us": {"pinv": stats},
         "sensors_us": stats,
         "logging_per_step_us": stats,
