@@ -17,6 +17,7 @@ __all__ = [
     "delivered_thrust",
     "motor_current",
     "linear_thrusts",
+    "curve_output_commands",
 ]
 
 
@@ -102,9 +103,7 @@ def effort_derivative(effort: np.ndarray, thrust_cmd: np.ndarray, vehicle: Vehic
     )
 
 
-def delivered_thrust(
-    effort: np.ndarray, fault: np.ndarray, efficiency: np.ndarray
-) -> np.ndarray:
+def delivered_thrust(effort: np.ndarray, fault: np.ndarray, efficiency: np.ndarray) -> np.ndarray:
     """Force (N) each thruster delivers: ``efficiency * effort`` when healthy, else 0."""
     healthy = np.asarray(fault) == FAULT_HEALTHY
     return np.where(healthy, np.asarray(efficiency) * np.asarray(effort), 0.0)
@@ -158,3 +157,39 @@ def linear_thrusts(outputs, max_forward, max_reverse, sign: float = -1.0) -> np.
     reverse = np.broadcast_to(np.asarray(max_reverse, dtype=float), (u.shape[1],))
     v = sign * u
     return v * np.where(v >= 0.0, forward, reverse)
+
+
+def curve_output_commands(outputs, curves, sign: float = -1.0) -> np.ndarray:
+    """ESC commands (each curve's unit) from normalised outputs, for thrusters on curves.
+
+    ``s u`` (the output along ``+d_i``) in [-1, 1] maps linearly onto the curve's
+    command range on each side of its neutral: ``neutral + s u (c_max - neutral)`` for
+    ``s u >= 0``, ``neutral + s u (neutral - c_min)`` below (ArduSub's PWM on the T200,
+    ``1500 + 400 s u`` us); beyond full command the curve clips. The thrust is then the
+    curve's, :meth:`~ftc_component.vehicle.thruster_curve.ThrusterCurve.thrust`.
+
+    Parameters
+    ----------
+    outputs : array_like, shape (N, n)
+        Normalised outputs ``u``, finite.
+    curves : sequence of ThrusterCurve
+        Each thruster's curve (n of them).
+    sign : float, optional
+        ``s``, as in :func:`linear_thrusts`.
+
+    Returns
+    -------
+    ndarray, shape (N, n)
+    """
+    u = np.asarray(outputs, dtype=float)
+    if u.ndim != 2 or u.shape[1] != len(curves) or not np.all(np.isfinite(u)):
+        msg = f"outputs must be a finite N x {len(curves)} array, got shape {u.shape}"
+        raise ConfigurationError(msg)
+    if sign not in (1.0, -1.0):
+        msg = f"sign must be +1 or -1, got {sign!r}"
+        raise ConfigurationError(msg)
+    v = sign * u
+    neutral = np.array([c.neutral for c in curves])
+    low = np.array([c.commands[0] for c in curves])
+    high = np.array([c.commands[-1] for c in curves])
+    return neutral + v * np.where(v >= 0.0, high - neutral, neutral - low)

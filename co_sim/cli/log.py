@@ -29,7 +29,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     export.add_argument("--csv", type=Path, required=True, metavar="DIR")
     dive = sub.add_parser(
         "import",
-        help="an ArduSub dive log (.tlog, .BIN) as a run log (thrusts by the linear map)",
+        help="an ArduSub dive log (.tlog, .BIN) as a run log (thrusts by the vehicle's "
+        "thruster curves, or by the linear map on ideal thrusters)",
     )
     dive.add_argument("dive", type=Path, metavar="DIVE.tlog|DIVE.BIN")
     add_vehicle_option(dive, "required: its ardusub_motor keys map the log's motors")
@@ -66,7 +67,7 @@ def _layout_thrusters(args: argparse.Namespace) -> int:
 
 def _import(args: argparse.Namespace) -> int:
     """``log import``: the dive written as a run log; the reader's warnings printed."""
-    from co_sim.log.dive_import import import_dive
+    from co_sim.log.dive_import import THRUST_MODEL_TEXT, import_dive
     from co_sim.scenario.vehicle_file import load_vehicle
 
     if args.vehicle is None:
@@ -75,10 +76,11 @@ def _import(args: argparse.Namespace) -> int:
     done = import_dive(args.dive, load_vehicle(args.vehicle), args.output, force=args.force)
     for warning in done.warnings:
         print(f"ftc-cosim log import: warning: {warning}", file=sys.stderr)
+    how = THRUST_MODEL_TEXT[done.thrust_model]
     print(
         f"imported {args.dive} ({done.kind}) into {done.output}: {done.steps} instants, "
         f"{done.duration_s:.3f} s; thrusts by the {done.thrust_model} of the ArduSub outputs "
-        f"(F = -u x limit; no thruster curve); x, y and velocities are not in the log (NaN)"
+        f"({how}); x, y and velocities are not in the log (NaN)"
     )
     return 0
 

@@ -10,9 +10,13 @@ it and only the fault what-if reads it:
   since :attr:`DiveImport.time_origin_us`, the earliest instant written, and ``t`` the
   same in seconds;
 - ``thrust_cmd``, ``command`` and ``thrust``: each thruster's force from its output by
-  the stated thrust model (:data:`THRUST_MODEL`, the linear map of
-  :func:`~ftc_component.thrusters.linear_thrusts`): no curve, so the command is the
-  thrust, as for an ideal vehicle;
+  the stated thrust model: on a vehicle whose thrusters carry measured curves
+  (:data:`CURVE_THRUST_MODEL`) the output is the ESC command it was
+  (:func:`~ftc_component.thrusters.curve_output_commands`: ArduSub's ``1500 + 400 u`` us
+  on the T200) and the thrust the curve's at it, the deadband and the asymmetry
+  included; otherwise (:data:`THRUST_MODEL`) the linear map of
+  :func:`~ftc_component.thrusters.linear_thrusts`, and the command is the thrust, as for
+  an ideal vehicle;
 - ``eta_true`` and ``eta_meas``: NaN for x and y (an ArduSub log has no position), the
   log's depth and attitude, each its latest sample at or before the instant (NaN
   before the first); ``psi`` 1 and ``fault`` 0 (no fault is known); ``saturated`` when
@@ -49,13 +53,15 @@ from co_sim.log.schemas import SCENE_TOPIC
 from co_sim.log.step_layout import layout_for
 from co_sim.log.writer import RunLogWriter
 from co_sim.outputs import os_error_text, output_error, part_path
-from ftc_component.thrusters import linear_thrusts
+from ftc_component.thrusters import curve_output_commands, linear_thrusts
 from ftc_component.vehicle import Vehicle, thruster_config_matrix
 
 __all__ = [
     "IMPORTED_DIVE_SOURCE",
     "SOURCE_KEY",
     "THRUST_MODEL",
+    "CURVE_THRUST_MODEL",
+    "THRUST_MODEL_TEXT",
     "BATTERY_TOPIC",
     "BATTERY_SCHEMA_NAME",
     "DiveImport",
@@ -72,9 +78,13 @@ SOURCE_KEY = "source"
 """Key of the ``run`` record saying where a log's steps came from."""
 
 THRUST_MODEL = "linear map"
-"""The thrust model of an import: ``F_i = -u_i * max_forward_i`` (``-u_i >= 0``), else
-``-u_i * max_reverse_i``, ``u`` the ArduSub output in [-1, 1] (thruster curves will
-replace it where a vehicle has them)."""
+"""The thrust model of a dive on ideal thrusters: ``F_i = -u_i * max_forward_i``
+(``-u_i >= 0``), else ``-u_i * max_reverse_i``, ``u`` the ArduSub output in [-1, 1]."""
+
+CURVE_THRUST_MODEL = "thruster curve"
+"""The thrust model of a dive on a vehicle whose thrusters all carry measured curves: the
+output is an ESC command (:func:`~ftc_component.thrusters.curve_output_commands`), the
+thrust the curve's at it."""
 
 BATTERY_TOPIC = "/ardusub/battery"
 """The dive's battery voltage (V) and current (A), on their own samples."""
@@ -161,8 +171,14 @@ def vehicle_motor_map(vehicle: Vehicle) -> dict[int, int]:
     return given
 
 
-def dive_thrusts(log: DiveLog, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(time_us, u, thrusts)`` of a dive on ``vehicle`` by :data:`THRUST_MODEL`.
+def dive_thrusts(
+    log: DiveLog, vehicle: Vehicle
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, str]:
+    """``(time_us, u, commands, thrusts, model)`` of a dive on ``vehicle``.
+
+    ``model`` is :data:`CURVE_THRUST_MODEL` when every thruster carries a curve (the
+    commands the ESC commands, the thrusts the curves'), else :data:`THRUST_MODEL` (the
+    commands the thrusts).
 
     Raises
     ------
@@ -171,8 +187,13 @@ def dive_thrusts(log: DiveLog, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray
         thruster (:func:`~co_sim.log.ardusub.thruster_outputs`).
     """
     time_us, u = thruster_outputs(log, vehicle_motor_map(vehicle), vehicle.n_thrusters)
+    curves = [t.curve for t in vehicle.thrusters]
+    if all(c is not None for c in curves):
+        commands = curve_output_commands(u, curves, ARDUSUB_OUTPUT_SIGN)
+        thrusts = np.column_stack([c.thrust(commands[:, k]) for k, c in enumerate(curves)])
+        return time_us, u, commands, thrusts, CURVE_THRUST_MODEL
     thrusts = linear_thrusts(u, vehicle.max_forward, vehicle.max_reverse, ARDUSUB_OUTPUT_SIGN)
-    return time_us, u, thrusts
+    return time_us, u, thrusts, thrusts, THRUST_MODEL
 
 
 def _sorted(series: DiveSeries | None) -> DiveSeries | None:
@@ -193,7 +214,7 @@ def _held(series: DiveSeries | None, time_us: np.ndarray, width: int) -> np.ndar
     return out
 
 
-def _records(layout, t_s, u, thrusts, depth, attitude):
+def _records(layout, t_s, u, commands, thrusts, depth, attitude):
     n = len(t_s)
     records = layout.new_records(n)
     for name, ros_type, _ in layout.fields:
@@ -207,7 +228,7 @@ def _records(layout, t_s, u, thrusts, depth, attitude):
     records["eta_true"] = eta
     records["eta_meas"] = eta
     records["thrust_cmd"] = thrusts
-    records["command"] = thrusts  # the linear map's vehicle is ideal: command = thrust
+    records["command"] = commands  # the thrusts themselves on ideal thrusters
     records["thrust"] = thrusts
     records["psi"] = 1.0
     records["fault"] = 0
@@ -275,7 +296,9 @@ def _publish(part: Path, out: Path, force: bool) -> None:
         raise output_error(out, exc, "rename the import into") from None
 
 
-def _run_record(path: Path, log: DiveLog, vehicle: Vehicle, motors, origin_us, period_ns):
+def _run_record(
+    path: Path, log: DiveLog, vehicle: Vehicle, motors, origin_us, period_ns, model: str
+):
     return {
         SOURCE_KEY: IMPORTED_DIVE_SOURCE,
         "scenario": {"name": f"dive {path.name}", "vehicle": vehicle.as_dict()},
@@ -291,7 +314,7 @@ def _run_record(path: Path, log: DiveLog, vehicle: Vehicle, motors, origin_us, p
             "motor_channels": {str(m): c for m, c in log.motor_channels.items()},
             "motor_directions": {str(m): d for m, d in log.motor_directions.items()},
             "ardusub_motor_of_thruster": {str(i): m for i, m in motors.items()},
-            "thrust_model": THRUST_MODEL,
+            "thrust_model": model,
             "sources": {
                 name: None if s is None else s.source
                 for name, s in (
@@ -307,12 +330,25 @@ def _run_record(path: Path, log: DiveLog, vehicle: Vehicle, motors, origin_us, p
             "bad_bytes": log.bad_bytes,
             "truncated_bytes": log.truncated_bytes,
             "fields": (
-                f"thrust_cmd and thrust: each thruster's force by the {THRUST_MODEL} of its "
-                f"ArduSub output; eta_true and eta_meas: the log's depth and attitude; "
+                f"thrust_cmd and thrust: each thruster's force by the {model} of its "
+                f"ArduSub output (command: {_COMMAND_IS[model]}); eta_true and eta_meas: "
+                f"the log's depth and attitude; "
                 f"psi 1, fault 0 (none known); {_UNKNOWN}"
             ),
         },
     }
+
+
+THRUST_MODEL_TEXT = {
+    THRUST_MODEL: "F = -u x limit; no thruster curve",
+    CURVE_THRUST_MODEL: "each output as the ESC command it was, F = curve(command)",
+}
+"""How each thrust model makes a thrust of an output, in a sentence."""
+
+_COMMAND_IS = {
+    THRUST_MODEL: "the thrust, N",
+    CURVE_THRUST_MODEL: "the ESC command on the curve, e.g. PWM us",
+}
 
 
 def import_dive(
@@ -352,7 +388,7 @@ def import_dive(
     part = _check_output(out, path, force)
     log = read_dive_log(path)
     warnings = list(log.warnings)
-    time_us, u, thrusts = dive_thrusts(log, vehicle)
+    time_us, u, commands, thrusts, model = dive_thrusts(log, vehicle)
     left_out = len(log.outputs) - len(time_us)
     if left_out:
         warnings.append(
@@ -378,10 +414,10 @@ def import_dive(
     layout = layout_for(vehicle.n_thrusters)
     depth = _held(_sorted(log.depth), time_us, 1)
     attitude = _held(_sorted(log.attitude), time_us, 3)
-    records = _records(layout, times_ns / 1e9, u, thrusts, depth, attitude)
+    records = _records(layout, times_ns / 1e9, u, commands, thrusts, depth, attitude)
     steps = np.diff(times_ns.astype(np.int64))
     period_ns = max(1, int(np.median(steps))) if len(steps) else 100_000_000
-    run = _run_record(path, log, vehicle, motors, origin_us, period_ns)
+    run = _run_record(path, log, vehicle, motors, origin_us, period_ns, model)
     scene = scene_update(
         0,
         np.zeros(vehicle.n_thrusters, dtype=np.int64),
@@ -426,6 +462,6 @@ def import_dive(
         steps=len(records),
         duration_s=duration,
         time_origin_us=origin_us,
-        thrust_model=THRUST_MODEL,
+        thrust_model=model,
         warnings=tuple(warnings),
     )

@@ -72,6 +72,42 @@ def test_a_known_motor_pattern_imports_to_the_known_thrusts(tmp_path, capsys, ki
     assert log.result["status"] == "imported"
 
 
+T200_PWM_THRUST = (
+    (1100, -39.91), (1140, -35.89), (1180, -29.32), (1220, -24.03), (1260, -19.02),
+    (1300, -14.12), (1340, -10.00), (1380, -6.37), (1420, -3.14), (1460, -0.69),
+    (1468, -0.39), (1472, 0.00), (1528, 0.00), (1532, 0.39), (1540, 0.78), (1580, 3.92),
+    (1620, 8.04), (1660, 12.55), (1700, 17.85), (1740, 23.83), (1780, 30.50),
+    (1820, 37.46), (1860, 45.60), (1900, 51.48),
+)  # fmt: skip
+"""SPEC sec. 10's T200 at 16 V, (PWM us, thrust N), written here for an independent check."""
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_dive_on_t200_curves_gives_each_outputs_pwm_and_the_curves_thrust(
+    tmp_path, capsys, kind
+):
+    """On bluerov2_heavy_t200 an output u is the PWM 1500 + 400 (-u) us along +d_k (ArduSub
+    pushes along -d_k), and the thrust is the measured curve's at it: the deadband gives
+    exactly 0 N, reverse is weaker than forward (np.interp on SPEC's table here)."""
+    dive = _write(_dive_path(tmp_path, kind), kind)
+    out = tmp_path / f"{kind}.mcap"
+    args = ["log", "import", str(dive), "--vehicle", "bluerov2_heavy_t200", "-o", str(out)]
+    assert main(args) == 0
+    assert "thruster curve" in capsys.readouterr().out
+    log = read_run_log(out)
+    assert log.run["dive"]["thrust_model"] == "thruster curve"
+    pwm = 1500.0 - 400.0 * np.clip(PATTERN, -1.0, 1.0)
+    assert_allclose(log.steps["command"], pwm, rtol=0, atol=1e-9)
+    table = np.array(T200_PWM_THRUST, dtype=float)
+    expected = np.interp(pwm, table[:, 0], table[:, 1])
+    assert_allclose(log.steps["thrust"], expected, rtol=1e-12, atol=1e-12)
+    assert_allclose(log.steps["thrust_cmd"], expected, rtol=1e-12, atol=1e-12)
+    inside = (pwm > 1472.0) & (pwm < 1528.0)
+    assert inside.any() and np.all(log.steps["thrust"][inside] == 0.0)
+    # the what-if takes its wrench from these thrusts: full forward is +51.48 N, not 30.4 N
+    assert np.max(log.steps["thrust"]) > LIMIT_N or np.min(log.steps["thrust"]) < -LIMIT_N
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_log_info_and_export_read_an_imported_dive(tmp_path, capsys, kind):
     code, out, _ = _import(tmp_path, kind, capsys)
