@@ -18,6 +18,7 @@ from pathlib import Path
 
 from co_sim.errors import FmuBuildError, UsageError
 from co_sim.fmu.variables import MODEL_IDENTIFIER
+from co_sim.hashing import file_sha256
 
 __all__ = [
     "FMI_VERSIONS",
@@ -352,11 +353,32 @@ def _cache_key(src: Path, version: int, vehicle) -> str:
     return digest.hexdigest()
 
 
+DIGEST_SUFFIX = ".sha256"
+"""Beside each cached FMU, the SHA-256 of the bytes its build wrote (hex, one line)."""
+
+
+def _digest_path(path: Path) -> Path:
+    return path.with_name(path.name + DIGEST_SUFFIX)
+
+
+def _record_digest(path: Path, digest: str) -> None:
+    """Write ``path``'s digest file by a rename, so that it is whole or absent."""
+    final = _digest_path(path)
+    partial = final.with_name(f".{final.name}.{os.getpid()}.{uuid.uuid4().hex}")
+    try:
+        partial.write_text(digest + "\n", encoding="ascii")
+        os.replace(partial, final)
+    finally:
+        partial.unlink(missing_ok=True)
+
+
 def _fmu_problem(path: Path, version: int) -> str | None:
     """Why the cached FMU at ``path`` cannot be used; None if it is intact.
 
-    Every member is read and its CRC-32 checked (a few milliseconds), and the
-    model description and the binary must be present.
+    Every member is read and its CRC-32 checked (a few milliseconds), the model
+    description and the binary must be present, and the whole file's SHA-256 must be
+    the one its build recorded (:data:`DIGEST_SUFFIX`): a zip's CRCs cover the members'
+    data only, not the headers' other fields, and the build is reproducible.
     """
     required = ("modelDescription.xml", f"binaries/{_binary_dir(version)}/{MODEL_IDENTIFIER}.so")
     try:
@@ -372,6 +394,12 @@ def _fmu_problem(path: Path, version: int) -> str | None:
     missing = [name for name in required if name not in names]
     if missing:
         return f"{', '.join(missing)} missing"
+    try:
+        recorded = _digest_path(path).read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return f"no SHA-256 recorded at its build ({_digest_path(path).name})"
+    if file_sha256(path) != recorded:
+        return "its SHA-256 is not the one recorded at its build"
     return None
 
 
@@ -388,7 +416,8 @@ def ensure_fmu(fmi_version: int = 2, *, vehicle, cache: Path | None = None) -> P
     the same FMU (same SHA-256).
 
     A cached FMU is checked on every call (each member's CRC-32, the model
-    description and the binary present); a damaged one is rebuilt, and the
+    description and the binary present, the whole file's SHA-256 against the one
+    recorded beside it at its build); a damaged one is rebuilt, and the
     rebuild is logged once as a warning on the ``co_sim.fmu.build`` logger
     (on stderr when logging is not configured).
 
@@ -420,9 +449,11 @@ def ensure_fmu(fmi_version: int = 2, *, vehicle, cache: Path | None = None) -> P
     partial = directory / f".{target.name}.{os.getpid()}.{uuid.uuid4().hex}.build"
     try:
         build_fmu(version, partial, sources=src, vehicle=vehicle)
+        digest = file_sha256(partial)
         os.replace(partial, target)
     finally:
         partial.unlink(missing_ok=True)
+    _record_digest(target, digest)
     return target
 
 

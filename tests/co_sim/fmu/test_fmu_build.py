@@ -290,7 +290,8 @@ def test_concurrent_builds_leave_one_valid_fmu(tmp_path: Path) -> None:
             )
         )
     assert paths[0] == paths[1]
-    assert [p.name for p in cache.iterdir()] == [paths[0].name]  # no partial files left
+    # no partial files left: the FMU and its recorded digest
+    assert sorted(p.name for p in cache.iterdir()) == [paths[0].name, paths[0].name + ".sha256"]
     assert validate_fmu(str(paths[0])) == []
 
 

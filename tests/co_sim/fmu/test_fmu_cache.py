@@ -70,11 +70,14 @@ def _cache_lines(stderr: str) -> list[str]:
 
 
 def _private_cache(root: Path, fmu: Path) -> tuple[Path, Path]:
-    """A new cache holding a copy of the session's ``fmu`` under its cache name."""
+    """A new cache holding a copy of the session's ``fmu`` under its cache name, with the
+    SHA-256 its build recorded beside it."""
     cache = root / "cache"
     cache.mkdir(parents=True)
     copy = cache / fmu.name
     shutil.copyfile(fmu, copy)
+    digest = fmu.with_name(fmu.name + fmu_build.DIGEST_SUFFIX)
+    shutil.copyfile(digest, copy.with_name(digest.name))
     return cache, copy
 
 
@@ -346,7 +349,46 @@ def test_ensure_fmu_rebuilds_a_damaged_cached_fmu(
     (record,) = caplog.records
     assert record.getMessage().startswith(f"FMU cache: the cached FMU {copy} is damaged")
     assert record.getMessage().endswith("; rebuilding it")
-    assert [p.name for p in cache.iterdir()] == [copy.name]  # no partial file left
+    # no partial file left: the FMU and the digest its rebuild recorded
+    assert sorted(p.name for p in cache.iterdir()) == [copy.name, copy.name + ".sha256"]
+    assert (cache / (copy.name + ".sha256")).read_text() == file_sha256(original) + "\n"
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("field", ["mod-time", "local-crc", "digest-missing"])
+def test_a_byte_no_crc_covers_is_found_by_the_recorded_digest(
+    monkeypatch, tmp_path, plant_fmu2, plant_fmu3, caplog, field, version
+):
+    """A zip's CRC-32s cover its members' data only: a flipped modification time, or a
+    flipped copy of the CRC, in a local header (or a lost digest file) still reads as a
+    valid zip, so only the whole
+    file's SHA-256, recorded at the build, finds it; the FMU is rebuilt."""
+    original = plant_fmu2 if version == 2 else plant_fmu3
+    cache, copy = _private_cache(tmp_path, original)
+    data = bytearray(copy.read_bytes())
+    if field == "digest-missing":
+        copy.with_name(copy.name + fmu_build.DIGEST_SUFFIX).unlink()
+    else:
+        offset = 10 if field == "mod-time" else 14  # the first local header's own fields
+        data[offset] ^= 0x01
+        copy.write_bytes(bytes(data))
+        with zipfile.ZipFile(copy) as archive:
+            assert archive.testzip() is None  # the damage the CRCs cannot see
+    builds = []
+
+    def build_fmu(fmi_version, output, *, sources, vehicle):
+        builds.append(fmi_version)
+        shutil.copyfile(original, output)
+        return output
+
+    monkeypatch.setattr(fmu_build, "build_fmu", build_fmu)
+    with caplog.at_level(logging.WARNING, logger="co_sim.fmu"):
+        rebuilt = fmu_build.ensure_fmu(version, cache=cache, vehicle=load_vehicle("odin"))
+    assert builds == [version]
+    assert file_sha256(rebuilt) == file_sha256(original)
+    (record,) = caplog.records
+    expected = "no SHA-256 recorded" if field == "digest-missing" else "its SHA-256 is not"
+    assert expected in record.getMessage()
 
 
 # ---------------------------------------------------------------------------- reproducible build
