@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import collections
+import json
 import math
 from pathlib import Path
 from typing import Annotated, Any
@@ -327,8 +329,28 @@ def _location(loc: tuple) -> str:
     return text
 
 
+_VALIDATED: collections.OrderedDict[str, Vehicle] = collections.OrderedDict()
+"""The last :data:`_VALIDATED_KEPT` vehicles validated, by their data's canonical JSON: a
+``Vehicle`` is immutable (its arrays read-only), so the same data gives the same one.
+The analysis re-resolves its scenario's vehicle about a thousand times a run."""
+
+_VALIDATED_KEPT = 64
+
+
+def _canonical(data: Any) -> str | None:
+    """``data`` as sorted JSON (floats by ``repr``, which reads back exactly), or None
+    when it holds what JSON does not (it is then validated afresh)."""
+    try:
+        return json.dumps(data, sort_keys=True, allow_nan=True)
+    except (TypeError, ValueError):
+        return None
+
+
 def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
     """Validate a vehicle from plain data (a TOML document) into a ``Vehicle``.
+
+    Data validated before gives the ``Vehicle`` it gave then (:data:`_VALIDATED`); a
+    refusal is never kept, so bad data is refused, with its ``origin``, every time.
 
     Raises
     ------
@@ -337,6 +359,19 @@ def vehicle_from_dict(data: dict[str, Any], origin: str = "") -> Vehicle:
         out-of-range values (non-unit direction, indefinite inertia or added
         mass, negative damping, a limit <= 0).
     """
+    key = _canonical(data)
+    if key is not None and key in _VALIDATED:
+        _VALIDATED.move_to_end(key)
+        return _VALIDATED[key]
+    vehicle = _validated_vehicle(data, origin)
+    if key is not None:
+        _VALIDATED[key] = vehicle
+        while len(_VALIDATED) > _VALIDATED_KEPT:
+            _VALIDATED.popitem(last=False)
+    return vehicle
+
+
+def _validated_vehicle(data: dict[str, Any], origin: str) -> Vehicle:
     where = origin or "data"
     try:
         spec = VehicleSpec.model_validate(data)

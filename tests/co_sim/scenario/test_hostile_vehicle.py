@@ -9,6 +9,7 @@ in bounded time (or refused past the documented thruster bound).
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -132,7 +133,9 @@ def test_the_injected_name_runs_nothing_through_the_installed_command(fmu_env, t
 
 
 def _bypassed(vehicle, name: str):
-    """``vehicle`` with ``name`` set past its validation (what a caller's own code can do)."""
+    """A copy of ``vehicle`` with ``name`` set past its validation (what a caller's own code
+    can do); the copy, because a validated ``Vehicle`` is shared (one per data)."""
+    vehicle = copy.copy(vehicle)
     object.__setattr__(vehicle, "name", name)
     return vehicle
 
