@@ -617,6 +617,9 @@ def test_an_fmu_libcosim_rejects_exits_2_with_its_message(
     """A plant FMU whose model description lost a variable the system connects."""
     import zipfile
 
+    from co_sim.fmu.build import DIGEST_SUFFIX
+    from co_sim.hashing import file_sha256
+
     cache = tmp_path / "cache"
     cache.mkdir()
     broken = cache / plant_fmu2.name
@@ -626,6 +629,8 @@ def test_an_fmu_libcosim_rejects_exits_2_with_its_message(
             if info.filename == "modelDescription.xml":
                 data = data.replace(b'name="thrust_cmd[3]"', b'name="thrust_command[3]"')
             dst.writestr(info, data)
+    # recorded as if its build had written it: the cache serves it as intact
+    (cache / (broken.name + DIGEST_SUFFIX)).write_text(file_sha256(broken) + "\n")
     monkeypatch.setenv("ODIN_FTC_CACHE_DIR", str(cache))
     out = tmp_path / "run"
     code = main(["run", "case1", "--master", "libcosim", "--duration", "0.1", "--out", str(out)])
