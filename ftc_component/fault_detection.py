@@ -664,17 +664,8 @@ class CurrentFaultDetector:
 
         constants = self._constants
         inv_sigma = self._inv_sigma
-        cap = self._cap
-        h = self.threshold
-        min_snr = self.min_snr
         effort = self._effort
-        s_lost = self._s_lost
-        s_jam = self._s_jam
-        mode = self._mode
-        residual = self._residual
-        observable = self._observable
-        evidence = self._evidence
-        changed = False
+        shifts = []
         for i in range(self.n_thrusters):
             idle, k_i, lost_gain, jam_offset, lag = constants[i]
             u = held[i]
@@ -682,54 +673,35 @@ class CurrentFaultDetector:
                 u = u + (effort[i] - u) * lag
                 effort[i] = u
             a = u if u >= 0.0 else -u
-            r = (cur[i] - idle - k_i * a) * inv_sigma
-            residual[i] = r
             d_lost = lost_gain * a  # lost propeller shifts r by -d_lost
             d_jam = jam_offset - d_lost if a != 0.0 else 0.0  # a jam shifts r by +d_jam
-            observable[i] = d_lost >= min_snr and abs(d_jam) >= min_snr
-            if mode[i]:
-                continue
-            inc = -d_lost * (r + 0.5 * d_lost)
-            s = s_lost[i] + (inc if inc < cap else cap)
-            s_lost[i] = s if s > 0.0 else 0.0
-            inc = d_jam * (r - 0.5 * d_jam)
-            s = s_jam[i] + (inc if inc < cap else cap)
-            s_jam[i] = s if s > 0.0 else 0.0
-            s = s_lost[i] if s_lost[i] > s_jam[i] else s_jam[i]
-            evidence[i] = s / h
-            if s >= h:
-                mode[i] = FAULT_JAMMED if s_jam[i] >= s_lost[i] else FAULT_LOST_PROPELLER
-                self._detected[i] = self._t_last
-                changed = True
-        if changed:
-            self._publish_latched()
-        return FdiOutput(
-            self._t_last,
-            self._psi_out,
-            self._mode_out,
-            self._detected_out,
-            tuple(observable),
-            tuple(residual),
-            tuple(evidence),
-            changed,
-        )
+            shifts.append(((cur[i] - idle - k_i * a) * inv_sigma, d_lost, d_jam))
+        return self._accumulate(shifts)
 
     def _update_curves(self, cmd: list[float], cur: list[float]) -> FdiOutput:
         """:meth:`update` of a vehicle on measured curves: each thruster's held ESC command
         ``cmd[i]`` against its believed curve's currents (:meth:`ThrusterCurrentModel.currents`)."""
         inv_sigma = self._inv_sigma
+        shifts = []
+        for i, model in enumerate(self.thrusters):
+            healthy, lost, jammed = model.currents(cmd[i])
+            d_lost = (healthy - lost) * inv_sigma  # a lost propeller shifts r by -d_lost
+            d_jam = 0.0 if jammed is None else (jammed - healthy) * inv_sigma
+            shifts.append(((cur[i] - healthy) * inv_sigma, d_lost, d_jam))
+        return self._accumulate(shifts)
+
+    def _accumulate(self, shifts: list[tuple[float, float, float]]) -> FdiOutput:
+        """The two CUSUMs of every thruster, its latch and the output, from each thruster's
+        ``(r, d_lost, d_jam)``: the normalised residual and the shifts a lost propeller
+        (``-d_lost``) and a jam (``+d_jam``) would make in it (both current models)."""
         cap = self._cap
         h = self.threshold
         min_snr = self.min_snr
         s_lost, s_jam, mode = self._s_lost, self._s_jam, self._mode
         residual, observable, evidence = self._residual, self._observable, self._evidence
         changed = False
-        for i, model in enumerate(self.thrusters):
-            healthy, lost, jammed = model.currents(cmd[i])
-            r = (cur[i] - healthy) * inv_sigma
+        for i, (r, d_lost, d_jam) in enumerate(shifts):
             residual[i] = r
-            d_lost = (healthy - lost) * inv_sigma  # a lost propeller shifts r by -d_lost
-            d_jam = 0.0 if jammed is None else (jammed - healthy) * inv_sigma
             observable[i] = d_lost >= min_snr and abs(d_jam) >= min_snr
             if mode[i]:
                 continue
