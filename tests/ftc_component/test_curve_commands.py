@@ -3,29 +3,18 @@
 from __future__ import annotations
 
 import ast
-import dataclasses
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from vehicle_fixtures import COARSE_T200_ROWS, curve_vehicle
 
 from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component.controller import Gains, TaskSpaceController
 from ftc_component.errors import ConfigurationError
 from ftc_component.vehicle.thruster_curve import ThrusterCurve, command_map, command_map_source
 
-ROWS = (
-    (1100.0, -39.91, 24.30),
-    (1300.0, -14.12, 4.40),
-    (1468.0, -0.39, 0.05),
-    (1472.0, 0.0, 0.0),
-    (1528.0, 0.0, 0.0),
-    (1532.0, 0.39, 0.05),
-    (1700.0, 17.85, 4.58),
-    (1900.0, 51.48, 23.83),
-)
-"""A coarse T200-like table written here (rows of SPEC sec. 10's samples)."""
-
+ROWS = COARSE_T200_ROWS
 CURVE = ThrusterCurve(ROWS)
 DEADBAND = (1472.0, 1528.0)
 LOWER, UPPER = -39.91, 51.48
@@ -34,26 +23,7 @@ ALLOCATORS = ("pinv", "pinv_fast", "redistributed", "box_qp")
 
 def _curve_vehicle(slew=None, tau=0.0, curve=CURVE, only=None):
     """bluerov2_heavy's body with ``curve`` on every thruster (or only on ``only``)."""
-    base = load_vehicle("bluerov2_heavy")
-    thrusters = []
-    for i, t in enumerate(base.thrusters):
-        if only is not None and i not in only:
-            thrusters.append(t)
-            continue
-        thrusters.append(
-            dataclasses.replace(
-                t,
-                max_forward=curve.thrust_range[1],
-                max_reverse=-curve.thrust_range[0],
-                I_idle=0.0,
-                k_I=0.0,
-                deadband=0.0,
-                curve=curve,
-                slew=slew,
-                tau=tau,
-            )
-        )
-    return dataclasses.replace(base, name="curve_test", thrusters=tuple(thrusters))
+    return curve_vehicle(curve, only=only, slew=slew, tau=tau)
 
 
 def _inputs(rng, scale):

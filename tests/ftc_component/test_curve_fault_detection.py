@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from vehicle_fixtures import COARSE_T200_ROWS, curve_vehicle
 
 from co_sim.scenario.vehicle_file import load_vehicle
 from ftc_component.errors import ConfigurationError
@@ -17,18 +16,7 @@ from ftc_component.fault_detection import (
 )
 from ftc_component.vehicle.thruster_curve import ThrusterCurve
 
-ROWS = (
-    (1100.0, -39.91, 24.30),
-    (1300.0, -14.12, 4.40),
-    (1468.0, -0.39, 0.05),
-    (1472.0, 0.0, 0.0),
-    (1528.0, 0.0, 0.0),
-    (1532.0, 0.39, 0.05),
-    (1700.0, 17.85, 4.58),
-    (1900.0, 51.48, 23.83),
-)
-"""A coarse T200-like table written here (rows of SPEC sec. 10's samples)."""
-
+ROWS = COARSE_T200_ROWS
 CURVE = ThrusterCurve(ROWS)
 I_STALL = 25.0
 LOST_FRACTION = 0.2
@@ -36,27 +24,7 @@ SIGMA = 0.05
 
 
 def _curve_vehicle(only=None):
-    base = load_vehicle("bluerov2_heavy")
-    thrusters = []
-    for i, t in enumerate(base.thrusters):
-        if only is not None and i not in only:
-            thrusters.append(t)
-            continue
-        thrusters.append(
-            dataclasses.replace(
-                t,
-                max_forward=51.48,
-                max_reverse=39.91,
-                I_idle=0.0,
-                k_I=0.0,
-                I_stall=I_STALL,
-                deadband=0.0,
-                tau=0.0,
-                curve=CURVE,
-                lost_current_fraction=LOST_FRACTION,
-            )
-        )
-    return dataclasses.replace(base, name="curve_test", thrusters=tuple(thrusters))
+    return curve_vehicle(CURVE, only=only, I_stall=I_STALL, lost_current_fraction=LOST_FRACTION)
 
 
 VEHICLE = _curve_vehicle()

@@ -24,6 +24,8 @@ from co_sim.scenario.vehicle_file import load_vehicle, vehicle_from_dict
 from ftc_component.vehicle import Thruster, Vehicle
 
 __all__ = [
+    "COARSE_T200_ROWS",
+    "curve_vehicle",
     "SEC2",
     "odin_with",
     "HEXA_ZG",
@@ -171,3 +173,43 @@ def six_of_bluerov() -> Vehicle:
         for t, c in zip(rov.thrusters, SIX_OF_BLUEROV_CHANGES, strict=False)
     )
     return dataclasses.replace(rov, name="six_of_bluerov", thrusters=thrusters)
+
+
+COARSE_T200_ROWS = (
+    (1100.0, -39.91, 24.30),
+    (1300.0, -14.12, 4.40),
+    (1468.0, -0.39, 0.05),
+    (1472.0, 0.0, 0.0),
+    (1528.0, 0.0, 0.0),
+    (1532.0, 0.39, 0.05),
+    (1700.0, 17.85, 4.58),
+    (1900.0, 51.48, 23.83),
+)
+"""A coarse T200-like table (PWM us, thrust N, current A), rows of SPEC sec. 10's samples."""
+
+
+def curve_vehicle(curve, *, only=None, **changes) -> Vehicle:
+    """The BlueROV2 Heavy's body with ``curve`` on every thruster (or on those of ``only``,
+    0-based): limits from the curve, no linear current model, deadband or lag, then
+    ``changes`` (``slew``, ``tau``, ``I_stall``, ``lost_current_fraction``, ...)."""
+    base = load_vehicle("bluerov2_heavy")
+    low, high = curve.thrust_range
+    thrusters = tuple(
+        t
+        if only is not None and i not in only
+        else dataclasses.replace(
+            t,
+            **{
+                "max_forward": high,
+                "max_reverse": -low,
+                "I_idle": 0.0,
+                "k_I": 0.0,
+                "deadband": 0.0,
+                "tau": 0.0,
+                "curve": curve,
+                **changes,
+            },
+        )
+        for i, t in enumerate(base.thrusters)
+    )
+    return dataclasses.replace(base, name="curve_test", thrusters=thrusters)
