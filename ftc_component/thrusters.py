@@ -146,13 +146,7 @@ def linear_thrusts(outputs, max_forward, max_reverse, sign: float = -1.0) -> np.
     ndarray, shape (N, n)
         ``s u max_forward`` where ``s u >= 0``, else ``s u max_reverse``.
     """
-    u = np.asarray(outputs, dtype=float)
-    if u.ndim != 2 or not np.all(np.isfinite(u)):
-        msg = f"outputs must be a finite N x n array, got shape {u.shape}"
-        raise ConfigurationError(msg)
-    if sign not in (1.0, -1.0):
-        msg = f"sign must be +1 or -1, got {sign!r}"
-        raise ConfigurationError(msg)
+    u = _checked_outputs(outputs, sign)
     forward = np.broadcast_to(np.asarray(max_forward, dtype=float), (u.shape[1],))
     reverse = np.broadcast_to(np.asarray(max_reverse, dtype=float), (u.shape[1],))
     v = sign * u
@@ -181,15 +175,22 @@ def curve_output_commands(outputs, curves, sign: float = -1.0) -> np.ndarray:
     -------
     ndarray, shape (N, n)
     """
-    u = np.asarray(outputs, dtype=float)
-    if u.ndim != 2 or u.shape[1] != len(curves) or not np.all(np.isfinite(u)):
-        msg = f"outputs must be a finite N x {len(curves)} array, got shape {u.shape}"
-        raise ConfigurationError(msg)
-    if sign not in (1.0, -1.0):
-        msg = f"sign must be +1 or -1, got {sign!r}"
-        raise ConfigurationError(msg)
+    u = _checked_outputs(outputs, sign, len(curves))
     v = sign * u
     neutral = np.array([c.neutral for c in curves])
     low = np.array([c.commands[0] for c in curves])
     high = np.array([c.commands[-1] for c in curves])
     return neutral + v * np.where(v >= 0.0, high - neutral, neutral - low)
+
+
+def _checked_outputs(outputs, sign: float, n: int | None = None) -> np.ndarray:
+    """Normalised outputs as a finite N x n float array (``n`` columns when given), and a
+    sense ``sign`` of +1 or -1."""
+    u = np.asarray(outputs, dtype=float)
+    if u.ndim != 2 or (n is not None and u.shape[1] != n) or not np.all(np.isfinite(u)):
+        msg = f"outputs must be a finite N x {'n' if n is None else n} array, got shape {u.shape}"
+        raise ConfigurationError(msg)
+    if sign not in (1.0, -1.0):
+        msg = f"sign must be +1 or -1, got {sign!r}"
+        raise ConfigurationError(msg)
+    return u
