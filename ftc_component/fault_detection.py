@@ -93,7 +93,7 @@ import numpy as np
 
 from .errors import ConfigurationError
 from .faults import FAULT_JAMMED, FAULT_LOST_PROPELLER
-from .thrusters import limit_command
+from .thrusters import limit_command, limit_command_values
 from .vehicle.description import Vehicle
 from .vehicle.thruster_curve import ThrusterCurve
 
@@ -552,11 +552,11 @@ class CurrentFaultDetector:
         self._inv_sigma = inv_sigma
         self._cap = self.threshold / self.window
         # Constants of the per-thruster loop, the shifts in residual units (sigmas):
-        # (I_idle, k_I, lost gain, jam offset, lag); the limits of limit_command.
-        self._effort_limits = tuple(
-            np.array([getattr(m, key) for m in self.thrusters])
-            for key in ("max_forward", "max_reverse", "deadband")
-        )
+        # (I_idle, k_I, lost gain, jam offset, lag); and each thruster's
+        # (max_forward, max_reverse, deadband) for limit_command_values.
+        self._effort_limits = [
+            (float(m.max_forward), float(m.max_reverse), float(m.deadband)) for m in self.thrusters
+        ]
         self._constants = [
             (
                 m.I_idle,
@@ -659,7 +659,7 @@ class CurrentFaultDetector:
         if self._on_curves:
             self._t_last = t
             return self._update_curves(cmd, cur)
-        held = limit_command(cmd, *self._effort_limits).tolist()
+        held = limit_command_values(cmd, self._effort_limits)
         self._t_last = t
 
         constants = self._constants

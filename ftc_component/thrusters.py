@@ -12,6 +12,7 @@ __all__ = [
     "validate_fault_modes",
     "validate_efficiency",
     "limit_command",
+    "limit_command_values",
     "commanded_effort",
     "effort_derivative",
     "delivered_thrust",
@@ -77,6 +78,31 @@ def limit_command(
     cmd = np.asarray(thrust_cmd, dtype=float)
     clipped = np.clip(cmd, -np.asarray(max_reverse, dtype=float), max_forward)
     return np.where(np.abs(cmd) < deadband, 0.0, clipped)
+
+
+def limit_command_values(
+    thrust_cmd: list[float],
+    limits: list[tuple[float, float, float]],
+) -> list[float]:
+    """:func:`limit_command` on plain floats, for a per-step loop: each command (N)
+    after its deadband and limits, ``limits[i] = (max_forward, max_reverse, deadband)``
+    (N, of thruster ``i``).
+
+    The same rule and the same numbers as :func:`limit_command` (a test holds them
+    equal); a numpy call costs about 8 us here, which the fault detector's update,
+    run every control step, would pay for eight floats.
+    """
+    held = []
+    for cmd, (max_forward, max_reverse, deadband) in zip(thrust_cmd, limits, strict=True):
+        if -deadband < cmd < deadband:
+            held.append(0.0)
+        elif cmd > max_forward:
+            held.append(max_forward)
+        elif cmd < -max_reverse:
+            held.append(-max_reverse)
+        else:
+            held.append(cmd)
+    return held
 
 
 def commanded_effort(vehicle: Vehicle, thrust_cmd: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from ftc_component.thrusters import (
     commanded_effort,
     effort_derivative,
     limit_command,
+    limit_command_values,
     motor_current,
     validate_efficiency,
     validate_fault_modes,
@@ -667,6 +668,27 @@ def test_limit_command_is_deadband_then_limits(third):
     out = limit_command(cmd, third.max_forward, third.max_reverse, third.deadband)
     assert_array_equal(out, [0.0, 0.5, 0.0, 43.0, -18.0, -19.0])
     assert_array_equal(limit_command(cmd, 40.0, 40.0), np.clip(cmd, -40.0, 40.0))
+
+
+def test_the_plain_float_limit_is_limit_command(third):
+    fwd, rev, dead = third.max_forward, third.max_reverse, third.deadband
+    limits = list(zip(fwd.tolist(), rev.tolist(), dead.tolist(), strict=True))
+    at_edges = [
+        sign * np.nextafter(edge, toward)
+        for edge in (fwd, rev, dead)
+        for sign in (-1.0, 1.0)
+        for toward in (-np.inf, edge, np.inf)
+    ]
+    rng = np.random.default_rng(3)
+    rows = [*at_edges, np.zeros(N_HEXA), np.full(N_HEXA, 1e300), np.full(N_HEXA, -1e300)]
+    rows += [*rng.uniform(-60.0, 60.0, size=(200, N_HEXA)), *rng.uniform(-2.0, 2.0, (200, N_HEXA))]
+    for cmd in rows:
+        expected = limit_command(cmd, third.max_forward, third.max_reverse, third.deadband)
+        got = limit_command_values(cmd.tolist(), limits)
+        assert all(type(v) is float for v in got)
+        assert_array_equal(got, expected)
+    with pytest.raises(ValueError, match="argument 2 is longer than argument 1"):
+        limit_command_values([1.0], limits)
 
 
 def test_motor_current_and_lag_per_thruster(third):
