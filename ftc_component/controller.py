@@ -28,6 +28,7 @@ from .kinematics import (
     kinematics_matrix_dot,
 )
 from .vehicle import Vehicle, VehicleModel, held_task_axes
+from .vehicle.source_terms import damping_term, linear_form
 from .vehicle.thruster_curve import command_map
 
 __all__ = [
@@ -223,36 +224,6 @@ _NU = ("u", "v", "w", "p", "q", "r")
 _NU_DOT = ("ud", "vd", "wd", "pd", "qd", "rd")
 
 
-def _linear_form(terms) -> str:
-    """``c1*x1 + c2*x2 + ...`` of the ``(coefficient, factor)`` pairs whose coefficient
-    is not exactly 0, each coefficient written as its exact ``repr``; ``0.0`` when none."""
-    parts = []
-    for coef, factor in terms:
-        c = float(coef)
-        if c == 0.0:
-            continue
-        if not math.isfinite(c):
-            msg = f"the controller's model has a non-finite coefficient {c!r} ({factor})"
-            raise ConfigurationError(msg)
-        parts.append(factor if c == 1.0 else f"{c!r} * {factor}")
-    return " + ".join(parts) if parts else "0.0"
-
-
-def _damping_term(quad: float, lin: float, x: str) -> str:
-    """``(quad |x| + lin) x`` with the coefficients that are exactly 0 left out (``""``: both)."""
-    for c in (quad, lin):
-        if not math.isfinite(c):
-            msg = f"the controller's model has a non-finite damping coefficient {c!r} ({x})"
-            raise ConfigurationError(msg)
-    if quad != 0.0 and lin != 0.0:
-        return f"({quad!r} * abs({x}) + {lin!r}) * {x}"
-    if quad != 0.0:
-        return f"{quad!r} * abs({x}) * {x}"
-    if lin != 0.0:
-        return f"{lin!r} * {x}"
-    return ""
-
-
 def _model_wrench_source(model: VehicleModel) -> str:
     """The source of ``wrench(cf, sf, ct, st, *nu, *nu_dot) -> (tau, zeta)`` from ``model``.
 
@@ -284,7 +255,7 @@ def _model_wrench_source(model: VehicleModel) -> str:
     lines = [f"def wrench(cf, sf, ct, st, {', '.join(_NU)}, {', '.join(_NU_DOT)}):"]
     momentum = ("a1", "a2", "a3", "b1", "b2", "b3")
     for i, name in enumerate(momentum):
-        lines.append(f"    {name} = {_linear_form(zip(mass[i], _NU, strict=True))}")
+        lines.append(f"    {name} = {linear_form(zip(mass[i], _NU, strict=True))}")
     coriolis = (
         "q * a3 - r * a2",
         "r * a1 - p * a3",
@@ -297,15 +268,15 @@ def _model_wrench_source(model: VehicleModel) -> str:
     lin = (hs * vehicle.D_lin).tolist()
     for i, x in enumerate(_NU):
         parts = [coriolis[i]]
-        damping = _damping_term(quad[i], lin[i], x)
+        damping = damping_term(quad[i], lin[i], x)
         if damping:
             parts.append(damping)
-        g = _linear_form(restoring[i])
+        g = linear_form(restoring[i])
         if g != "0.0":
             parts.append(g)
         lines.append(f"    z{i} = {' + '.join(parts)}")
     for i in range(N_DOF):
-        inertial = _linear_form(zip(mass[i], _NU_DOT, strict=True))
+        inertial = linear_form(zip(mass[i], _NU_DOT, strict=True))
         lines.append(f"    t{i} = {inertial} + z{i}")
     lines.append("    return (t0, t1, t2, t3, t4, t5), (z0, z1, z2, z3, z4, z5)")
     return "\n".join(lines) + "\n"
@@ -323,7 +294,7 @@ class _FastVehicle:
     def __init__(self, model: VehicleModel):
         self.source = _model_wrench_source(model)
         namespace: dict = {}
-        # only float reprs enter the source (_linear_form); no name or text of the file
+        # only float reprs enter the source (linear_form); no name or text of the file
         exec(compile(self.source, "<vehicle fast step>", "exec"), namespace)
         self.wrench = namespace["wrench"]
         self.mass_inv = model.mass_inv

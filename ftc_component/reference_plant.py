@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from .axes import N_DOF
+from .axes import N_DOF, PITCH_LIMIT_RAD
 from .errors import ConfigurationError
-from .faults import FAULT_JAMMED, FAULT_LOST_PROPELLER
+from .faults import FAULT_HEALTHY, FAULT_JAMMED, FAULT_LOST_PROPELLER
 from .kinematics import check_pitch, kinematics_matrix
 from .thrusters import (
     commanded_effort,
@@ -18,6 +18,7 @@ from .thrusters import (
     validate_fault_modes,
 )
 from .vehicle import ThrusterCurve, Vehicle, VehicleModel
+from .vehicle.source_terms import damping_term, linear_form
 
 __all__ = [
     "substep_count",
@@ -250,6 +251,205 @@ class PlantField:
         return np.concatenate([eta_dot, nu_dot, lag_dot])
 
 
+_NU = ("u", "v", "w", "p", "q", "r")
+_NU_R = ("ur", "vr", "wr", "p", "q", "r")  # relative to the water: only the linear part moves
+
+_SAFE_PITCH = 1.5
+"""|theta| (rad) below which :func:`~ftc_component.kinematics.check_pitch` cannot raise
+(``cos(1.5) = 0.07 > cos(PITCH_LIMIT_RAD)``): the fast field calls it only beyond."""
+
+if not math.cos(_SAFE_PITCH) > math.cos(PITCH_LIMIT_RAD):  # pragma: no cover - a constant
+    raise AssertionError("_SAFE_PITCH must lie inside the pitch limit")
+
+
+def _field_source(field: PlantField, in_current: bool) -> str:
+    """The source of ``derivative(s, tgt, gain, cn, ce, cd) -> tuple`` of ``field``.
+
+    ``s`` is the plant state ``[eta, nu, lagged efforts]``, ``tgt`` the thrust each held
+    command settles to (n, N), ``gain`` each thruster's ``efficiency`` when healthy and
+    0 otherwise, ``(cn, ce, cd)`` the current (NED m/s; read only when ``in_current``).
+    The terms of :meth:`PlantField.derivative_toward` in the same order of operations,
+    each constant a literal of the model's value (products with an exact 0 left out):
+    ``E`` and ``M^-1`` unrolled, Kirchhoff's ``C_RB`` and ``C_A`` from the momenta of
+    ``M_RB`` and ``M_A``, the diagonal ``D`` and Fossen's ``g``.
+    """
+    model, vehicle = field.model, field.vehicle
+    n, lagged = field.n_thrusters, field.lagged.tolist()
+    lag_of = {k: j for j, k in enumerate(lagged)}
+    hs = model.hydro_scale
+    lags = [f"l{j}" for j in range(len(lagged))]
+    efforts = [f"l{lag_of[k]}" if k in lag_of else f"t{k}" for k in range(n)]
+    lines = ["def derivative(s, tgt, gain, cn, ce, cd):"]
+    lines.append(
+        f"    x, y, z, phi, th, ps, u, v, w, p, q, r, {''.join(x + ', ' for x in lags)}= s"
+    )
+    lines.append(f"    {''.join(f't{k}, ' for k in range(n))}= tgt")
+    lines.append(f"    {''.join(f'g{k}, ' for k in range(n))}= gain")
+    for k in range(n):
+        lines.append(f"    d{k} = g{k} * {efforts[k]}")
+    config = model.thruster_config.tolist()
+    for i in range(N_DOF):
+        row = zip(config[i], (f"d{k}" for k in range(n)), strict=True)
+        lines.append(f"    w{i} = {linear_form(row)}")
+    lines += [
+        f"    if not -{_SAFE_PITCH!r} < th < {_SAFE_PITCH!r}:",
+        "        check_pitch(th)",
+        "    cf, sf = cos(phi), sin(phi)",
+        "    ct, st, tt = cos(th), sin(th), tan(th)",
+        "    cp, sp = cos(ps), sin(ps)",
+        "    r11, r12, r13 = cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st",
+        "    r21, r22, r23 = sp * ct, cp * cf + sp * st * sf, -cp * sf + sp * cf * st",
+        "    r31, r32, r33 = -st, ct * sf, ct * cf",
+        "    e0 = r11 * u + r12 * v + r13 * w",
+        "    e1 = r21 * u + r22 * v + r23 * w",
+        "    e2 = r31 * u + r32 * v + r33 * w",
+        "    e3 = p + sf * tt * q + cf * tt * r",
+        "    e4 = cf * q - sf * r",
+        "    e5 = sf / ct * q + cf / ct * r",
+    ]
+    if in_current:  # nu_r = nu - [J1^T v_c; 0]
+        lines += [
+            "    ur = u - (r11 * cn + r21 * ce + r31 * cd)",
+            "    vr = v - (r12 * cn + r22 * ce + r32 * cd)",
+            "    wr = w - (r13 * cn + r23 * ce + r33 * cd)",
+        ]
+    relative = _NU_R if in_current else _NU
+    rigid, added = model.rigid_body_mass.tolist(), model.added_mass.tolist()
+    for i, (a, b) in enumerate(
+        zip(
+            ("ra1", "ra2", "ra3", "rb1", "rb2", "rb3"),
+            ("aa1", "aa2", "aa3", "ab1", "ab2", "ab3"),
+            strict=True,
+        )
+    ):
+        lines.append(f"    {a} = {linear_form(zip(rigid[i], _NU, strict=True))}")
+        lines.append(f"    {b} = {linear_form(zip(added[i], relative, strict=True))}")
+    # C nu = [n2 x a; n1 x a + n2 x b], (a; b) the momenta (kirchhoff_coriolis_matrix)
+    kirchhoff = (
+        "{q} * {a3} - {r} * {a2}",
+        "{r} * {a1} - {p} * {a3}",
+        "{p} * {a2} - {q} * {a1}",
+        "{v} * {a3} - {w} * {a2} + {q} * {b3} - {r} * {b2}",
+        "{w} * {a1} - {u} * {a3} + {r} * {b1} - {p} * {b3}",
+        "{u} * {a2} - {v} * {a1} + {p} * {b2} - {q} * {b1}",
+    )
+    if in_current:  # C_RB(nu) nu + C_A(nu_r) nu_r
+        rb = dict(
+            zip(
+                ("a1", "a2", "a3", "b1", "b2", "b3"),
+                ("ra1", "ra2", "ra3", "rb1", "rb2", "rb3"),
+                strict=True,
+            )
+        )
+        ad = dict(
+            zip(
+                ("a1", "a2", "a3", "b1", "b2", "b3"),
+                ("aa1", "aa2", "aa3", "ab1", "ab2", "ab3"),
+                strict=True,
+            )
+        )
+        nu_names = dict(zip(_NU, _NU, strict=True))
+        nu_r_names = dict(zip(_NU, _NU_R, strict=True))
+        coriolis = [
+            f"({form.format(**nu_names, **rb)}) + ({form.format(**nu_r_names, **ad)})"
+            for form in kirchhoff
+        ]
+    else:  # (C_RB(nu) + C_A(nu)) nu: the matrices' sum, then the product
+        for name in ("a1", "a2", "a3", "b1", "b2", "b3"):
+            lines.append(f"    {name} = r{name} + a{name}")
+        names = dict(zip(_NU, _NU, strict=True))
+        momenta = {m: m for m in ("a1", "a2", "a3", "b1", "b2", "b3")}
+        coriolis = [form.format(**names, **momenta) for form in kirchhoff]
+    weight, buoyancy = vehicle.weight, vehicle.buoyancy
+    net = weight - buoyancy
+    x_g, y_g, z_g = (float(c) for c in vehicle.r_G)
+    x_b, y_b, z_b = (float(c) for c in vehicle.r_B)
+    ax = x_g * weight - x_b * buoyancy  # the arms of restoring_forces, in its order
+    ay = y_g * weight - y_b * buoyancy
+    az = z_g * weight - z_b * buoyancy
+    restoring = (
+        ((net, "st"),),
+        ((-net, "ct * sf"),),
+        ((-net, "ct * cf"),),
+        ((-ay, "ct * cf"), (az, "ct * sf")),
+        ((az, "st"), (ax, "ct * cf")),
+        ((-ax, "ct * sf"), (-ay, "st")),
+    )
+    quad = (hs * vehicle.D_quad).tolist()
+    lin = (hs * vehicle.D_lin).tolist()
+    for i, x in enumerate(relative):
+        parts = [f"({coriolis[i]})"]
+        damping = damping_term(quad[i], lin[i], x)
+        if damping:
+            parts.append(damping)
+        g = linear_form(restoring[i])
+        if g != "0.0":
+            parts.append(f"({g})")
+        lines.append(f"    f{i} = {' + '.join(parts)}")
+        lines.append(f"    h{i} = w{i} - f{i}")
+    inverse = model.mass_inv.tolist()
+    h = [f"h{i}" for i in range(N_DOF)]
+    for i in range(N_DOF):
+        lines.append(f"    n{i} = {linear_form(zip(inverse[i], h, strict=True))}")
+    taus = field._taus.tolist()
+    slews = field._slew.tolist()
+    for j, k in enumerate(lagged):
+        lines.append(f"    k{j} = (t{k} - l{j}) / {taus[j]!r}")
+        if slews[j] > 0.0:  # np.clip(rate, -slew, slew)
+            cap = slews[j]
+            lines.append(
+                f"    k{j} = {cap!r} if k{j} > {cap!r} else (-{cap!r} if k{j} < -{cap!r} else k{j})"
+            )
+    out = [f"e{i}" for i in range(N_DOF)] + [f"n{i}" for i in range(N_DOF)]
+    out += [f"k{j}" for j in range(len(lagged))]
+    lines.append(f"    return ({', '.join(out)})")
+    return "\n".join(lines) + "\n"
+
+
+class _FastField:
+    """:meth:`PlantField.derivative_toward` in plain floats, compiled once per vehicle.
+
+    ``still(s, tgt, gain, cn, ce, cd)`` (no current) and ``drift(...)`` (in a current)
+    from :func:`_field_source`; :meth:`gains` turns the held fault modes and
+    efficiencies into the ``gain`` both take.
+    """
+
+    def __init__(self, field: PlantField):
+        self.sources = (_field_source(field, False), _field_source(field, True))
+        compiled = []
+        for source in self.sources:
+            # only float reprs and fixed names enter the source; no text of the vehicle file
+            namespace = {
+                "cos": math.cos,
+                "sin": math.sin,
+                "tan": math.tan,
+                "check_pitch": check_pitch,
+            }
+            exec(compile(source, "<plant fast field>", "exec"), namespace)
+            compiled.append(namespace["derivative"])
+        self.still, self.drift = compiled
+
+    @staticmethod
+    def gains(fault: np.ndarray, efficiency: np.ndarray) -> list[float]:
+        """Each thruster's factor on its effort: ``efficiency`` when healthy, else 0."""
+        return [
+            float(e) if m == FAULT_HEALTHY else 0.0
+            for m, e in zip(
+                np.asarray(fault).tolist(), np.asarray(efficiency).tolist(), strict=True
+            )
+        ]
+
+    def derivative(self, state, target, fault, efficiency, current_ned=None) -> tuple:
+        """:meth:`PlantField.derivative_toward`'s numbers as a tuple of floats."""
+        gain = self.gains(fault, efficiency)
+        s = np.asarray(state, dtype=float).tolist()
+        tgt = np.asarray(target, dtype=float).tolist()
+        if current_ned is None or not np.any(np.asarray(current_ned) != 0.0):
+            return self.still(s, tgt, gain, 0.0, 0.0, 0.0)
+        cn, ce, cd = np.asarray(current_ned, dtype=float).tolist()
+        return self.drift(s, tgt, gain, cn, ce, cd)
+
+
 def plant_derivative(
     state: np.ndarray,
     thrust_cmd: np.ndarray,
@@ -287,8 +487,7 @@ def _checked_current(current_ned) -> np.ndarray | None:
         values = None
     if values is None or values.shape != (3,) or not np.all(np.isfinite(values)):
         msg = (
-            "current_ned must be 3 finite velocities (north, east, down; m/s), "
-            f"got {current_ned!r}"
+            f"current_ned must be 3 finite velocities (north, east, down; m/s), got {current_ned!r}"
         )
         raise ConfigurationError(msg)
     if not np.any(values != 0.0):
@@ -319,6 +518,11 @@ class ReferencePlant:
     -----
     A curve vehicle's inputs are ESC commands (the plant FMU's ``command[1..n]``), which
     start at each curve's neutral command; an ideal vehicle's are forces (N), from 0.
+
+    The RK4 loop runs on plain floats through a field compiled once from the vehicle's
+    matrices (``_FastField``: :meth:`PlantField.derivative_toward`'s terms unrolled, about
+    10x faster per evaluation), one array per step; the private ``_fast=False`` runs it on
+    :attr:`field`, the numpy reference, instead (tests hold the two equal to rounding).
     """
 
     def __init__(
@@ -328,6 +532,7 @@ class ReferencePlant:
         eta0: np.ndarray | None = None,
         nu0: np.ndarray | None = None,
         thrust_scale: float = 1.0,
+        _fast: bool = True,
     ):
         if not (internal_step > 0.0 and math.isfinite(internal_step)):
             msg = f"internal_step must be a positive number of seconds, got {internal_step!r}"
@@ -338,6 +543,8 @@ class ReferencePlant:
         self.model = VehicleModel(vehicle)
         self.vehicle = vehicle
         self.field = PlantField(self.model, thrust_scale)
+        # the plain-float field of the RK4 loop; None: the numpy one (the reference)
+        self._fast = _FastField(self.field) if _fast else None
         self.n_thrusters = self.field.n_thrusters
         self.internal_step = float(internal_step)
         self.state = np.zeros(self.field.n_states)
@@ -397,8 +604,11 @@ class ReferencePlant:
             raise ConfigurationError(msg)
         n = substep_count(step, self.internal_step)
         h = step / n
-        x = self.state
         target = self.field.commanded_effort(self.thrust_cmd)  # held over the step
+        if self._fast is not None:
+            self.state = self._fast_steps(n, h, target)
+            return
+        x = self.state
         for _ in range(n):
             k1 = self._derivative(x, target)
             k2 = self._derivative(x + 0.5 * h * k1, target)
@@ -407,6 +617,30 @@ class ReferencePlant:
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         check_pitch(float(x[4]))
         self.state = x
+
+    def _fast_steps(self, n: int, h: float, target: np.ndarray) -> np.ndarray:
+        """:meth:`do_step`'s ``n`` RK4 substeps of ``h`` on plain floats (:class:`_FastField`):
+        the same operations element by element, one array at the end."""
+        fast = self._fast
+        gain = fast.gains(self.fault, self.efficiency)
+        tgt = np.asarray(target, dtype=float).tolist()
+        if self.current_ned is None:
+            f, current = fast.still, (0.0, 0.0, 0.0)
+        else:
+            f, current = fast.drift, tuple(self.current_ned.tolist())
+        half, sixth = 0.5 * h, h / 6.0
+        x = self.state.tolist()
+        for _ in range(n):
+            k1 = f(x, tgt, gain, *current)
+            k2 = f([a + half * b for a, b in zip(x, k1, strict=True)], tgt, gain, *current)
+            k3 = f([a + half * b for a, b in zip(x, k2, strict=True)], tgt, gain, *current)
+            k4 = f([a + h * b for a, b in zip(x, k3, strict=True)], tgt, gain, *current)
+            x = [
+                a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=True)
+            ]
+        check_pitch(x[4])
+        return np.array(x)
 
     @property
     def eta(self) -> np.ndarray:

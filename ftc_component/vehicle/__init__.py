@@ -7,6 +7,8 @@
 - :mod:`.thruster_curve`: :class:`ThrusterCurve`, a thruster's measured command ->
   thrust and current table, its inverse with deadband compensation, a slew limiter;
 - :mod:`.model`: ``M``, ``C(nu)``, ``D(nu)``, ``g(eta)`` and :class:`VehicleModel`;
+- :mod:`.source_terms`: the model's terms as source of float literals, for the
+  compiled fast paths (the controller's step, the Python plant's field);
 - :mod:`.stability`: whether roll and pitch left unheld stay passively upright
   (stable at rest, and not tipped over by the thrusters' by-product moment);
 - :mod:`.degradation`: the degradation order (:data:`DEGRADATION_ORDER`), as it
