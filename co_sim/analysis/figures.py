@@ -72,6 +72,14 @@ def _unit_circle(ax) -> None:
 
 
 def _save(fig, path: Path) -> Path:
+    from matplotlib.ticker import NullLocator
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() == "log":
+                # decades only: the minor ticks of a log axis over a few decades were
+                # ~600 tick objects, a third of drawing the confirmations figure
+                axis.set_minor_locator(NullLocator())
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     pyplot().close(fig)

@@ -11,6 +11,8 @@ axis vocabularies are recognised by their angle names.
 from __future__ import annotations
 
 import ast
+import functools
+from pathlib import Path
 
 import pytest
 from repo_paths import REPO
@@ -52,6 +54,17 @@ def _modules():
         yield from sorted((ROOT / package).rglob("*.py"))
 
 
+@functools.cache
+def _parsed_tree(path: Path, mtime_ns: int) -> ast.Module:
+    """The module at ``path`` parsed once per version (its mtime): every check walks
+    every module, and parsing them all took about a second per check."""
+    return ast.parse(path.read_text(encoding="utf-8"))
+
+
+def _tree(path: Path) -> ast.Module:
+    return _parsed_tree(path, path.stat().st_mtime_ns)
+
+
 def _literal_strings(node: ast.AST) -> set | None:
     if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
         elements = node.elts
@@ -66,7 +79,7 @@ def _spellings(values: set) -> list[str]:
     """``module:line`` of every literal collection holding two or more of ``values``."""
     found = []
     for path in _modules():
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(_tree(path)):
             strings = _literal_strings(node)
             if strings is not None and len(strings & values) >= 2:
                 found.append(f"{path.relative_to(ROOT).as_posix()}:{node.lineno}")
@@ -102,7 +115,7 @@ def test_the_default_gains_are_defined_once():
     target = tuple(float(v) for v in DEFAULT_WN)
     found = []
     for path in _modules():
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(_tree(path)):
             if isinstance(node, (ast.Tuple, ast.List)) and len(node.elts) == len(target):
                 try:
                     values = tuple(float(ast.literal_eval(e)) for e in node.elts)
@@ -133,9 +146,9 @@ def test_the_vocabulary_is_defined_only_in_its_home_modules():
     elsewhere = []
     for path in _modules():
         where = path.relative_to(ROOT).as_posix()
-        defined_here = _defined_names(ast.parse(path.read_text(encoding="utf-8")))
+        defined_here = _defined_names(_tree(path))
         for name in sorted(names & set(defined_here) - VOCABULARY.get(where, set())):
             elsewhere.append(f"{where}:{defined_here[name]} {name}")
     assert elsewhere == []
     for where, defined in VOCABULARY.items():
-        assert set(_defined_names(ast.parse((ROOT / where).read_text("utf-8")))) >= defined
+        assert set(_defined_names(_tree(ROOT / where))) >= defined
