@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 from pathlib import Path
 
@@ -12,8 +13,8 @@ from co_sim.fmu.build import ensure_fmu
 from co_sim.scenario.vehicle_file import DEFAULT_VEHICLE, load_vehicle
 
 MAX_TEST_WORKERS = 8
-"""The most pytest-xdist workers ``-n auto`` starts: each builds its own FMU cache and
-holds a few hundred MB, so a large machine gains little from more."""
+"""The most pytest-xdist workers ``-n auto`` starts: each holds a few hundred MB, so a
+large machine gains little from more."""
 
 
 def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
@@ -61,9 +62,17 @@ def fmu_cache(tmp_path_factory: pytest.TempPathFactory):
     """A per-session FMU cache directory, so tests never touch the user's cache.
 
     ``ODIN_FTC_CACHE_DIR`` points at it for the whole session: FMUs built or
-    unpacked by any test, in-process or in a child process, land there.
+    unpacked by any test, in-process or in a child process, land there. The xdist
+    workers of one session share it (beside their own temporary directories), so an
+    FMU is built once for all of them: the cache's build lock makes a worker asking
+    for an FMU another one is building wait for it (:func:`co_sim.fmu.build.ensure_fmu`).
+    Tests that damage a cache make their own.
     """
-    cache = tmp_path_factory.mktemp("odin-fmu-cache")
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:  # not an xdist worker
+        cache = tmp_path_factory.mktemp("odin-fmu-cache")
+    else:
+        cache = tmp_path_factory.getbasetemp().parent / "odin-fmu-cache"
+        cache.mkdir(exist_ok=True)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("ODIN_FTC_CACHE_DIR", str(cache))
         yield cache

@@ -17,12 +17,15 @@ import zlib
 from pathlib import Path
 
 from co_sim.errors import FmuBuildError, UsageError
+from co_sim.fmu.cache_lock import cache_lock
 from co_sim.fmu.variables import MODEL_IDENTIFIER
 from co_sim.hashing import file_sha256
 
 __all__ = [
     "FMI_VERSIONS",
     "CACHE_ENV_VAR",
+    "DIGEST_SUFFIX",
+    "BUILD_LOCK_SUFFIX",
     "source_dir",
     "source_files",
     "source_path",
@@ -356,6 +359,10 @@ def _cache_key(src: Path, version: int, vehicle) -> str:
 DIGEST_SUFFIX = ".sha256"
 """Beside each cached FMU, the SHA-256 of the bytes its build wrote (hex, one line)."""
 
+BUILD_LOCK_SUFFIX = ".lock"
+"""``.<fmu name>.lock`` in the cache: held while that FMU is built, so that processes
+asking for it at once build it once (:func:`~co_sim.fmu.cache_lock.cache_lock`)."""
+
 
 def _digest_path(path: Path) -> Path:
     return path.with_name(path.name + DIGEST_SUFFIX)
@@ -411,7 +418,9 @@ def ensure_fmu(fmi_version: int = 2, *, vehicle, cache: Path | None = None) -> P
     descriptions and ``config.h`` (so the vehicle's numbers and thruster count),
     the FMI version, the platform and the compiler options; an edited source or
     vehicle therefore builds a new FMU. A build is written under a unique name and renamed into
-    place, so concurrent builds never leave a partial file behind. The build is
+    place, so concurrent builds never leave a partial file behind, and it holds a lock
+    on the FMU's name (:data:`BUILD_LOCK_SUFFIX`), so processes or threads asking for
+    one FMU at once build it once. The build is
     reproducible: the same inputs give the same bytes, so a rebuilt cache holds
     the same FMU (same SHA-256).
 
@@ -446,14 +455,19 @@ def ensure_fmu(fmi_version: int = 2, *, vehicle, cache: Path | None = None) -> P
             return target
         _LOG.warning("FMU cache: the cached FMU %s is damaged (%s); rebuilding it", target, problem)
     directory.mkdir(parents=True, exist_ok=True)
-    partial = directory / f".{target.name}.{os.getpid()}.{uuid.uuid4().hex}.build"
-    try:
-        build_fmu(version, partial, sources=src, vehicle=vehicle)
-        digest = file_sha256(partial)
-        os.replace(partial, target)
-    finally:
-        partial.unlink(missing_ok=True)
-    _record_digest(target, digest)
+    with cache_lock(directory / f".{target.name}{BUILD_LOCK_SUFFIX}"):
+        # a process that held the lock before this one may have built it meanwhile
+        if target.is_file() and _fmu_problem(target, version) is None:
+            return target
+        partial = directory / f".{target.name}.{os.getpid()}.{uuid.uuid4().hex}.build"
+        try:
+            build_fmu(version, partial, sources=src, vehicle=vehicle)
+            # the digest first: an FMU in place always has its digest beside it (a
+            # rebuild gives the same bytes, so an older copy's digest is the same one)
+            _record_digest(target, file_sha256(partial))
+            os.replace(partial, target)
+        finally:
+            partial.unlink(missing_ok=True)
     return target
 
 

@@ -18,12 +18,8 @@ from pathlib import Path, PurePosixPath
 
 from co_sim.errors import PlantError
 from co_sim.fmu.build import cache_dir
+from co_sim.fmu.cache_lock import cache_lock
 from co_sim.hashing import file_sha256
-
-try:  # POSIX; elsewhere the cache relies on its renames and the idle time alone
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX
-    fcntl = None
 
 __all__ = [
     "UNPACKED_DIR_NAME",
@@ -78,16 +74,7 @@ def unpacked_root(cache: Path | None = None) -> Path:
 def _locked(root: Path) -> Iterator[None]:
     """Hold the cache's lock: verifying, repairing and pruning never interleave."""
     root.mkdir(parents=True, exist_ok=True)
-    try:
-        handle = open(root / _LOCK_NAME, "a+b")  # noqa: SIM115 - closed below
-    except OSError:  # a read-only cache: nothing can be repaired, checking needs no lock
-        handle = None
-    if handle is None:
-        yield
-        return
-    with handle:  # closing the file releases the lock
-        if fcntl is not None:
-            fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+    with cache_lock(root / _LOCK_NAME):
         yield
 
 

@@ -270,18 +270,36 @@ def test_variable_name_lookup() -> None:
 # ---------------------------------------------------------------------------- build and cache
 
 
-def test_ensure_fmu_reuses_the_cached_build(fmu_cache: Path, plant_fmu2: Path) -> None:
-    before = plant_fmu2.stat().st_mtime_ns
-    again = fmu_build.ensure_fmu(2, cache=fmu_cache, vehicle=load_vehicle("odin"))
-    assert again == plant_fmu2
+def test_ensure_fmu_reuses_the_cached_build(tmp_path: Path, plant_fmu2: Path) -> None:
+    # a private copy of the session's cached FMU: the session cache is shared by the
+    # test workers, whose builds come and go in it
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    digest = plant_fmu2.with_name(plant_fmu2.name + fmu_build.DIGEST_SUFFIX)
+    for path in (plant_fmu2, digest):
+        shutil.copy2(path, cache / path.name)
+    cached = cache / plant_fmu2.name
+    before = cached.stat().st_mtime_ns
+    again = fmu_build.ensure_fmu(2, cache=cache, vehicle=load_vehicle("odin"))
+    assert again == cached
     assert again.stat().st_mtime_ns == before
-    assert not [p for p in fmu_cache.iterdir() if p.name.startswith(".")]
+    assert sorted(p.name for p in cache.iterdir()) == sorted([cached.name, digest.name])
 
 
-def test_concurrent_builds_leave_one_valid_fmu(tmp_path: Path) -> None:
+def test_concurrent_builds_leave_one_valid_fmu(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from concurrent.futures import ThreadPoolExecutor
 
     cache = tmp_path / "cache"
+    builds = []
+    build = fmu_build.build_fmu
+
+    def counted_build(*args, **kwargs):
+        builds.append(args)
+        return build(*args, **kwargs)
+
+    monkeypatch.setattr(fmu_build, "build_fmu", counted_build)
     with ThreadPoolExecutor(max_workers=2) as pool:
         paths = list(
             pool.map(
@@ -290,8 +308,12 @@ def test_concurrent_builds_leave_one_valid_fmu(tmp_path: Path) -> None:
             )
         )
     assert paths[0] == paths[1]
-    # no partial files left: the FMU and its recorded digest
-    assert sorted(p.name for p in cache.iterdir()) == [paths[0].name, paths[0].name + ".sha256"]
+    assert len(builds) == 1  # the second waited on the build lock and found the FMU built
+    # no partial files left: the FMU, its recorded digest and its build lock
+    name = paths[0].name
+    assert sorted(p.name for p in cache.iterdir()) == sorted(
+        [name, name + fmu_build.DIGEST_SUFFIX, f".{name}{fmu_build.BUILD_LOCK_SUFFIX}"]
+    )
     assert validate_fmu(str(paths[0])) == []
 
 

@@ -349,8 +349,10 @@ def test_ensure_fmu_rebuilds_a_damaged_cached_fmu(
     (record,) = caplog.records
     assert record.getMessage().startswith(f"FMU cache: the cached FMU {copy} is damaged")
     assert record.getMessage().endswith("; rebuilding it")
-    # no partial file left: the FMU and the digest its rebuild recorded
-    assert sorted(p.name for p in cache.iterdir()) == [copy.name, copy.name + ".sha256"]
+    # no partial file left: the FMU, the digest its rebuild recorded and its build lock
+    assert sorted(p.name for p in cache.iterdir()) == sorted(
+        [copy.name, copy.name + ".sha256", f".{copy.name}{fmu_build.BUILD_LOCK_SUFFIX}"]
+    )
     assert (cache / (copy.name + ".sha256")).read_text() == file_sha256(original) + "\n"
 
 
