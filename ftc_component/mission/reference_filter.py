@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from ..axes import N_DOF
 from ..errors import ConfigurationError, KinematicSingularityError
@@ -77,6 +76,9 @@ def _flow_coefficients(omega: float, period: float) -> np.ndarray:
     a_aug[1, 2] = 1.0
     a_aug[2, :4] = [-(w**3), -3.0 * w * w, -3.0 * w, w**3]
     a_aug[3, 4] = 1.0
+    # imported here: scipy takes ~0.14 s to import, and every run imports this module
+    from scipy.linalg import expm
+
     row = expm(a_aug * period)[2]
     # translation invariance: the coefficient of r is minus that of x (exactly, in theory)
     return np.array([row[0], row[1], row[2], row[4]])

@@ -717,14 +717,15 @@ def test_analysis_scenario_applies_gains_period_and_pose():
 
 
 def test_the_run_path_imports_neither_the_analysis_nor_python_control():
-    # Every command's parser, and a run's modules: no python-control, no analysis.
+    # Every command's parser, and a run's modules: no python-control, no analysis, no scipy
+    # (which alone took ~0.14 s of every command's start, for a filter built once a run).
     script = (
         "import sys\n"
         "from co_sim.cli import build_parser\n"
         "import co_sim.cli.run, co_sim.run.master\n"
         "build_parser()\n"
-        "bad = sorted(m for m in sys.modules if m == 'control' or m.startswith(('control.', "
-        "'ftc_component.analysis', 'co_sim.analysis.', 'scipy.signal')))\n"
+        "bad = sorted(m for m in sys.modules if m in ('control', 'scipy') or m.startswith(("
+        "'control.', 'ftc_component.analysis', 'co_sim.analysis.', 'scipy.')))\n"
         "print(bad)\n"
     )
     env = {**os.environ, "PYTHONPATH": str(REPO)}
