@@ -135,7 +135,6 @@ def test_the_report_describes_the_vehicles_plant(analysis):
 
 
 @pytest.mark.slow
-@pytest.mark.slow
 def test_the_python_plant_cosimulates_a_vehicle():
     """Issue 22: the Python reference plant runs any vehicle, so the confirmations run on it
     and confirm every bound, as on the FMU."""
