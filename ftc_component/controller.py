@@ -28,7 +28,7 @@ from .kinematics import (
     kinematics_matrix_dot,
 )
 from .vehicle import Vehicle, VehicleModel, held_task_axes
-from .vehicle.source_terms import damping_term, linear_form
+from .vehicle.source_terms import damping_term, kirchhoff_terms, linear_form, restoring_terms
 from .vehicle.thruster_curve import command_map
 
 __all__ = [
@@ -236,34 +236,12 @@ def _model_wrench_source(model: VehicleModel) -> str:
     """
     vehicle, hs = model.vehicle, model.hydro_scale
     mass = model.mass.tolist()
-    weight, buoyancy = vehicle.weight, vehicle.buoyancy
-    net = weight - buoyancy
-    x_g, y_g, z_g = (float(c) for c in vehicle.r_G)
-    x_b, y_b, z_b = (float(c) for c in vehicle.r_B)
-    # the arms of restoring_forces, in its order of operations
-    ax = x_g * weight - x_b * buoyancy
-    ay = y_g * weight - y_b * buoyancy
-    az = z_g * weight - z_b * buoyancy
-    restoring = (
-        ((net, "st"),),
-        ((-net, "ct * sf"),),
-        ((-net, "ct * cf"),),
-        ((-ay, "ct * cf"), (az, "ct * sf")),
-        ((az, "st"), (ax, "ct * cf")),
-        ((-ax, "ct * sf"), (-ay, "st")),
-    )
+    restoring = restoring_terms(vehicle)
     lines = [f"def wrench(cf, sf, ct, st, {', '.join(_NU)}, {', '.join(_NU_DOT)}):"]
     momentum = ("a1", "a2", "a3", "b1", "b2", "b3")
     for i, name in enumerate(momentum):
         lines.append(f"    {name} = {linear_form(zip(mass[i], _NU, strict=True))}")
-    coriolis = (
-        "q * a3 - r * a2",
-        "r * a1 - p * a3",
-        "p * a2 - q * a1",
-        "v * a3 - w * a2 + q * b3 - r * b2",
-        "w * a1 - u * a3 + r * b1 - p * b3",
-        "u * a2 - v * a1 + p * b2 - q * b1",
-    )
+    coriolis = kirchhoff_terms(_NU, momentum)
     quad = (hs * vehicle.D_quad).tolist()
     lin = (hs * vehicle.D_lin).tolist()
     for i, x in enumerate(_NU):

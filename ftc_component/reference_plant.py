@@ -18,7 +18,7 @@ from .thrusters import (
     validate_fault_modes,
 )
 from .vehicle import ThrusterCurve, Vehicle, VehicleModel
-from .vehicle.source_terms import damping_term, linear_form
+from .vehicle.source_terms import damping_term, kirchhoff_terms, linear_form, restoring_terms
 
 __all__ = [
     "substep_count",
@@ -315,66 +315,26 @@ def _field_source(field: PlantField, in_current: bool) -> str:
         ]
     relative = _NU_R if in_current else _NU
     rigid, added = model.rigid_body_mass.tolist(), model.added_mass.tolist()
-    for i, (a, b) in enumerate(
-        zip(
-            ("ra1", "ra2", "ra3", "rb1", "rb2", "rb3"),
-            ("aa1", "aa2", "aa3", "ab1", "ab2", "ab3"),
-            strict=True,
-        )
-    ):
+    rigid_momentum = ("ra1", "ra2", "ra3", "rb1", "rb2", "rb3")
+    added_momentum = ("aa1", "aa2", "aa3", "ab1", "ab2", "ab3")
+    for i, (a, b) in enumerate(zip(rigid_momentum, added_momentum, strict=True)):
         lines.append(f"    {a} = {linear_form(zip(rigid[i], _NU, strict=True))}")
         lines.append(f"    {b} = {linear_form(zip(added[i], relative, strict=True))}")
-    # C nu = [n2 x a; n1 x a + n2 x b], (a; b) the momenta (kirchhoff_coriolis_matrix)
-    kirchhoff = (
-        "{q} * {a3} - {r} * {a2}",
-        "{r} * {a1} - {p} * {a3}",
-        "{p} * {a2} - {q} * {a1}",
-        "{v} * {a3} - {w} * {a2} + {q} * {b3} - {r} * {b2}",
-        "{w} * {a1} - {u} * {a3} + {r} * {b1} - {p} * {b3}",
-        "{u} * {a2} - {v} * {a1} + {p} * {b2} - {q} * {b1}",
-    )
     if in_current:  # C_RB(nu) nu + C_A(nu_r) nu_r
-        rb = dict(
-            zip(
-                ("a1", "a2", "a3", "b1", "b2", "b3"),
-                ("ra1", "ra2", "ra3", "rb1", "rb2", "rb3"),
-                strict=True,
-            )
-        )
-        ad = dict(
-            zip(
-                ("a1", "a2", "a3", "b1", "b2", "b3"),
-                ("aa1", "aa2", "aa3", "ab1", "ab2", "ab3"),
-                strict=True,
-            )
-        )
-        nu_names = dict(zip(_NU, _NU, strict=True))
-        nu_r_names = dict(zip(_NU, _NU_R, strict=True))
         coriolis = [
-            f"({form.format(**nu_names, **rb)}) + ({form.format(**nu_r_names, **ad)})"
-            for form in kirchhoff
+            f"({rigid_term}) + ({added_term})"
+            for rigid_term, added_term in zip(
+                kirchhoff_terms(_NU, rigid_momentum),
+                kirchhoff_terms(_NU_R, added_momentum),
+                strict=True,
+            )
         ]
     else:  # (C_RB(nu) + C_A(nu)) nu: the matrices' sum, then the product
-        for name in ("a1", "a2", "a3", "b1", "b2", "b3"):
+        momentum = ("a1", "a2", "a3", "b1", "b2", "b3")
+        for name in momentum:
             lines.append(f"    {name} = r{name} + a{name}")
-        names = dict(zip(_NU, _NU, strict=True))
-        momenta = {m: m for m in ("a1", "a2", "a3", "b1", "b2", "b3")}
-        coriolis = [form.format(**names, **momenta) for form in kirchhoff]
-    weight, buoyancy = vehicle.weight, vehicle.buoyancy
-    net = weight - buoyancy
-    x_g, y_g, z_g = (float(c) for c in vehicle.r_G)
-    x_b, y_b, z_b = (float(c) for c in vehicle.r_B)
-    ax = x_g * weight - x_b * buoyancy  # the arms of restoring_forces, in its order
-    ay = y_g * weight - y_b * buoyancy
-    az = z_g * weight - z_b * buoyancy
-    restoring = (
-        ((net, "st"),),
-        ((-net, "ct * sf"),),
-        ((-net, "ct * cf"),),
-        ((-ay, "ct * cf"), (az, "ct * sf")),
-        ((az, "st"), (ax, "ct * cf")),
-        ((-ax, "ct * sf"), (-ay, "st")),
-    )
+        coriolis = list(kirchhoff_terms(_NU, momentum))
+    restoring = restoring_terms(vehicle)
     quad = (hs * vehicle.D_quad).tolist()
     lin = (hs * vehicle.D_lin).tolist()
     for i, x in enumerate(relative):

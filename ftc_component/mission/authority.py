@@ -12,6 +12,7 @@ from ..axes import AXIS_NAMES, FULL_TASK, N_DOF
 from ..errors import ConfigurationError, InfeasibleTaskError
 from ..kinematics import check_pitch
 from ..vehicle import Vehicle, VehicleModel, held_task_axes
+from ..vehicle.model import restoring_arms
 
 __all__ = [
     "AUTHORITY_RTOL",
@@ -216,11 +217,7 @@ def _kirchhoff(mass: np.ndarray, nu: np.ndarray) -> np.ndarray:
 
 def _restoring(vehicle: Vehicle, cf, sf, ct, st) -> np.ndarray:
     """Fossen's ``g(eta)`` per sample (:func:`ftc_component.vehicle.model.restoring_forces`)."""
-    weight, buoyancy = vehicle.weight, vehicle.buoyancy
-    net = weight - buoyancy
-    ax, ay, az = (
-        float(vehicle.r_G[i]) * weight - float(vehicle.r_B[i]) * buoyancy for i in range(3)
-    )
+    net, ax, ay, az = restoring_arms(vehicle)
     return np.stack(
         [
             net * st,

@@ -33,6 +33,7 @@ __all__ = [
     "added_mass_coriolis_matrix",
     "coriolis_matrix",
     "damping_matrix",
+    "restoring_arms",
     "restoring_forces",
     "relative_velocity",
     "nonlinear_forces",
@@ -109,6 +110,21 @@ def damping_matrix(nu: np.ndarray, vehicle: Vehicle, hydro_scale: float = 1.0) -
     return np.diag(hydro_scale * (vehicle.D_quad * a + vehicle.D_lin))
 
 
+def restoring_arms(vehicle: Vehicle) -> tuple[float, float, float, float]:
+    """The constants of Fossen's ``g(eta)``: ``W - B`` (N) and the arms ``x_G W - x_B B``,
+    ``y_G W - y_B B``, ``z_G W - z_B B`` (N m), in this order of operations.
+
+    The one home of these numbers: :func:`restoring_forces`, the controller's and the Python
+    plant's compiled terms and the authority check's per-sample ``g`` all take them here.
+    """
+    weight, buoyancy = vehicle.weight, vehicle.buoyancy
+    arm_x, arm_y, arm_z = (
+        float(g) * weight - float(b) * buoyancy
+        for g, b in zip(vehicle.r_G, vehicle.r_B, strict=True)
+    )
+    return weight - buoyancy, arm_x, arm_y, arm_z
+
+
 def restoring_forces(eta: np.ndarray, vehicle: Vehicle) -> np.ndarray:
     """Fossen's restoring vector ``g(eta)`` (6,): gravity and buoyancy, body frame (N, N m).
 
@@ -116,13 +132,7 @@ def restoring_forces(eta: np.ndarray, vehicle: Vehicle) -> np.ndarray:
     (Fossen 2011, eq. 4.6); only roll and pitch enter.
     """
     phi, theta = float(eta[3]), float(eta[4])
-    weight, buoyancy = vehicle.weight, vehicle.buoyancy
-    net = weight - buoyancy
-    x_g, y_g, z_g = (float(v) for v in vehicle.r_G)
-    x_b, y_b, z_b = (float(v) for v in vehicle.r_B)
-    arm_x = x_g * weight - x_b * buoyancy
-    arm_y = y_g * weight - y_b * buoyancy
-    arm_z = z_g * weight - z_b * buoyancy
+    net, arm_x, arm_y, arm_z = restoring_arms(vehicle)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     return np.array(
