@@ -313,6 +313,20 @@ def _drop_library(path: Path) -> None:
             archive.writestr(info, data)
 
 
+def _copying_build(monkeypatch: pytest.MonkeyPatch, original: Path) -> list[int]:
+    """Stand a copy of ``original`` in for the compiler (which gives the same bytes: see the
+    reproducibility test); the list returned records the FMI version of every build."""
+    builds: list[int] = []
+
+    def build_fmu(fmi_version, output, *, sources, vehicle):
+        builds.append(fmi_version)
+        shutil.copyfile(original, output)
+        return output
+
+    monkeypatch.setattr(fmu_build, "build_fmu", build_fmu)
+    return builds
+
+
 @pytest.mark.parametrize("version", [2, 3])
 @pytest.mark.parametrize(
     "damage",
@@ -333,14 +347,7 @@ def test_ensure_fmu_rebuilds_a_damaged_cached_fmu(
     original = plant_fmu2 if version == 2 else plant_fmu3
     cache, copy = _private_cache(tmp_path, original)
     damage(copy)
-    builds = []
-
-    def build_fmu(fmi_version, output, *, sources, vehicle):
-        builds.append(fmi_version)
-        shutil.copyfile(original, output)
-        return output
-
-    monkeypatch.setattr(fmu_build, "build_fmu", build_fmu)
+    builds = _copying_build(monkeypatch, original)
     with caplog.at_level(logging.WARNING, logger="co_sim.fmu"):
         rebuilt = ensure_fmu(version, cache=cache, vehicle=load_vehicle("odin"))
     assert builds == [version]
@@ -376,14 +383,7 @@ def test_a_byte_no_crc_covers_is_found_by_the_recorded_digest(
         copy.write_bytes(bytes(data))
         with zipfile.ZipFile(copy) as archive:
             assert archive.testzip() is None  # the damage the CRCs cannot see
-    builds = []
-
-    def build_fmu(fmi_version, output, *, sources, vehicle):
-        builds.append(fmi_version)
-        shutil.copyfile(original, output)
-        return output
-
-    monkeypatch.setattr(fmu_build, "build_fmu", build_fmu)
+    builds = _copying_build(monkeypatch, original)
     with caplog.at_level(logging.WARNING, logger="co_sim.fmu"):
         rebuilt = fmu_build.ensure_fmu(version, cache=cache, vehicle=load_vehicle("odin"))
     assert builds == [version]
